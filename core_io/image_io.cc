@@ -1,0 +1,119 @@
+#include "core_io/image_io.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cstring>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace dnd {
+
+namespace fs = std::filesystem;
+
+namespace {
+void CheckExists(const fs::path& path, const char* what) {
+  const int64_t size = FileSizeOrMinusOne(path);
+  if (size < 0) Fail(path.string(), ": ", what, " does not exist");
+  if (size == 0) Fail(path.string(), ": ", what, " is empty (0 bytes)");
+}
+}  // namespace
+
+RgbImage ReadRgb(const fs::path& path) {
+  CheckExists(path, "image");
+  cv::Mat mat = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
+  if (mat.empty()) Fail(path.string(), ": cannot decode image (truncated or corrupt?)");
+  if (mat.depth() == CV_16U) mat.convertTo(mat, CV_8U, 1.0 / 257.0);
+  if (mat.depth() != CV_8U) Fail(path.string(), ": unsupported image bit depth");
+  cv::Mat rgb;
+  if (mat.channels() == 1) {
+    cv::cvtColor(mat, rgb, cv::COLOR_GRAY2RGB);
+  } else if (mat.channels() == 3) {
+    cv::cvtColor(mat, rgb, cv::COLOR_BGR2RGB);
+  } else if (mat.channels() == 4) {
+    cv::cvtColor(mat, rgb, cv::COLOR_BGRA2RGB);
+  } else {
+    Fail(path.string(), ": unsupported channel count ", mat.channels());
+  }
+  return RgbFromCvMat(rgb);
+}
+
+void WriteRgb(const fs::path& path, const RgbImage& image) {
+  Check(image.channels == 3, path.string(), ": WriteRgb needs 3 channels");
+  RgbImage copy = image;
+  cv::Mat bgr;
+  cv::cvtColor(AsCvMat(copy), bgr, cv::COLOR_RGB2BGR);
+  WriteViaTemporary(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), bgr)) Fail(path.string(), ": image write failed");
+  });
+}
+
+InstanceMask ReadInstanceMask(const fs::path& path) {
+  CheckExists(path, "mask");
+  cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
+  if (mat.empty()) Fail(path.string(), ": cannot decode mask (truncated or corrupt?)");
+  if (mat.channels() != 1) {
+    Fail(path.string(), ": mask must have one channel, got ", mat.channels());
+  }
+  if (mat.depth() == CV_8U) mat.convertTo(mat, CV_16U);
+  if (mat.depth() != CV_16U) Fail(path.string(), ": mask must be 8- or 16-bit");
+  return MaskFromCvMat(mat);
+}
+
+void WriteInstanceMask(const fs::path& path, const InstanceMask& mask) {
+  InstanceMask copy = mask;
+  const cv::Mat mat = AsCvMat(copy);
+  WriteViaTemporary(path, [&](const fs::path& tmp) {
+    if (!cv::imwrite(tmp.string(), mat)) Fail(path.string(), ": mask write failed");
+  });
+}
+
+std::pair<int, int> ReadImageSize(const fs::path& path) {
+  CheckExists(path, "image");
+  auto input = OIIO::ImageInput::open(path.string());
+  if (!input) Fail(path.string(), ": cannot open as an image: ", OIIO::geterror());
+  const auto size = std::make_pair(input->spec().width, input->spec().height);
+  input->close();
+  return size;
+}
+
+cv::Mat AsCvMat(RgbImage& image) {
+  return cv::Mat(image.height, image.width, CV_8UC3, image.data.data());
+}
+cv::Mat AsCvMat(DepthMap& depth) {
+  return cv::Mat(depth.height, depth.width, CV_32FC1, depth.data.data());
+}
+cv::Mat AsCvMat(InstanceMask& mask) {
+  return cv::Mat(mask.height, mask.width, CV_16UC1, mask.data.data());
+}
+
+RgbImage RgbFromCvMat(const cv::Mat& mat) {
+  Check(mat.type() == CV_8UC3, "RgbFromCvMat: expected CV_8UC3");
+  RgbImage image(mat.cols, mat.rows, 3);
+  for (int y = 0; y < mat.rows; ++y) {
+    std::memcpy(&image.at(0, y), mat.ptr<uint8_t>(y), static_cast<size_t>(mat.cols) * 3);
+  }
+  return image;
+}
+
+DepthMap DepthFromCvMat(const cv::Mat& mat) {
+  Check(mat.type() == CV_32FC1, "DepthFromCvMat: expected CV_32FC1");
+  DepthMap depth(mat.cols, mat.rows, 1);
+  for (int y = 0; y < mat.rows; ++y) {
+    std::memcpy(&depth.at(0, y), mat.ptr<float>(y), static_cast<size_t>(mat.cols) * 4);
+  }
+  return depth;
+}
+
+InstanceMask MaskFromCvMat(const cv::Mat& mat) {
+  Check(mat.type() == CV_16UC1, "MaskFromCvMat: expected CV_16UC1");
+  InstanceMask mask(mat.cols, mat.rows, 1);
+  for (int y = 0; y < mat.rows; ++y) {
+    std::memcpy(&mask.at(0, y), mat.ptr<uint16_t>(y), static_cast<size_t>(mat.cols) * 2);
+  }
+  return mask;
+}
+
+}  // namespace dnd
