@@ -1,0 +1,30 @@
+# ingest: readers of raw captures (kapture, COLMAP, TUM RGB-D, NYUv2), the COLMAP driver,
+# sparsification, subsets and the training-pack writer. Subfolders: kapture/, colmap/, tum/,
+# nyu/, sparsify/, pack/ (one library; sources and tests are globbed recursively).
+find_package(PCL 1.10 QUIET COMPONENTS common io)
+find_package(SQLite3 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_library(MATIO_LIBRARY NAMES matio REQUIRED)
+find_path(MATIO_INCLUDE_DIR matio.h REQUIRED)
+
+dnd_folder_sources(sources)
+if(NOT sources)
+  return()
+endif()
+dnd_library(dnd_ingest ${sources})
+target_link_libraries(dnd_ingest
+  PUBLIC dnd_core_io
+  PRIVATE ${OpenCV_LIBS} SQLite::SQLite3 ${HDF5_C_LIBRARIES} ${MATIO_LIBRARY})
+target_include_directories(dnd_ingest SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MATIO_INCLUDE_DIR})
+if(PCL_FOUND)
+  target_include_directories(dnd_ingest SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(dnd_ingest PRIVATE ${PCL_LIBRARIES})
+  target_compile_definitions(dnd_ingest PRIVATE ${PCL_DEFINITIONS} DND_HAVE_PCL)
+endif()
+# Tests may link the synthetic generator for scenes with known answers.
+set(dnd_ingest_test_libs dnd_ingest)
+if(TARGET dnd_synth)
+  list(APPEND dnd_ingest_test_libs dnd_synth)
+endif()
+dnd_folder_tests(${dnd_ingest_test_libs} ${OpenCV_LIBS})
+dnd_folder_benchmarks(${dnd_ingest_test_libs})
