@@ -45,3 +45,6 @@ target_compile_options(dnd PRIVATE ${DND_WARNING_FLAGS})
 target_link_libraries(dnd PRIVATE dnd_cli)
 
 dnd_folder_tests(dnd_cli)
+if(TARGET cli_cli_test)
+  add_dependencies(cli_cli_test dnd)
+endif()

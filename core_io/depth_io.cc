@@ -41,6 +41,9 @@ DepthMap ReadFloatImage(const fs::path& path) {
   if (!input->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, depth.data.data())) {
     Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", input->geterror());
   }
+  // Some readers fill missing strips with zeros and only record an error.
+  const std::string late_error = input->geterror();
+  if (!late_error.empty()) Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", late_error);
   input->close();
   return depth;
 }

@@ -1,0 +1,143 @@
+#include "core_io/depth_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/npy.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+
+class DepthIoTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("dnd_depth_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    depth_ = DepthMap(37, 23, 1, 0.0f);
+    for (int y = 0; y < depth_.height; ++y) {
+      for (int x = 0; x < depth_.width; ++x) {
+        depth_.at(x, y) = ((x + y) % 7 == 0) ? 0.0f : 0.5f + 0.013f * x + 0.071f * y;
+      }
+    }
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  void ExpectErrorNaming(const fs::path& path, const DepthEncoding& encoding, int w = 0, int h = 0) {
+    try {
+      ReadDepth(path, encoding, w, h);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const Error& error) {
+      EXPECT_NE(std::string(error.what()).find(path.string()), std::string::npos) << error.what();
+    }
+  }
+
+  fs::path dir_;
+  DepthMap depth_;
+};
+
+TEST_F(DepthIoTest, FloatFormatsRoundTripExactly) {
+  for (const std::string format : {"tiff", "exr", "npy", "kapture_depth"}) {
+    const fs::path path = dir_ / ("d" + DepthFormatExtension(format));
+    WriteDepth(path, depth_, DepthEncoding{format, 0});
+    const DepthMap back = ReadDepth(path, DepthEncoding{format, 0}, depth_.width, depth_.height);
+    EXPECT_EQ(back.width, depth_.width) << format;
+    EXPECT_EQ(back.data, depth_.data) << format;
+    // "auto" picks the format from the extension.
+    EXPECT_EQ(ReadDepth(path, DepthEncoding{"auto", 0}, depth_.width, depth_.height).data,
+              depth_.data);
+  }
+}
+
+TEST_F(DepthIoTest, Png16RoundTripsWithinHalfAStepAtEveryScale) {
+  for (double scale : {1000.0, 5000.0, 256.0}) {
+    const fs::path path = dir_ / ("d" + std::to_string(static_cast<int>(scale)) + ".png");
+    WriteDepth(path, depth_, DepthEncoding{"png16", scale});
+    const DepthMap back = ReadDepth(path, DepthEncoding{"png16", scale});
+    ASSERT_EQ(back.data.size(), depth_.data.size());
+    for (size_t i = 0; i < back.data.size(); ++i) {
+      EXPECT_NEAR(back.data[i], depth_.data[i], 0.5 / scale + 1e-6) << scale;
+      EXPECT_EQ(back.data[i] == 0.0f, depth_.data[i] == 0.0f);
+    }
+  }
+  // Depth beyond 65535 / scale cannot be stored: written as "no value".
+  DepthMap far(2, 1, 1, 20.0f);
+  WriteDepth(dir_ / "far.png", far, DepthEncoding{"png16", 5000});
+  EXPECT_EQ(ReadDepth(dir_ / "far.png", DepthEncoding{"png16", 5000}).data[0], 0.0f);
+}
+
+TEST_F(DepthIoTest, NpyHalfAndUint16WithScale) {
+  NpyArray half = MakeNpyArray(NpyDtype::kFloat16, {2, 3});
+  NpyArray u16 = MakeNpyArray(NpyDtype::kUint16, {2, 3});
+  for (int i = 0; i < 6; ++i) {
+    half.MutableAs<uint16_t>()[i] = FloatToHalf(0.5f * (i + 1));
+    u16.MutableAs<uint16_t>()[i] = static_cast<uint16_t>(1000 * i);
+  }
+  WriteNpy(dir_ / "half.npy", half);
+  WriteNpy(dir_ / "u16.npy", u16);
+  const DepthMap h = ReadDepth(dir_ / "half.npy", DepthEncoding{"npy", 0});
+  EXPECT_EQ(h.width, 3);
+  EXPECT_FLOAT_EQ(h.at(2, 1), 3.0f);
+  const DepthMap u = ReadDepth(dir_ / "u16.npy", DepthEncoding{"npy", 1000});
+  EXPECT_FLOAT_EQ(u.at(1, 1), 4.0f);
+  ExpectErrorNaming(dir_ / "u16.npy", DepthEncoding{"npy", 0});  // uint16 needs a scale
+}
+
+TEST_F(DepthIoTest, StacksRoundTrip) {
+  std::vector<DepthMap> stack = {depth_, depth_, depth_};
+  stack[1].at(3, 4) = 42.0f;
+  WriteDepthStack(dir_ / "stack.npy", stack);
+  const std::vector<DepthMap> back = ReadDepthStack(dir_ / "stack.npy");
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_FLOAT_EQ(back[1].at(3, 4), 42.0f);
+  EXPECT_EQ(back[2].data, depth_.data);
+  EXPECT_THROW(ReadDepthStack(dir_ / "missing.npy"), Error);
+}
+
+TEST_F(DepthIoTest, TruncatedEmptyAndWrongSizeFilesNameTheFile) {
+  for (const std::string format : {"tiff", "exr", "png16", "npy", "kapture_depth"}) {
+    const DepthEncoding encoding{format, format == "png16" ? 1000.0 : 0.0};
+    const fs::path path = dir_ / ("good" + DepthFormatExtension(format));
+    WriteDepth(path, depth_, encoding);
+    const std::string bytes = ReadFileToString(path);
+    const fs::path truncated = dir_ / ("truncated" + DepthFormatExtension(format));
+    WriteFileAtomic(truncated, bytes.substr(0, bytes.size() / 2));
+    const fs::path empty = dir_ / ("empty" + DepthFormatExtension(format));
+    WriteFileAtomic(empty, "");
+    SCOPED_TRACE(format);
+    ExpectErrorNaming(truncated, encoding, depth_.width, depth_.height);
+    ExpectErrorNaming(empty, encoding, depth_.width, depth_.height);
+    ExpectErrorNaming(path, encoding, depth_.width + 1, depth_.height);  // wrong size
+    ExpectErrorNaming(dir_ / ("missing" + DepthFormatExtension(format)), encoding,
+                      depth_.width, depth_.height);
+  }
+  ExpectErrorNaming(dir_ / "good.depth", DepthEncoding{"kapture_depth", 0});  // no camera size
+}
+
+TEST(DepthIoFixture, RealTumDepthDecodes) {
+  const fs::path path = fs::path(DND_SHARED_DATA_DIR) / "tum" / "TUM_depth.png";
+  if (!fs::exists(path)) GTEST_SKIP() << "fixture missing: " << path;
+  const DepthMap depth = ReadDepth(path, DepthEncoding{"png16", 5000});
+  int64_t valid = 0;
+  float lo = 1e9f, hi = 0;
+  for (float d : depth.data) {
+    if (d > 0) {
+      ++valid;
+      lo = std::min(lo, d);
+      hi = std::max(hi, d);
+    }
+  }
+  EXPECT_EQ(valid, 248250);
+  EXPECT_NEAR(lo, 1.464, 1e-4);
+  EXPECT_NEAR(hi, 9.331, 1e-4);
+}
+
+}  // namespace
+}  // namespace dnd
