@@ -4,6 +4,7 @@
 // 0 means "no value". InstanceMask: uint16, 0 = background, k = person instance k.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

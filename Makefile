@@ -1,0 +1,43 @@
+# dnd: the two set-up commands (make demo, make test) and developer habits.
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+DND_FOLDERS ?= util;core;core_io;synth;ingest;metrics;benchmark;reports;model
+CTEST_FLAGS ?=
+
+.PHONY: all deps configure build demo test test-fast format lint clean
+
+all: build
+
+deps:
+	@bash scripts/install-deps.sh
+
+configure: deps
+	@cmake -S . -B $(BUILD_DIR) -G Ninja -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
+	  "-DDND_FOLDERS=$(DND_FOLDERS)" $(CMAKE_FLAGS) > /dev/null
+
+build: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS)
+
+demo: build
+	$(BUILD_DIR)/bin/dnd demo --out runs/demo
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) $(CTEST_FLAGS)
+
+# The same without tests labelled "slow" (COLMAP runs, long generator checks).
+test-fast: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) -LE slow $(CTEST_FLAGS)
+
+PROJECT_SOURCES = $(shell git ls-files -- '*.cc' '*.h')
+
+format:
+	clang-format -i $(PROJECT_SOURCES)
+
+lint: configure
+	clang-format --dry-run -Werror $(PROJECT_SOURCES)
+	clang-tidy -p $(BUILD_DIR) --quiet $(filter-out model/%,$(filter %.cc,$(PROJECT_SOURCES)))
+
+clean:
+	rm -rf $(BUILD_DIR)
