@@ -9,22 +9,27 @@ const std::vector<CommandEntry>& CommandTable() {
       {"help", "List the commands, or show one command's --help.", nullptr},
       {"version", "Print the suite's version, git hash and library versions.", RunVersionCommand},
 #ifdef DND_HAVE_CMD_VALIDATE
-      {"validate", "Check a split folder; list each problem with its frame id.", RunValidateCommand},
+      {"validate", "Check a split folder; list each problem with its frame id.",
+       RunValidateCommand},
 #endif
 #ifdef DND_HAVE_CMD_SYNTH
-      {"synth", "Generate a synthetic crowded indoor capture in kapture / TUM format.", RunSynthCommand},
+      {"synth", "Generate a synthetic crowded indoor capture in kapture / TUM format.",
+       RunSynthCommand},
 #endif
 #ifdef DND_HAVE_CMD_INGEST_KAPTURE
-      {"ingest kapture", "Turn a kapture capture into a split (COLMAP model, LiDAR ground truth).", RunIngestKaptureCommand},
+      {"ingest kapture", "Turn a kapture capture into a split (COLMAP model, LiDAR ground truth).",
+       RunIngestKaptureCommand},
 #endif
 #ifdef DND_HAVE_CMD_INGEST_TUM
-      {"ingest tum", "Turn a TUM RGB-D sequence into a split (Kinect ground truth, SIFT sparse).", RunIngestTumCommand},
+      {"ingest tum", "Turn a TUM RGB-D sequence into a split (Kinect ground truth, SIFT sparse).",
+       RunIngestTumCommand},
 #endif
 #ifdef DND_HAVE_CMD_INGEST_NYU
       {"ingest nyu", "Turn NYUv2 (labelled .mat or raw dump) into a split.", RunIngestNyuCommand},
 #endif
 #ifdef DND_HAVE_CMD_SUBSET
-      {"subset", "Make a crowd-density subset that points into its parent split.", RunSubsetCommand},
+      {"subset", "Make a crowd-density subset that points into its parent split.",
+       RunSubsetCommand},
 #endif
 #ifdef DND_HAVE_CMD_SPARSIFY
       {"sparsify", "Write a named sparse variant by uniform subsampling.", RunSparsifyCommand},
@@ -39,7 +44,8 @@ const std::vector<CommandEntry>& CommandTable() {
       {"eval", "Evaluate predictions against a split's ground truth (F, B, F+B).", RunEvalCommand},
 #endif
 #ifdef DND_HAVE_CMD_COMPARE
-      {"compare", "Paired comparison of two evaluation results with bootstrap intervals.", RunCompareCommand},
+      {"compare", "Paired comparison of two evaluation results with bootstrap intervals.",
+       RunCompareCommand},
 #endif
 #ifdef DND_HAVE_CMD_TRAIN
       {"train", "Train the DnD reference network on a pack.", RunTrainCommand},
@@ -62,8 +68,9 @@ const std::vector<CommandEntry>& CommandTable() {
 
 const std::vector<std::string>& ReservedCommandNames() {
   static const std::vector<std::string> names = {
-      "synth", "ingest kapture", "ingest tum", "ingest nyu", "subset", "sparsify",
-      "pack", "baseline", "eval", "compare", "train", "predict", "bench", "report", "demo"};
+      "synth",    "ingest kapture", "ingest tum", "ingest nyu", "subset",
+      "sparsify", "pack",           "baseline",   "eval",       "compare",
+      "train",    "predict",        "bench",      "report",     "demo"};
   return names;
 }
 

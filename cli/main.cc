@@ -11,7 +11,8 @@
 namespace {
 
 void PrintHelp() {
-  std::printf("dnd: dataset preparation and benchmarks for dense depth in crowded indoor scenes\n\n");
+  std::printf(
+      "dnd: dataset preparation and benchmarks for dense depth in crowded indoor scenes\n\n");
   std::printf("usage: dnd COMMAND [options]   (dnd COMMAND --help for a command's options)\n\n");
   std::printf("commands:\n");
   for (const dnd::CommandEntry& entry : dnd::CommandTable()) {
@@ -60,8 +61,10 @@ int main(int argc, char** argv) {
       if (r == name || r.rfind(name + " ", 0) == 0) reserved = true;
     }
     if (reserved) {
-      std::fprintf(stderr, "error: %s: this command is not in this build (not implemented yet or "
-                   "its libraries were not built)\n", name.c_str());
+      std::fprintf(stderr,
+                   "error: %s: this command is not in this build (not implemented yet or "
+                   "its libraries were not built)\n",
+                   name.c_str());
     } else {
       std::fprintf(stderr, "error: unknown command '%s' (see dnd help)\n", name.c_str());
     }

@@ -7,7 +7,8 @@
 namespace dnd {
 
 int RunVersionCommand(const CommandArgs& args) {
-  OptionParser parser("dnd version", "Print the suite's version and the git commit it was built from.");
+  OptionParser parser("dnd version",
+                      "Print the suite's version and the git commit it was built from.");
   if (!parser.Parse(args)) return 0;
   std::printf("dnd %s (git %s)\n", DndVersion().c_str(), DndGitHash().c_str());
 #ifdef DND_WITH_TORCH_BUILD

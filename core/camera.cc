@@ -80,10 +80,11 @@ Camera Camera::Pinhole(int width, int height, double fx, double fy, double cx, d
 std::string Camera::Validate() const {
   const int expected = CameraModelNumParams(model);
   if (static_cast<int>(params.size()) != expected) {
-    return StrCat("camera model ", CameraModelName(model), " needs ", expected,
-                  " parameters, got ", params.size());
+    return StrCat("camera model ", CameraModelName(model), " needs ", expected, " parameters, got ",
+                  params.size());
   }
-  if (width <= 0 || height <= 0) return StrCat("camera size ", width, "x", height, " is not positive");
+  if (width <= 0 || height <= 0)
+    return StrCat("camera size ", width, "x", height, " is not positive");
   for (double p : params) {
     if (!std::isfinite(p)) return "camera parameter is NaN or infinite";
   }
@@ -155,10 +156,12 @@ Eigen::Vector2d Camera::Undistort(const Eigen::Vector2d& distorted) const {
     const double step_u = std::max(1e-10, std::abs(x.x()) * 1e-7);
     const double step_v = std::max(1e-10, std::abs(x.y()) * 1e-7);
     Eigen::Matrix2d jacobian;
-    jacobian.col(0) = (Distort(x + Eigen::Vector2d(step_u, 0)) -
-                       Distort(x - Eigen::Vector2d(step_u, 0))) / (2 * step_u);
-    jacobian.col(1) = (Distort(x + Eigen::Vector2d(0, step_v)) -
-                       Distort(x - Eigen::Vector2d(0, step_v))) / (2 * step_v);
+    jacobian.col(0) =
+        (Distort(x + Eigen::Vector2d(step_u, 0)) - Distort(x - Eigen::Vector2d(step_u, 0))) /
+        (2 * step_u);
+    jacobian.col(1) =
+        (Distort(x + Eigen::Vector2d(0, step_v)) - Distort(x - Eigen::Vector2d(0, step_v))) /
+        (2 * step_v);
     const Eigen::Vector2d delta = jacobian.partialPivLu().solve(residual);
     x -= delta;
     if (delta.squaredNorm() < 1e-30 * (1 + x.squaredNorm())) break;
@@ -172,8 +175,8 @@ Eigen::Vector2d Camera::ImgFromCam(const Eigen::Vector2d& normalized) const {
 }
 
 Eigen::Vector2d Camera::ImgFromCam(const Eigen::Vector3d& point_in_cam) const {
-  return ImgFromCam(Eigen::Vector2d(point_in_cam.x() / point_in_cam.z(),
-                                    point_in_cam.y() / point_in_cam.z()));
+  return ImgFromCam(
+      Eigen::Vector2d(point_in_cam.x() / point_in_cam.z(), point_in_cam.y() / point_in_cam.z()));
 }
 
 Eigen::Vector2d Camera::CamFromImg(const Eigen::Vector2d& pixel) const {
@@ -183,8 +186,7 @@ Eigen::Vector2d Camera::CamFromImg(const Eigen::Vector2d& pixel) const {
 }
 
 Camera Camera::Rescaled(int new_width, int new_height) const {
-  Check(new_width > 0 && new_height > 0, "cannot rescale a camera to ", new_width, "x",
-        new_height);
+  Check(new_width > 0 && new_height > 0, "cannot rescale a camera to ", new_width, "x", new_height);
   const double sx = static_cast<double>(new_width) / width;
   const double sy = static_cast<double>(new_height) / height;
   const bool same_scale = std::abs(sx - sy) <= 1e-12 * std::max(sx, sy);

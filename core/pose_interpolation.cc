@@ -69,9 +69,9 @@ int64_t PoseTimeline::last_timestamp_ns() const {
 std::optional<Rigid3d> PoseTimeline::Interpolate(int64_t timestamp_ns, int64_t max_gap_ns) const {
   SortIfNeeded();
   if (entries_.empty()) return std::nullopt;
-  const auto upper = std::lower_bound(
-      entries_.begin(), entries_.end(), timestamp_ns,
-      [](const Entry& entry, int64_t t) { return entry.timestamp_ns < t; });
+  const auto upper =
+      std::lower_bound(entries_.begin(), entries_.end(), timestamp_ns,
+                       [](const Entry& entry, int64_t t) { return entry.timestamp_ns < t; });
   if (upper != entries_.end() && upper->timestamp_ns == timestamp_ns) {
     return upper->device_from_world;
   }

@@ -49,7 +49,8 @@ TEST(Projection, SplatZBufferStopsPointsLeakingThroughWalls) {
     }
   }
   points.emplace_back((11 + 0.5 - 10) / 20.0 * 10, (11 + 0.5 - 10) / 20.0 * 10, 10);
-  const DepthMap plain = ProjectPointsToDepth(points, Rigid3d(), camera, nullptr, ProjectionOptions());
+  const DepthMap plain =
+      ProjectPointsToDepth(points, Rigid3d(), camera, nullptr, ProjectionOptions());
   EXPECT_FLOAT_EQ(plain.at(11, 11), 10.0f);  // leaks through without a z-buffer
   ProjectionOptions options;
   options.splat_radius_px = 1.5;
@@ -61,10 +62,9 @@ TEST(Projection, SplatZBufferStopsPointsLeakingThroughWalls) {
 }
 
 TEST(Projection, DistortedCameraUsesDistortedPixel) {
-  const Camera camera =
-      Camera::Create(CameraModelId::kSimpleRadial, 100, 100, {100, 50, 50, 0.5});
-  const DepthMap depth = ProjectPointsToDepth({{0.3, 0, 1}}, Rigid3d(), camera, nullptr,
-                                              ProjectionOptions());
+  const Camera camera = Camera::Create(CameraModelId::kSimpleRadial, 100, 100, {100, 50, 50, 0.5});
+  const DepthMap depth =
+      ProjectPointsToDepth({{0.3, 0, 1}}, Rigid3d(), camera, nullptr, ProjectionOptions());
   // u = 0.3 -> 0.3 * (1 + 0.5 * 0.09) = 0.3135 -> x = 81.35 -> pixel 81.
   EXPECT_FLOAT_EQ(depth.at(81, 50), 1.0f);
 }

@@ -58,22 +58,27 @@ json Without(const json& object, const std::vector<std::string>& known) {
 }
 
 const std::vector<std::string> kInfoKeys = {
-    "schema_version", "dataset", "gt_valid_range_m", "world_up", "camera_model",
-    "sparse_source", "sparse_scale", "sparse_variants", "pose_source", "mask_kind",
-    "mask_source", "max_neighbor_dt_ns", "encodings", "model", "provenance", "frame_count"};
+    "schema_version", "dataset",       "gt_valid_range_m", "world_up",
+    "camera_model",   "sparse_source", "sparse_scale",     "sparse_variants",
+    "pose_source",    "mask_kind",     "mask_source",      "max_neighbor_dt_ns",
+    "encodings",      "model",         "provenance",       "frame_count"};
 
 const std::vector<std::string> kFrameKeys = {
-    "id", "sensor_id", "sequence", "index", "timestamp_ns", "partition", "context_of",
-    "camera", "cam_from_world", "rgb", "sparse", "gt", "gt_confidence", "mask",
-    "sparse_variants", "neighbors", "stats"};
+    "id",        "sensor_id",  "sequence",      "index",          "timestamp_ns",
+    "partition", "context_of", "camera",        "cam_from_world", "rgb",
+    "sparse",    "gt",         "gt_confidence", "mask",           "sparse_variants",
+    "neighbors", "stats"};
 
 }  // namespace
 
 std::string PartitionName(Partition partition) {
   switch (partition) {
-    case Partition::kTrain: return "train";
-    case Partition::kTest: return "test";
-    case Partition::kContext: return "context";
+    case Partition::kTrain:
+      return "train";
+    case Partition::kTest:
+      return "test";
+    case Partition::kContext:
+      return "context";
   }
   return "";
 }
@@ -114,9 +119,9 @@ Camera CameraFromJson(const json& object, const std::string& source) {
 }
 
 json PoseToJson(const Rigid3d& pose) {
-  return json{{"qw", pose.rotation.w()},       {"qx", pose.rotation.x()},
-              {"qy", pose.rotation.y()},       {"qz", pose.rotation.z()},
-              {"tx", pose.translation.x()},    {"ty", pose.translation.y()},
+  return json{{"qw", pose.rotation.w()},    {"qx", pose.rotation.x()},
+              {"qy", pose.rotation.y()},    {"qz", pose.rotation.z()},
+              {"tx", pose.translation.x()}, {"ty", pose.translation.y()},
               {"tz", pose.translation.z()}};
 }
 
@@ -153,9 +158,12 @@ json SplitInfoToJson(const SplitInfo& info) {
   out["sparse_scale"] = info.sparse_scale;
   json variants = json::object();
   for (const auto& [name, variant] : info.sparse_variants) {
-    variants[name] = {{"path_pattern", variant.path_pattern}, {"source", variant.source},
-                      {"scale", variant.scale},               {"num_points", variant.num_points},
-                      {"seed", variant.seed},                 {"derived_from", variant.derived_from}};
+    variants[name] = {{"path_pattern", variant.path_pattern},
+                      {"source", variant.source},
+                      {"scale", variant.scale},
+                      {"num_points", variant.num_points},
+                      {"seed", variant.seed},
+                      {"derived_from", variant.derived_from}};
   }
   out["sparse_variants"] = variants;
   out["pose_source"] = info.pose_source;
@@ -169,9 +177,8 @@ json SplitInfoToJson(const SplitInfo& info) {
   }
   out["encodings"] = encodings;
   if (info.model) {
-    out["model"] = {{"path", info.model->path},
-                    {"sha256", info.model->sha256},
-                    {"kind", info.model->kind}};
+    out["model"] = {
+        {"path", info.model->path}, {"sha256", info.model->sha256}, {"kind", info.model->kind}};
   } else {
     out["model"] = nullptr;
   }
@@ -426,9 +433,7 @@ void WriteSplit(const fs::path& dir, SplitInfo info, const std::vector<FrameReco
   WriteFileAtomic(dir / "split.json", SplitInfoToJson(info).dump(2) + "\n");
 }
 
-std::string SplitHash(const fs::path& dir) {
-  return Sha256File(dir / "frames.jsonl");
-}
+std::string SplitHash(const fs::path& dir) { return Sha256File(dir / "frames.jsonl"); }
 
 std::string ExpandIdPattern(const std::string& pattern, const std::string& id) {
   std::string out = pattern;

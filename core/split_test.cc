@@ -116,7 +116,8 @@ TEST(Split, ErrorsNameFileAndLine) {
 TEST(Split, NeighboursBySequenceIndexAndTime) {
   Split split;
   split.info.max_neighbor_dt_ns = 150000000;
-  for (int64_t index : {0, 1, 2, 5}) split.frames.push_back(MakeFrame("f" + std::to_string(index), index));
+  for (int64_t index : {0, 1, 2, 5})
+    split.frames.push_back(MakeFrame("f" + std::to_string(index), index));
   split.frames.push_back(MakeFrame("other", 3));
   split.frames.back().sequence = "cam1";
   const auto middle = split.Neighbors(1);

@@ -43,7 +43,8 @@ DepthMap ReadFloatImage(const fs::path& path) {
   }
   // Some readers fill missing strips with zeros and only record an error.
   const std::string late_error = input->geterror();
-  if (!late_error.empty()) Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", late_error);
+  if (!late_error.empty())
+    Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", late_error);
   input->close();
   return depth;
 }
@@ -119,9 +120,9 @@ std::string DepthFormatFromPath(const fs::path& path) {
 }
 
 DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int width, int height) {
-  const std::string format =
-      encoding.format == "auto" || encoding.format.empty() ? DepthFormatFromPath(path)
-                                                           : encoding.format;
+  const std::string format = encoding.format == "auto" || encoding.format.empty()
+                                 ? DepthFormatFromPath(path)
+                                 : encoding.format;
   CheckReadable(path);
   DepthMap depth;
   if (format == "tiff" || format == "exr") {
@@ -131,8 +132,8 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
     const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
     if (mat.empty()) Fail(path.string(), ": cannot decode PNG (truncated or corrupt?)");
     if (mat.type() != CV_16UC1) {
-      Fail(path.string(), ": depth PNG must be 16-bit single-channel, got ",
-           mat.elemSize1() * 8, "-bit with ", mat.channels(), " channel(s)");
+      Fail(path.string(), ": depth PNG must be 16-bit single-channel, got ", mat.elemSize1() * 8,
+           "-bit with ", mat.channels(), " channel(s)");
     }
     depth = DepthMap(mat.cols, mat.rows, 1, 0.0f);
     for (int y = 0; y < mat.rows; ++y) {
@@ -165,8 +166,8 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
 void WriteDepth(const fs::path& path, const DepthMap& depth, const DepthEncoding& encoding) {
   Check(depth.channels == 1 && depth.data.size() == depth.NumPixels(), path.string(),
         ": depth map must have one channel");
-  const std::string format = encoding.format == "auto" ? DepthFormatFromPath(path)
-                                                       : encoding.format;
+  const std::string format =
+      encoding.format == "auto" ? DepthFormatFromPath(path) : encoding.format;
   if (format == "tiff" || format == "exr") {
     WriteFloatImage(path, depth, format);
   } else if (format == "png16") {
@@ -189,8 +190,8 @@ void WriteDepth(const fs::path& path, const DepthMap& depth, const DepthEncoding
     std::memcpy(array.data.data(), depth.data.data(), depth.NumPixels() * 4);
     WriteNpy(path, array);
   } else if (format == "kapture_depth") {
-    WriteFileAtomic(path, std::string(reinterpret_cast<const char*>(depth.data.data()),
-                                      depth.NumPixels() * 4));
+    WriteFileAtomic(
+        path, std::string(reinterpret_cast<const char*>(depth.data.data()), depth.NumPixels() * 4));
   } else {
     Fail(path.string(), ": unknown depth format '", format, "'");
   }

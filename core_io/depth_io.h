@@ -32,8 +32,8 @@ std::string DepthFormatFromPath(const std::filesystem::path& path);
 
 // Reads a depth map. `encoding.format` may be "auto" (from the extension). `width` and `height`
 // are needed for kapture_depth and, when > 0, are checked for every format.
-DepthMap ReadDepth(const std::filesystem::path& path, const DepthEncoding& encoding,
-                   int width = 0, int height = 0);
+DepthMap ReadDepth(const std::filesystem::path& path, const DepthEncoding& encoding, int width = 0,
+                   int height = 0);
 
 // Writes a depth map atomically in `encoding`.
 void WriteDepth(const std::filesystem::path& path, const DepthMap& depth,

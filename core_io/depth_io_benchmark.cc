@@ -17,8 +17,8 @@ DepthMap MakeDepth() {
   for (int y = 0; y < depth.height; ++y) {
     for (int x = 0; x < depth.width; ++x) {
       // A smooth scene with 10 % holes, as a LiDAR ground-truth map roughly looks.
-      depth.at(x, y) = ((x * 7 + y * 13) % 10 == 0) ? 0.0f
-                                                      : 2.0f + 3.0f * std::sin(x * 0.01f) + y * 0.004f;
+      depth.at(x, y) =
+          ((x * 7 + y * 13) % 10 == 0) ? 0.0f : 2.0f + 3.0f * std::sin(x * 0.01f) + y * 0.004f;
     }
   }
   return depth;

@@ -18,7 +18,8 @@ class DepthIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("dnd_depth_io_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("dnd_depth_io_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     depth_ = DepthMap(37, 23, 1, 0.0f);
@@ -30,7 +31,8 @@ class DepthIoTest : public ::testing::Test {
   }
   void TearDown() override { fs::remove_all(dir_); }
 
-  void ExpectErrorNaming(const fs::path& path, const DepthEncoding& encoding, int w = 0, int h = 0) {
+  void ExpectErrorNaming(const fs::path& path, const DepthEncoding& encoding, int w = 0,
+                         int h = 0) {
     try {
       ReadDepth(path, encoding, w, h);
       ADD_FAILURE() << path << " was accepted";
@@ -115,8 +117,8 @@ TEST_F(DepthIoTest, TruncatedEmptyAndWrongSizeFilesNameTheFile) {
     ExpectErrorNaming(truncated, encoding, depth_.width, depth_.height);
     ExpectErrorNaming(empty, encoding, depth_.width, depth_.height);
     ExpectErrorNaming(path, encoding, depth_.width + 1, depth_.height);  // wrong size
-    ExpectErrorNaming(dir_ / ("missing" + DepthFormatExtension(format)), encoding,
-                      depth_.width, depth_.height);
+    ExpectErrorNaming(dir_ / ("missing" + DepthFormatExtension(format)), encoding, depth_.width,
+                      depth_.height);
   }
   ExpectErrorNaming(dir_ / "good.depth", DepthEncoding{"kapture_depth", 0});  // no camera size
 }

@@ -62,14 +62,17 @@ class Checker {
         return;
       }
       if (!check_pixels) {
-        if (FileSizeOrMinusOne(path) <= 0) Add(frame.id, StrCat(kind, ": ", path.string(), ": missing or empty"));
+        if (FileSizeOrMinusOne(path) <= 0)
+          Add(frame.id, StrCat(kind, ": ", path.string(), ": missing or empty"));
         return;
       }
       const DepthMap depth = ReadDepth(path, encoding, frame.camera.width, frame.camera.height);
       int64_t bad = 0, negative = 0;
       for (float d : depth.data) {
-        if (!std::isfinite(d)) ++bad;
-        else if (d < 0) ++negative;
+        if (!std::isfinite(d))
+          ++bad;
+        else if (d < 0)
+          ++negative;
       }
       if (bad > 0) Add(frame.id, StrCat(kind, ": ", bad, " NaN or infinite depth value(s)"));
       if (negative > 0) Add(frame.id, StrCat(kind, ": ", negative, " negative depth value(s)"));
@@ -96,8 +99,7 @@ class Checker {
       }
       if (width != frame.camera.width || height != frame.camera.height) {
         Add(frame.id, StrCat(kind, ": ", path.string(), " is ", width, "x", height,
-                             " but the camera is ", frame.camera.width, "x",
-                             frame.camera.height));
+                             " but the camera is ", frame.camera.width, "x", frame.camera.height));
       }
     } catch (const Error& error) {
       Add(frame.id, StrCat(kind, ": ", error.what()));
@@ -153,7 +155,8 @@ std::vector<ValidationProblem> ValidateSplit(const fs::path& dir,
     }
     if (centre && options.require_mask && frame.mask.empty()) checker.Add(frame.id, "no mask");
     checker.CheckImageSize(frame, "rgb", frame.rgb, options.check_pixels);
-    if (!frame.mask.empty()) checker.CheckImageSize(frame, "mask", frame.mask, options.check_pixels);
+    if (!frame.mask.empty())
+      checker.CheckImageSize(frame, "mask", frame.mask, options.check_pixels);
     if (!frame.sparse.empty()) {
       checker.CheckDepthFile(frame, "sparse", frame.sparse, options.check_pixels);
     }
@@ -184,7 +187,8 @@ std::vector<ValidationProblem> ValidateSplit(const fs::path& dir,
       }
       if (frame.partition == Partition::kTrain && other.partition == Partition::kContext &&
           other.context_of == Partition::kTest) {
-        checker.Add(frame.id, StrCat("train frame uses test-derived context frame '", neighbor, "'"));
+        checker.Add(frame.id,
+                    StrCat("train frame uses test-derived context frame '", neighbor, "'"));
       }
     }
     progress.Advance();

@@ -20,7 +20,8 @@ class ValidationTest : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = fs::temp_directory_path() /
-           ("dnd_validate_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+           ("dnd_validate_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     info_.dataset = "test";
     info_.encodings["gt"] = DepthEncoding{"tiff", 0};

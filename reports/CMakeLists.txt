@@ -1,5 +1,8 @@
 # reports: HTML reports and colour-mapped figures (metrics results in, HTML out).
 dnd_folder_sources(sources)
+if(NOT TARGET dnd_metrics)
+  list(FILTER sources EXCLUDE REGEX "eval_report\\.cc$")
+endif()
 dnd_library(dnd_reports ${sources})
 target_link_libraries(dnd_reports PUBLIC dnd_core_io)
 if(TARGET dnd_metrics)

@@ -38,8 +38,8 @@ std::array<double, 2> DepthPercentiles(const DepthMap& depth, double p_low, doub
   }
   if (values.empty()) return {0.0, 1.0};
   auto at = [&](double p) {
-    const size_t k = std::min(values.size() - 1,
-                              static_cast<size_t>(p / 100.0 * static_cast<double>(values.size() - 1)));
+    const size_t k = std::min(
+        values.size() - 1, static_cast<size_t>(p / 100.0 * static_cast<double>(values.size() - 1)));
     std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
     return static_cast<double>(values[k]);
   };

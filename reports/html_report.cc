@@ -18,12 +18,23 @@ std::string HtmlReport::Escape(const std::string& text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -63,8 +74,10 @@ void HtmlReport::AddTable(const std::vector<std::string>& header,
   for (const auto& row : rows) {
     body_ += "<tr>";
     for (size_t c = 0; c < row.size(); ++c) {
-      const bool is_best = c < best.size() && best[c] == best[c] && leading_number(row[c]) == best[c];
-      body_ += is_best ? "<td><b>" + Escape(row[c]) + "</b></td>" : "<td>" + Escape(row[c]) + "</td>";
+      const bool is_best =
+          c < best.size() && best[c] == best[c] && leading_number(row[c]) == best[c];
+      body_ +=
+          is_best ? "<td><b>" + Escape(row[c]) + "</b></td>" : "<td>" + Escape(row[c]) + "</td>";
     }
     body_ += "</tr>\n";
   }

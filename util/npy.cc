@@ -12,26 +12,40 @@ static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "dnd assumes a little-e
 
 size_t NpyDtypeSize(NpyDtype dtype) {
   switch (dtype) {
-    case NpyDtype::kUint8: return 1;
-    case NpyDtype::kUint16: return 2;
-    case NpyDtype::kFloat16: return 2;
-    case NpyDtype::kInt32: return 4;
-    case NpyDtype::kFloat32: return 4;
-    case NpyDtype::kInt64: return 8;
-    case NpyDtype::kFloat64: return 8;
+    case NpyDtype::kUint8:
+      return 1;
+    case NpyDtype::kUint16:
+      return 2;
+    case NpyDtype::kFloat16:
+      return 2;
+    case NpyDtype::kInt32:
+      return 4;
+    case NpyDtype::kFloat32:
+      return 4;
+    case NpyDtype::kInt64:
+      return 8;
+    case NpyDtype::kFloat64:
+      return 8;
   }
   return 0;
 }
 
 std::string NpyDtypeDescr(NpyDtype dtype) {
   switch (dtype) {
-    case NpyDtype::kUint8: return "|u1";
-    case NpyDtype::kUint16: return "<u2";
-    case NpyDtype::kFloat16: return "<f2";
-    case NpyDtype::kInt32: return "<i4";
-    case NpyDtype::kFloat32: return "<f4";
-    case NpyDtype::kInt64: return "<i8";
-    case NpyDtype::kFloat64: return "<f8";
+    case NpyDtype::kUint8:
+      return "|u1";
+    case NpyDtype::kUint16:
+      return "<u2";
+    case NpyDtype::kFloat16:
+      return "<f2";
+    case NpyDtype::kInt32:
+      return "<i4";
+    case NpyDtype::kFloat32:
+      return "<f4";
+    case NpyDtype::kInt64:
+      return "<i8";
+    case NpyDtype::kFloat64:
+      return "<f8";
   }
   return "";
 }
@@ -128,8 +142,7 @@ NpyArray ParseNpy(const std::string& bytes, const std::string& name) {
     Fail(name, ": .npy data has ", available, " bytes, shape and dtype need ", expected,
          available < expected ? " (truncated file)" : " (trailing bytes)");
   }
-  array.data.assign(bytes.begin() + static_cast<std::ptrdiff_t>(offset + header_len),
-                    bytes.end());
+  array.data.assign(bytes.begin() + static_cast<std::ptrdiff_t>(offset + header_len), bytes.end());
   return array;
 }
 

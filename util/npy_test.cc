@@ -15,8 +15,9 @@ namespace {
 namespace fs = std::filesystem;
 
 fs::path TempDir() {
-  const fs::path dir = fs::temp_directory_path() /
-                       ("dnd_npy_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
+  const fs::path dir =
+      fs::temp_directory_path() /
+      ("dnd_npy_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()));
   fs::create_directories(dir);
   return dir;
 }
@@ -28,7 +29,8 @@ TEST(Npy, RoundTripsEveryDtypeAndShape) {
     for (const std::vector<int64_t>& shape :
          std::vector<std::vector<int64_t>>{{7}, {3, 5}, {2, 3, 4}, {0, 4}}) {
       NpyArray array = MakeNpyArray(dtype, shape);
-      for (size_t i = 0; i < array.data.size(); ++i) array.data[i] = static_cast<uint8_t>(i * 37 + 1);
+      for (size_t i = 0; i < array.data.size(); ++i)
+        array.data[i] = static_cast<uint8_t>(i * 37 + 1);
       const fs::path path = dir / ("a_" + NpyDtypeDescr(dtype).substr(1) + ".npy");
       WriteNpy(path, array);
       const NpyArray back = ReadNpy(path);
@@ -94,7 +96,8 @@ TEST(Npy, BadFilesGiveErrorsNamingTheFile) {
 }
 
 TEST(Npy, HalfConversionRoundTripsAndRounds) {
-  for (float value : {0.0f, 1.0f, -2.5f, 65504.0f, 6.103515625e-05f, 5.9604645e-08f, 1234.0f, 0.333251953125f}) {
+  for (float value :
+       {0.0f, 1.0f, -2.5f, 65504.0f, 6.103515625e-05f, 5.9604645e-08f, 1234.0f, 0.333251953125f}) {
     EXPECT_EQ(HalfToFloat(FloatToHalf(value)), value) << value;
   }
   EXPECT_EQ(FloatToHalf(1.0f), 0x3C00);

@@ -76,14 +76,12 @@ void Progress::Draw(bool final_line) {
       const int filled = static_cast<int>(width * std::min<double>(1.0, double(done) / total_));
       bar = "[" + std::string(filled, '#') + std::string(width - filled, '.') + "] ";
     }
-    std::fprintf(stderr, "\r%s %s%s %.1f/s %s %s\033[K", label_.c_str(), bar.c_str(), counts,
-                 rate, final_line ? "in" : "ETA",
-                 FormatSeconds(final_line ? elapsed : eta).c_str());
+    std::fprintf(stderr, "\r%s %s%s %.1f/s %s %s\033[K", label_.c_str(), bar.c_str(), counts, rate,
+                 final_line ? "in" : "ETA", FormatSeconds(final_line ? elapsed : eta).c_str());
     if (final_line) std::fprintf(stderr, "\n");
   } else {
     std::fprintf(stderr, "%s: %s %.1f/s %s %s\n", label_.c_str(), counts, rate,
-                 final_line ? "done in" : "ETA",
-                 FormatSeconds(final_line ? elapsed : eta).c_str());
+                 final_line ? "done in" : "ETA", FormatSeconds(final_line ? elapsed : eta).c_str());
   }
   std::fflush(stderr);
 }

@@ -1,0 +1,46 @@
+// `dnd report`: the HTML evaluation report from RESULT files.
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/commands.h"
+#include "reports/eval_report.h"
+#include "util/error.h"
+#include "util/option_parser.h"
+#include "util/string_util.h"
+
+namespace dnd {
+
+int RunReportCommand(const CommandArgs& args) {
+  std::string split_dir, results, preds, out, title = "dnd evaluation";
+  int examples = 3;
+  OptionParser parser("dnd report --split SPLIT --results A.json,B.json [--preds PA,PB] --out DIR",
+                      "Write an HTML page with the paper's table (F+B / F), the conventions and "
+                      "colour-mapped examples.");
+  parser.AddString("split", &split_dir, "The split the results were evaluated on.", true);
+  parser.AddString("results", &results, "Comma list of RESULT.json files (one row each).", true);
+  parser.AddString("preds", &preds,
+                   "Comma list of the matching prediction folders/stacks for the figures "
+                   "(same order; empty entries for none).");
+  parser.AddString("out", &out, "Output folder (index.html, examples/).", true);
+  parser.AddString("title", &title, "Page title.");
+  parser.AddInt("examples", &examples, "Number of example frames.");
+  if (!parser.Parse(args)) return 0;
+  const std::vector<std::string> result_list = SplitAndTrim(results, ',');
+  const std::vector<std::string> pred_list =
+      preds.empty() ? std::vector<std::string>() : SplitAndTrim(preds, ',');
+  if (!pred_list.empty() && pred_list.size() != result_list.size()) {
+    Fail("--preds has ", pred_list.size(), " entries but --results has ", result_list.size());
+  }
+  std::vector<ReportMethod> methods;
+  for (size_t i = 0; i < result_list.size(); ++i) {
+    methods.push_back({result_list[i], pred_list.empty() ? "" : pred_list[i]});
+  }
+  EvaluationReportOptions options;
+  options.title = title;
+  options.num_examples = examples;
+  WriteEvaluationReport(ReadSplit(split_dir), methods, options, out);
+  std::printf("report: %s\n", (std::filesystem::path(out) / "index.html").string().c_str());
+  return 0;
+}
+
+}  // namespace dnd
