@@ -37,7 +37,7 @@ dnd_command(COMPARE compare_command.cc dnd_metrics)
 dnd_command(TRAIN train_command.cc dnd_model)
 dnd_command(PREDICT predict_command.cc dnd_model)
 dnd_command(BENCH bench_command.cc dnd_benchmark)
-dnd_command(REPORT report_command.cc dnd_reports)
+dnd_command(REPORT report_command.cc dnd_reports dnd_metrics)
 dnd_command(DEMO demo_command.cc dnd_reports dnd_metrics)
 
 add_executable(dnd main.cc)
