@@ -125,7 +125,7 @@ int RunDemoCommand(const CommandArgs& args) {
   });
   stages.Run("classical baselines", [&] {
     if (!HasCommand("baseline") || !have_split) return false;
-    for (const std::string method : {"nearest", "linear", "ipbasic", "bilateral"}) {
+    for (const std::string method : {"nearest", "delaunay", "ip_basic", "bilateral"}) {
       const fs::path pred = preds / method;
       StageRunner::Command("baseline",
                            {"--method", method, "--split", split.string(), "--out", pred.string()});

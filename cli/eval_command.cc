@@ -1,0 +1,114 @@
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "metrics/evaluate.h"
+#include "util/error.h"
+#include "util/option_parser.h"
+
+namespace dnd {
+
+namespace {
+
+// Flags of `dnd eval`; protocol fields left empty / negative keep the protocol's value.
+struct EvalCommandOptions {
+  std::string split;
+  std::string pred;
+  std::string out;
+  std::string protocol = "dnd";
+  std::string name;
+  std::string per_image;
+  bool allow_missing = false;
+  int threads = 0;
+  int bootstrap = 1000;
+  int64_t seed = 0;
+  double gt_min = -1;
+  double gt_max = -1;
+  bool gt_inclusive = false;
+  std::string clip;
+  std::string invalid;
+  std::string crop;
+  std::string sq_rel;
+  std::string resize;
+  std::string alignment;
+  int64_t min_person_pixels = -1;
+
+  void Check() const {
+    dnd::Check(!split.empty() && !pred.empty() && !out.empty(),
+               "--split, --pred and --out are required");
+    dnd::Check(bootstrap >= 0, "--bootstrap must be >= 0");
+    dnd::Check(seed >= 0, "--seed must be >= 0");
+  }
+
+  EvaluateOptions ToEvaluateOptions() const {
+    EvaluateOptions options;
+    options.protocol = ProtocolByName(protocol);
+    EvalProtocol& p = options.protocol;
+    if (gt_min >= 0) p.gt_min_m = gt_min;
+    if (gt_max >= 0) p.gt_max_m = gt_max;
+    if (gt_inclusive) p.gt_bounds_inclusive = true;
+    if (!clip.empty()) p.clip = clip;
+    if (!invalid.empty()) p.invalid_prediction = invalid;
+    if (!crop.empty()) p.crop = crop;
+    if (!sq_rel.empty()) p.sq_rel = sq_rel;
+    if (!resize.empty()) p.resize = resize;
+    if (!alignment.empty()) p.alignment = alignment;
+    if (min_person_pixels >= 0) p.min_person_pixels = min_person_pixels;
+    options.method_name = name;
+    options.allow_missing = allow_missing;
+    options.threads = threads;
+    options.bootstrap.samples = bootstrap;
+    options.bootstrap.seed = static_cast<uint64_t>(seed);
+    options.Check();
+    return options;
+  }
+};
+
+}  // namespace
+
+int RunEvalCommand(const CommandArgs& args) {
+  EvalCommandOptions o;
+  OptionParser parser(
+      "dnd eval --split SPLIT --pred PRED --out RESULT.json [--protocol dnd] [--name METHOD] "
+      "[--per-image FILE.csv]",
+      "Evaluate predictions (a folder of depth files named by frame id with pred.json, or an "
+      "(N, H, W) .npy with its frame_ids) on the test frames of a split, in the regions F "
+      "(people), B and F+B; print the paper's table and every convention.");
+  parser.AddString("split", &o.split, "The split folder.", true);
+  parser.AddString("pred", &o.pred, "Prediction folder or (N, H, W) .npy stack.", true);
+  parser.AddString("out", &o.out, "RESULT.json to write.", true);
+  parser.AddString("protocol", &o.protocol,
+                   "Named conventions: dnd (default), monodepth2, bts_nyu, kitti_devkit, void.");
+  parser.AddString("name", &o.name, "Method name for the table (default: pred.json's method).");
+  parser.AddString("per-image", &o.per_image, "Also write per-image, per-region metrics as CSV.");
+  parser.AddFlag("allow-missing", &o.allow_missing,
+                 "Evaluate the frames with predictions and count the missing ones.");
+  parser.AddInt("threads", &o.threads, "Threads over images (default: all cores).");
+  parser.AddInt("bootstrap", &o.bootstrap, "Bootstrap resamples for 95 % intervals (default 1000).");
+  parser.AddInt("seed", &o.seed, "Bootstrap seed (default 0).");
+  parser.AddDouble("gt-min", &o.gt_min, "Override: ground truth valid above this (m).");
+  parser.AddDouble("gt-max", &o.gt_max, "Override: ground truth valid below this (m).");
+  parser.AddFlag("gt-inclusive", &o.gt_inclusive, "Override: range bounds are valid values.");
+  parser.AddString("clip", &o.clip, "Override: none | gt_range.");
+  parser.AddString("invalid", &o.invalid,
+                   "Override: NaN/inf/<=0 predictions clamp | exclude | error.");
+  parser.AddString("crop", &o.crop, "Override: none | eigen_matlab | eigen_py | garg.");
+  parser.AddString("sq-rel", &o.sq_rel, "Override: over_gt | over_gt_squared.");
+  parser.AddString("resize", &o.resize,
+                   "Override: none (size mismatch is an error) | nearest | bilinear.");
+  parser.AddString("alignment", &o.alignment,
+                   "Override: auto | none | median | lsq | lsq_inverse.");
+  parser.AddInt("min-person-pixels", &o.min_person_pixels,
+                "Override: valid person pixels an image needs to enter F (default 20).");
+  if (!parser.Parse(args)) return 0;
+  o.Check();
+  const EvaluateOptions options = o.ToEvaluateOptions();
+  const EvaluationResult result = Evaluate(o.split, o.pred, options);
+  WriteResult(o.out, result);
+  if (!o.per_image.empty()) WritePerImageCsv(o.per_image, result);
+  std::printf("%s", FormatTable({result}).c_str());
+  std::printf("wrote %s%s%s\n", o.out.c_str(), o.per_image.empty() ? "" : " and ",
+              o.per_image.c_str());
+  return 0;
+}
+
+}  // namespace dnd

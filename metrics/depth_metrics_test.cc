@@ -1,0 +1,398 @@
+#include "metrics/depth_metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "metrics/alignment.h"
+#include "metrics/bootstrap.h"
+#include "metrics/protocol.h"
+#include "util/error.h"
+
+namespace dnd {
+namespace {
+
+constexpr float kNaNf = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInff = std::numeric_limits<float>::infinity();
+
+KernelOptions PlainOptions() {
+  KernelOptions k;
+  k.gt_min_m = 0.1;
+  k.gt_max_m = 100.0;
+  k.clip = false;
+  return k;
+}
+
+DepthMetrics Eval(const std::vector<float>& d, const std::vector<float>& g,
+                  SqRelVariant variant = SqRelVariant::kOverGt) {
+  const ImageSums sums = AccumulateImage(d.data(), g.data(), nullptr,
+                                         static_cast<int>(d.size()), 1, PlainOptions());
+  return FinalizeMetrics(sums.b, variant);
+}
+
+// d = {1.1, 2, 3, 6}, g = {1, 2, 4, 5}, worked out by hand.
+TEST(DepthMetrics, HandComputedValues) {
+  const DepthMetrics m = Eval({1.1f, 2.0f, 3.0f, 6.0f}, {1.0f, 2.0f, 4.0f, 5.0f});
+  EXPECT_EQ(m.num_pixels, 4);
+  EXPECT_NEAR(m.abs_rel, (0.1 + 0.0 + 0.25 + 0.2) / 4, 1e-6);               // 0.1375
+  EXPECT_NEAR(m.sq_rel, (0.01 + 0.0 + 0.25 + 0.2) / 4, 1e-6);               // 0.115
+  EXPECT_NEAR(m.rmse_m, std::sqrt((0.01 + 0.0 + 1.0 + 1.0) / 4), 1e-6);     // 0.70887
+  const double l1 = std::log(1.1), l3 = std::log(0.75), l4 = std::log(1.2);
+  EXPECT_NEAR(m.rmse_log, std::sqrt((l1 * l1 + l3 * l3 + l4 * l4) / 4), 1e-6);
+  EXPECT_DOUBLE_EQ(m.delta1, 0.75);  // ratios 1.1, 1, 1.333, 1.2
+  EXPECT_DOUBLE_EQ(m.delta2, 1.0);
+  EXPECT_DOUBLE_EQ(m.delta3, 1.0);
+  EXPECT_NEAR(m.mae_m, 0.525, 1e-6);
+  EXPECT_NEAR(m.imae_per_km, 1000 * (1 - 1 / 1.1 + 0 + (1.0 / 3 - 0.25) + (0.2 - 1.0 / 6)) / 4,
+              1e-3);
+  const double i1 = 1 / 1.1 - 1, i3 = 1.0 / 3 - 0.25, i4 = 1.0 / 6 - 0.2;
+  EXPECT_NEAR(m.irmse_per_km, 1000 * std::sqrt((i1 * i1 + i3 * i3 + i4 * i4) / 4), 1e-3);
+  const double mean_e = (l1 + l3 + l4) / 4, mean_e2 = (l1 * l1 + l3 * l3 + l4 * l4) / 4;
+  EXPECT_NEAR(m.silog, 100 * std::sqrt(mean_e2 - mean_e * mean_e), 1e-4);
+  EXPECT_NEAR(m.log10, (std::abs(l1) + std::abs(l3) + std::abs(l4)) / 4 / std::log(10.0), 1e-6);
+
+  const DepthMetrics m2 =
+      Eval({1.1f, 2.0f, 3.0f, 6.0f}, {1.0f, 2.0f, 4.0f, 5.0f}, SqRelVariant::kOverGtSquared);
+  EXPECT_NEAR(m2.sq_rel, (0.01 + 0.0 + 1.0 / 16 + 1.0 / 25) / 4, 1e-6);  // 0.028125 (KITTI)
+}
+
+// Known evaluator mistake: RMSE log written into the RMSE slot (or the reverse).
+TEST(DepthMetrics, RmseAndRmseLogAreDistinct) {
+  // d = 2 g everywhere: RMSE is the mean depth error, RMSE log is ln 2.
+  const DepthMetrics m = Eval({2.0f, 4.0f, 8.0f}, {1.0f, 2.0f, 4.0f});
+  EXPECT_NEAR(m.rmse_m, std::sqrt((1.0 + 4.0 + 16.0) / 3), 1e-6);
+  EXPECT_NEAR(m.rmse_log, std::log(2.0), 1e-6);
+  EXPECT_NEAR(m.silog, 0.0, 1e-3);  // a pure scale error
+}
+
+// Known evaluator mistake: delta1's count reused for delta2 and delta3.
+TEST(DepthMetrics, DeltaThresholdsAreSeparate) {
+  // Ratios 1.2 (< 1.25), 1.5 (< 1.5625), 1.9 (< 1.953125), 2.5 (none).
+  const DepthMetrics m = Eval({1.2f, 1.5f, 1.9f, 2.5f}, {1.0f, 1.0f, 1.0f, 1.0f});
+  EXPECT_DOUBLE_EQ(m.delta1, 0.25);
+  EXPECT_DOUBLE_EQ(m.delta2, 0.5);
+  EXPECT_DOUBLE_EQ(m.delta3, 0.75);
+  // The ratio is symmetric: under-estimates count as well.
+  const DepthMetrics u = Eval({1.0f, 1.0f, 1.0f, 1.0f}, {1.2f, 1.5f, 1.9f, 2.5f});
+  EXPECT_DOUBLE_EQ(u.delta1, 0.25);
+  EXPECT_DOUBLE_EQ(u.delta2, 0.5);
+  EXPECT_DOUBLE_EQ(u.delta3, 0.75);
+}
+
+TEST(DepthMetrics, DeltaThresholdIsStrict) {
+  const DepthMetrics m = Eval({1.25f, 1.0f}, {1.0f, 1.0f});
+  EXPECT_DOUBLE_EQ(m.delta1, 0.5);  // exactly 1.25 is outside delta1
+}
+
+TEST(DepthMetrics, EmptyRegionGivesNaN) {
+  const DepthMetrics m = FinalizeMetrics(MetricSums(), SqRelVariant::kOverGt);
+  EXPECT_EQ(m.num_pixels, 0);
+  EXPECT_TRUE(std::isnan(m.abs_rel));
+  EXPECT_TRUE(std::isnan(m.delta1));
+}
+
+TEST(DepthMetrics, FastLogMatchesStdLog) {
+  std::mt19937 rng(3);
+  double worst = 0;
+  for (int i = 0; i < 20000; ++i) {
+    float in[4], out[4];
+    for (float& v : in) v = std::exp(std::uniform_real_distribution<float>(-20, 20)(rng));
+    FastLog4(in, out);
+    for (int k = 0; k < 4; ++k) {
+      worst = std::max(worst, std::abs(out[k] - std::log(static_cast<double>(in[k]))));
+    }
+  }
+  EXPECT_LT(worst, 5e-6);  // absolute error for |ln x| <= 20
+  float in[4] = {1.0f, 2.0f, 0.5f, 1.41421356f}, out[4];
+  FastLog4(in, out);
+  EXPECT_EQ(out[0], 0.0f);
+  EXPECT_NEAR(out[1], std::log(2.0), 1e-7);
+  EXPECT_NEAR(out[2], -std::log(2.0), 1e-7);
+  EXPECT_NEAR(out[3], 0.5 * std::log(2.0), 1e-7);
+}
+
+// An independent implementation of the same definitions: one vector per region, every metric
+// with its own loop, long double, ratio via max(d/g, g/d).
+struct ReferenceRegion {
+  std::vector<long double> d, g;
+  DepthMetrics Metrics(bool sq_over_gt2) const {
+    DepthMetrics m;
+    const size_t n = d.size();
+    m.num_pixels = static_cast<int64_t>(n);
+    long double a = 0, sq = 0, se = 0, le = 0, lsum = 0, l10 = 0, mae = 0, ia = 0, is = 0;
+    int64_t c1 = 0, c2 = 0, c3 = 0;
+    for (size_t i = 0; i < n; ++i) a += std::fabs(d[i] - g[i]) / g[i];
+    for (size_t i = 0; i < n; ++i) {
+      sq += (d[i] - g[i]) * (d[i] - g[i]) / (sq_over_gt2 ? g[i] * g[i] : g[i]);
+    }
+    for (size_t i = 0; i < n; ++i) se += (d[i] - g[i]) * (d[i] - g[i]);
+    for (size_t i = 0; i < n; ++i) {
+      const long double e = std::log(d[i]) - std::log(g[i]);
+      le += e * e;
+      lsum += e;
+    }
+    for (size_t i = 0; i < n; ++i) l10 += std::fabs(std::log10(d[i]) - std::log10(g[i]));
+    for (size_t i = 0; i < n; ++i) mae += std::fabs(d[i] - g[i]);
+    for (size_t i = 0; i < n; ++i) {
+      const long double x = 1 / d[i] - 1 / g[i];
+      ia += std::fabs(x);
+      is += x * x;
+    }
+    for (size_t i = 0; i < n; ++i) {
+      const long double t = std::max(d[i] / g[i], g[i] / d[i]);
+      c1 += t < 1.25L;
+      c2 += t < 1.25L * 1.25L;
+      c3 += t < 1.25L * 1.25L * 1.25L;
+    }
+    const long double nn = static_cast<long double>(n);
+    m.abs_rel = static_cast<double>(a / nn);
+    m.sq_rel = static_cast<double>(sq / nn);
+    m.rmse_m = static_cast<double>(std::sqrt(se / nn));
+    m.rmse_log = static_cast<double>(std::sqrt(le / nn));
+    m.delta1 = static_cast<double>(c1 / nn);
+    m.delta2 = static_cast<double>(c2 / nn);
+    m.delta3 = static_cast<double>(c3 / nn);
+    m.mae_m = static_cast<double>(mae / nn);
+    m.imae_per_km = static_cast<double>(1000 * ia / nn);
+    m.irmse_per_km = static_cast<double>(1000 * std::sqrt(is / nn));
+    m.silog = static_cast<double>(100 * std::sqrt(le / nn - (lsum / nn) * (lsum / nn)));
+    m.log10 = static_cast<double>(l10 / nn);
+    return m;
+  }
+};
+
+void ExpectClose(const DepthMetrics& got, const DepthMetrics& want, const char* what) {
+  EXPECT_EQ(got.num_pixels, want.num_pixels) << what;
+  for (const MetricField& field : MetricFields()) {
+    const double a = got.*field.member, b = want.*field.member;
+    const double tolerance = field.higher_is_better ? 2.0 / std::max<int64_t>(1, want.num_pixels)
+                                                    : 2e-5 * std::abs(b) + 1e-6;
+    EXPECT_NEAR(a, b, tolerance) << what << " " << field.name;
+  }
+}
+
+// Cross-check of the fused kernel against the reference over random images with holes,
+// invalid predictions, masks, crops and clipping.
+class FusedKernel : public ::testing::TestWithParam<bool> {
+ protected:
+  void SetUp() override { ForceBaselineKernel(GetParam()); }
+  void TearDown() override { ForceBaselineKernel(false); }
+};
+
+INSTANTIATE_TEST_SUITE_P(BothKernels, FusedKernel, ::testing::Values(false, true));
+
+TEST_P(FusedKernel, MatchesIndependentReference) {
+  SCOPED_TRACE(KernelInstructionSet());
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 6; ++trial) {
+    const int w = 37 + 13 * trial, h = 23 + 7 * trial;  // odd sizes exercise the tails
+    std::vector<float> g(w * h), d(w * h);
+    std::vector<uint16_t> mask(w * h);
+    std::uniform_real_distribution<float> depth(0.05f, 12.0f), noise(-0.8f, 0.8f),
+        unit(0.0f, 1.0f);
+    for (int i = 0; i < w * h; ++i) {
+      g[i] = unit(rng) < 0.2f ? 0.0f : depth(rng);
+      d[i] = std::max(0.01f, g[i] * std::exp(noise(rng)) + 0.02f);
+      const float u = unit(rng);
+      if (u < 0.01f) d[i] = kNaNf;
+      else if (u < 0.02f) d[i] = kInff;
+      else if (u < 0.03f) d[i] = -1.0f;
+      else if (u < 0.04f) d[i] = 0.0f;
+      mask[i] = unit(rng) < 0.3f ? 1 + trial : 0;
+    }
+    KernelOptions k;
+    k.gt_min_m = 0.1;
+    k.gt_max_m = trial % 2 ? 10.0 : 100.0;
+    k.gt_bounds_inclusive = trial == 3;
+    k.clip = trial % 3 != 0;
+    k.clip_min_m = k.gt_min_m;
+    k.clip_max_m = k.gt_max_m;
+    k.invalid = trial % 2 ? InvalidPredictionPolicy::kExclude : InvalidPredictionPolicy::kClamp;
+    k.clamp_min_m = 0.1;
+    k.clamp_max_m = k.gt_max_m;
+    if (trial >= 4) k.crop = PixelRect{3, 2, w - 5, h - 1};
+    const ImageSums sums = AccumulateImage(d.data(), g.data(), mask.data(), w, h, k);
+
+    ReferenceRegion ref_f, ref_b;
+    int64_t nan = 0, inf = 0, nonpos = 0;
+    const PixelRect crop = k.crop.x1 == 0 ? PixelRect{0, 0, w, h} : k.crop;
+    for (int y = crop.y0; y < crop.y1; ++y) {
+      for (int x = crop.x0; x < crop.x1; ++x) {
+        const int i = y * w + x;
+        const double gv = g[i];
+        const bool ok = k.gt_bounds_inclusive ? (gv >= k.gt_min_m && gv <= k.gt_max_m)
+                                              : (gv > k.gt_min_m && gv < k.gt_max_m);
+        if (!ok) continue;
+        double dv = d[i];
+        if (std::isnan(dv) || std::isinf(dv) || dv <= 0) {
+          if (std::isnan(dv)) ++nan;
+          else if (std::isinf(dv)) ++inf;
+          else ++nonpos;
+          if (k.invalid == InvalidPredictionPolicy::kExclude) continue;
+          dv = (std::isinf(dv) && dv > 0) ? k.clamp_max_m : k.clamp_min_m;
+        }
+        if (k.clip) dv = std::min(std::max(dv, k.clip_min_m), k.clip_max_m);
+        ReferenceRegion& region = mask[i] > 0 ? ref_f : ref_b;
+        region.d.push_back(static_cast<float>(dv));
+        region.g.push_back(gv);
+      }
+    }
+    EXPECT_EQ(sums.pred_nan, nan);
+    EXPECT_EQ(sums.pred_inf, inf);
+    EXPECT_EQ(sums.pred_nonpositive, nonpos);
+    const bool sq2 = trial == 2;
+    const SqRelVariant variant = sq2 ? SqRelVariant::kOverGtSquared : SqRelVariant::kOverGt;
+    ExpectClose(FinalizeMetrics(sums.f, variant), ref_f.Metrics(sq2), "F");
+    ExpectClose(FinalizeMetrics(sums.b, variant), ref_b.Metrics(sq2), "B");
+    MetricSums fb = sums.f;
+    fb.Add(sums.b);
+    ReferenceRegion ref_fb = ref_f;
+    ref_fb.d.insert(ref_fb.d.end(), ref_b.d.begin(), ref_b.d.end());
+    ref_fb.g.insert(ref_fb.g.end(), ref_b.g.begin(), ref_b.g.end());
+    ExpectClose(FinalizeMetrics(fb, variant), ref_fb.Metrics(sq2), "F+B");
+  }
+}
+
+TEST_P(FusedKernel, HandComputedValuesOnBothKernels) {
+  const DepthMetrics m = Eval({1.1f, 2.0f, 3.0f, 6.0f, 1.25f}, {1.0f, 2.0f, 4.0f, 5.0f, 1.0f});
+  EXPECT_EQ(m.num_pixels, 5);
+  EXPECT_NEAR(m.abs_rel, (0.1 + 0.0 + 0.25 + 0.2 + 0.25) / 5, 1e-6);
+  EXPECT_DOUBLE_EQ(m.delta1, 0.6);
+}
+
+TEST_P(FusedKernel, DoubleSumsStayAccurateOverManyPixels) {
+  // 4 Mpixel of constant error: float accumulation would drift by ~1e-2 relative.
+  const int w = 2048, h = 2048;
+  std::vector<float> g(static_cast<size_t>(w) * h, 3.0f), d(g.size(), 3.3f);
+  const ImageSums sums = AccumulateImage(d.data(), g.data(), nullptr, w, h, PlainOptions());
+  const DepthMetrics m = FinalizeMetrics(sums.b, SqRelVariant::kOverGt);
+  EXPECT_EQ(m.num_pixels, static_cast<int64_t>(w) * h);
+  EXPECT_NEAR(m.abs_rel, 0.1, 1e-6);
+  EXPECT_NEAR(m.mae_m, 0.3, 1e-6);
+}
+
+TEST(Protocol, Crops) {
+  const PixelRect matlab = CropRectangle("eigen_matlab", 640, 480);
+  EXPECT_EQ(matlab.x1 - matlab.x0, 561);
+  EXPECT_EQ(matlab.y1 - matlab.y0, 427);
+  EXPECT_EQ(matlab.x0, 40);
+  EXPECT_EQ(matlab.y0, 44);
+  const PixelRect py = CropRectangle("eigen_py", 640, 480);
+  EXPECT_EQ(py.x1 - py.x0, 560);
+  EXPECT_EQ(py.y1 - py.y0, 426);
+  EXPECT_EQ(py.x0, 41);
+  EXPECT_EQ(py.y0, 45);
+  // monodepth2's KITTI crop at 375x1242: rows 153..371, cols 44..1197.
+  const PixelRect garg = CropRectangle("garg", 1242, 375);
+  EXPECT_EQ(garg.y0, 153);
+  EXPECT_EQ(garg.y1, 371);
+  EXPECT_EQ(garg.x0, 44);
+  EXPECT_EQ(garg.x1, 1197);
+  EXPECT_THROW(CropRectangle("eigen_py", 320, 240), Error);
+}
+
+TEST(Protocol, NamedProtocolsAndResolution) {
+  const ResolvedProtocol dnd = ResolveProtocol(ProtocolByName("dnd"), {0.2, 20.0});
+  EXPECT_EQ(dnd.gt_min_m, 0.2);
+  EXPECT_EQ(dnd.gt_max_m, 20.0);
+  EXPECT_EQ(dnd.gt_range_source, "split.json");
+  const ResolvedProtocol bts = ResolveProtocol(ProtocolByName("bts_nyu"), {0.2, 20.0});
+  EXPECT_EQ(bts.gt_min_m, 1e-3);
+  EXPECT_EQ(bts.gt_max_m, 10.0);
+  EXPECT_EQ(bts.protocol.crop, "eigen_py");
+  const ResolvedProtocol kitti = ResolveProtocol(ProtocolByName("kitti_devkit"), {0.2, 20.0});
+  EXPECT_EQ(kitti.protocol.sq_rel, "over_gt_squared");
+  EXPECT_TRUE(std::isinf(kitti.gt_max_m));
+  EXPECT_EQ(ProtocolByName("monodepth2").crop, "garg");
+  EXPECT_EQ(ProtocolByName("void").gt_max_m, 5.0);
+  EXPECT_THROW(ProtocolByName("nyu"), Error);
+  // JSON round trip keeps every field.
+  const ResolvedProtocol back =
+      ResolvedProtocolFromJson(ResolvedProtocolToJson(kitti), "test");
+  EXPECT_EQ(ResolvedProtocolToJson(back), ResolvedProtocolToJson(kitti));
+  EXPECT_NE(DescribeProtocol(kitti).find("(d-g)^2 / g^2"), std::string::npos);
+  EvalProtocol bad;
+  bad.crop = "eigen";
+  EXPECT_THROW(bad.Check(), Error);
+}
+
+// Known evaluator mistake: an alignment mode that is documented but not implemented. Each
+// mode must recover the transform it claims to fit.
+TEST(Alignment, EveryModeDoesWhatItSays) {
+  const int w = 16, h = 8;
+  DepthMap gt(w, h, 1, 0.0f);
+  for (int i = 0; i < w * h; ++i) gt.data[i] = 1.0f + 0.05f * i;
+  KernelOptions k = PlainOptions();
+  // median: prediction = gt / 3.
+  DepthMap pred = gt;
+  for (float& v : pred.data) v /= 3.0f;
+  AlignmentResult a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth,
+                                      AlignmentMode::kMedian, k);
+  EXPECT_NEAR(a.scale, 3.0, 1e-5);
+  EXPECT_EQ(a.num_pixels, w * h);
+  for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-4);
+  // lsq in depth: prediction = (gt - 0.5) / 2.
+  pred = gt;
+  for (float& v : pred.data) v = (v - 0.5f) / 2.0f;
+  a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth,
+                      AlignmentMode::kLeastSquaresDepth, k);
+  EXPECT_NEAR(a.scale, 2.0, 1e-4);
+  EXPECT_NEAR(a.shift, 0.5, 1e-4);
+  for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-4);
+  // lsq_inverse: an inverse-depth prediction q = 4 / gt + 0.1.
+  pred = gt;
+  for (float& v : pred.data) v = 4.0f / v + 0.1f;
+  a = AlignPrediction(&pred, gt, PredictionKind::kRelativeInverseDepth,
+                      AlignmentMode::kLeastSquaresInverse, k);
+  EXPECT_NEAR(a.scale, 0.25, 1e-4);
+  EXPECT_NEAR(a.shift, -0.025, 1e-4);
+  for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-3);
+  // none on inverse depth: just inverts.
+  pred = gt;
+  for (float& v : pred.data) v = 1.0f / v;
+  a = AlignPrediction(&pred, gt, PredictionKind::kRelativeInverseDepth, AlignmentMode::kNone, k);
+  EXPECT_EQ(a.scale, 1.0);
+  for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-4);
+  // auto picks by kind.
+  EXPECT_EQ(ResolveAlignmentMode("auto", PredictionKind::kMetricDepth), AlignmentMode::kNone);
+  EXPECT_EQ(ResolveAlignmentMode("auto", PredictionKind::kRelativeDepth), AlignmentMode::kMedian);
+  EXPECT_EQ(ResolveAlignmentMode("auto", PredictionKind::kRelativeInverseDepth),
+            AlignmentMode::kLeastSquaresInverse);
+}
+
+TEST(Alignment, FitsOnlyValidPixelsAndKeepsInvalidOnes) {
+  DepthMap gt(4, 1, 1, 2.0f), pred(4, 1, 1, 1.0f);
+  gt.data[3] = 0.0f;     // no ground truth: ignored by the fit
+  pred.data[3] = 50.0f;  // would pull the median if it were used
+  pred.data[2] = kNaNf;  // invalid stays invalid for the kernel to count
+  const AlignmentResult a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth,
+                                            AlignmentMode::kMedian, PlainOptions());
+  EXPECT_EQ(a.num_pixels, 2);
+  EXPECT_NEAR(a.scale, 2.0, 1e-6);
+  EXPECT_TRUE(std::isnan(pred.data[2]));
+}
+
+TEST(Bootstrap, SeededAndSensible) {
+  std::vector<std::vector<double>> values(1);
+  for (int i = 0; i < 200; ++i) values[0].push_back(i % 10);
+  BootstrapOptions options;
+  options.samples = 500;
+  options.seed = 7;
+  const auto a = BootstrapMeanIntervals(values, options);
+  const auto b = BootstrapMeanIntervals(values, options);
+  EXPECT_EQ(a[0], b[0]);  // same seed, same interval
+  EXPECT_LT(a[0].first, 4.5);
+  EXPECT_GT(a[0].second, 4.5);
+  EXPECT_GT(a[0].first, 3.5);
+  EXPECT_LT(a[0].second, 5.5);
+  options.seed = 8;
+  EXPECT_NE(BootstrapMeanIntervals(values, options)[0], a[0]);
+  options.samples = 0;
+  EXPECT_TRUE(std::isnan(BootstrapMeanIntervals(values, options)[0].first));
+}
+
+}  // namespace
+}  // namespace dnd
