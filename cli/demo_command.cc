@@ -19,6 +19,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr const char* kNotBuilt = "not there yet (not in this build)";
+
 struct DemoOptions {
   std::string out;
   int64_t frames = 120;  // per camera: 12 s at 10 frames/s
@@ -42,18 +44,20 @@ struct DemoOptions {
 // Runs the demo's stages in order and keeps their times for the summary.
 class StageRunner {
  public:
-  // Runs `name`; `body` returns false when the stage is not in this build.
-  bool Run(const std::string& name, const std::function<bool()>& body) {
+  // Runs `name`; `body` returns "" when it ran, else why it did not (e.g. not in this build).
+  bool Run(const std::string& name, const std::function<std::string()>& body) {
     std::printf("\n== %s\n", name.c_str());
     std::fflush(stdout);
     const auto start = std::chrono::steady_clock::now();
-    const bool ran = body();
+    const std::string skipped = body();
+    const bool ran = skipped.empty();
+    if (!ran) std::printf("skipped: %s\n", skipped.c_str());
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char line[256];
     std::snprintf(line, sizeof(line), "%-28s %s", name.c_str(),
                   ran ? (std::to_string(static_cast<int>(seconds + 0.5)) + " s").c_str()
-                      : "not there yet (not in this build)");
+                      : ("skipped: " + skipped).c_str());
     lines_.push_back(line);
     total_s_ += seconds;
     return ran;
@@ -108,37 +112,40 @@ int RunDemoCommand(const CommandArgs& args) {
   std::vector<std::pair<std::string, fs::path>> methods;  // name, prediction
 
   stages.Run("generate (dnd synth)", [&] {
-    if (!HasCommand("synth")) return false;
+    if (!HasCommand("synth")) return std::string(kNotBuilt);
     StageRunner::Command(
         "synth", {"--preset", "metro", "--out", synth.string(), "--format", "kapture", "--frames",
                   std::to_string(options.frames), "--cameras", std::to_string(options.cameras),
                   "--width", std::to_string(options.width), "--height",
                   std::to_string(options.height), "--seed", std::to_string(options.seed)});
-    return true;
+    return std::string();
   });
   const bool have_split = stages.Run("ingest (dnd ingest kapture)", [&] {
-    if (!HasCommand("ingest kapture") || !fs::exists(synth / "kapture")) return false;
+    if (!HasCommand("ingest kapture")) return std::string(kNotBuilt);
+    if (!fs::exists(synth / "kapture")) return std::string("no synthetic capture");
     StageRunner::Command("ingest kapture", {"--input", (synth / "kapture").string(), "--masks",
                                             (synth / "oracle" / "kapture" / "masks").string(),
                                             "--out", split.string()});
-    return true;
+    return std::string();
   });
   stages.Run("classical baselines", [&] {
-    if (!HasCommand("baseline") || !have_split) return false;
+    if (!HasCommand("baseline")) return std::string(kNotBuilt);
+    if (!have_split) return std::string("no split");
     for (const std::string method : {"nearest", "delaunay", "ip_basic", "bilateral"}) {
       const fs::path pred = preds / method;
       StageRunner::Command("baseline",
                            {"--method", method, "--split", split.string(), "--out", pred.string()});
       methods.emplace_back(method, pred);
     }
-    return true;
+    return std::string();
   });
   stages.Run("DnD (pack, train, predict)", [&] {
-    if (options.no_train && options.model.empty()) return false;
-    if (!HasCommand("pack") || !HasCommand("predict") || !have_split) return false;
+    if (options.no_train && options.model.empty()) return std::string("--no-train");
+    if (!HasCommand("pack") || !HasCommand("predict")) return std::string(kNotBuilt);
+    if (!have_split) return std::string("no split");
     fs::path run = options.model;
     if (run.empty()) {
-      if (!HasCommand("train")) return false;
+      if (!HasCommand("train")) return std::string(kNotBuilt);
       StageRunner::Command("pack", {"--split", split.string(), "--size", options.train_size,
                                     "--out", (out / "pack_train").string()});
       run = out / "run";
@@ -151,21 +158,22 @@ int RunDemoCommand(const CommandArgs& args) {
                          {"--model", run.string(), "--pack", (out / "pack_test").string(), "--out",
                           (preds / "dnd").string()});
     methods.emplace_back("dnd", preds / "dnd");
-    return true;
+    return std::string();
   });
   std::vector<ReportMethod> report_methods;
   stages.Run("evaluate (dnd eval)", [&] {
-    if (!HasCommand("eval") || methods.empty()) return false;
+    if (!HasCommand("eval")) return std::string(kNotBuilt);
+    if (methods.empty()) return std::string("no predictions");
     for (const auto& [name, pred] : methods) {
       const fs::path result = results_dir / (name + ".json");
       StageRunner::Command("eval", {"--split", split.string(), "--pred", pred.string(), "--out",
                                     result.string(), "--name", name});
       report_methods.push_back({result, pred});
     }
-    return true;
+    return std::string();
   });
   stages.Run("report (table + HTML)", [&] {
-    if (report_methods.empty()) return false;
+    if (report_methods.empty()) return std::string("no results");
     std::vector<EvaluationResult> results;
     for (const ReportMethod& method : report_methods)
       results.push_back(ReadResult(method.result_path));
@@ -178,7 +186,7 @@ int RunDemoCommand(const CommandArgs& args) {
                            ", seed " + std::to_string(options.seed) + ").");
     for (const std::string& line : stages.lines()) report.notes.push_back("stage: " + line);
     WriteEvaluationReport(ReadSplit(split), report_methods, report, out / "report");
-    return true;
+    return std::string();
   });
 
   std::printf("\n== demo summary (stage times)\n");
@@ -191,10 +199,8 @@ int RunDemoCommand(const CommandArgs& args) {
   if (fs::exists(out / "report" / "index.html")) {
     std::printf("\nresult: %s\n", fs::absolute(out / "report" / "index.html").string().c_str());
   } else {
-    std::printf(
-        "\nresult: %s (no report: the stages above marked 'not there yet' are not in "
-        "this build)\n",
-        fs::absolute(out).string().c_str());
+    std::printf("\nresult: %s (no report: see the skipped stages above)\n",
+                fs::absolute(out).string().c_str());
   }
   return 0;
 }
