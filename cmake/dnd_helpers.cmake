@@ -37,9 +37,11 @@ function(dnd_folder_tests)
     if(test_name MATCHES "_slow_test$")
       list(APPEND labels slow)
     endif()
+    # A list value must reach the test properties escaped, or only its first item is kept.
+    string(REPLACE ";" "\\;" labels_escaped "${labels}")
     gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
-      PROPERTIES LABELS "${labels}")
+      PROPERTIES LABELS "${labels_escaped}")
   endforeach()
 endfunction()
 

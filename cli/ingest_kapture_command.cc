@@ -1,0 +1,174 @@
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "ingest/kapture/kapture_ingest.h"
+#include "util/error.h"
+#include "util/option_parser.h"
+#include "util/progress.h"
+#include "util/string_util.h"
+
+namespace dnd {
+
+namespace {
+
+// The flags of `dnd ingest kapture` as text and numbers; Check() turns them into options.
+struct IngestKaptureFlags {
+  std::string input, out, masks, dataset, sensors, timestamp_unit = "us", world_up;
+  std::string gt_source = "auto", lidar_sensors, mask_kind = "auto", mask_source;
+  std::string sparse = "colmap", sparse_points = "track", scale = "metric", colmap_model;
+  std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
+  std::string test_time_range;
+  double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
+  double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0, splat_radius_px = 2.0;
+  int max_width = 0, max_features = 2048, sequential_overlap = 5, threads = 2;
+  int colmap_max_image_size = 0, min_track_length = 3, sift_first_octave = 0;
+  double min_tri_angle_deg = 2.0;
+  int64_t max_frames = 0;
+  bool quiet = false, colmap_verbose = false, keep_dynamic_points = false;
+
+  KaptureIngestOptions Check() const {
+    KaptureIngestOptions o;
+    o.input = input;
+    o.out = out;
+    o.masks = masks;
+    o.dataset = dataset;
+    if (!sensors.empty()) o.sensors = SplitAndTrim(sensors, ',');
+    o.timestamp_unit = TimestampUnitFromName(timestamp_unit);
+    if (!world_up.empty()) {
+      const std::vector<std::string> parts = SplitAndTrim(world_up, ',');
+      dnd::Check(parts.size() == 3, "--world-up must be X,Y,Z, got '", world_up, "'");
+      Eigen::Vector3d up;
+      for (int i = 0; i < 3; ++i) {
+        const std::optional<double> v = ParseDouble(parts[i]);
+        dnd::Check(v.has_value(), "--world-up: '", parts[i], "' is not a number");
+        up[i] = *v;
+      }
+      dnd::Check(up.norm() > 0, "--world-up must not be zero");
+      o.world_up = up.normalized();
+    }
+    o.max_pose_gap_s = max_pose_gap_s;
+    o.gt_source = gt_source;
+    o.gt.window_s = lidar_window_s;
+    if (!lidar_sensors.empty()) o.gt.sensors = SplitAndTrim(lidar_sensors, ',');
+    o.gt.projection.occlusion_tolerance = occlusion_tolerance;
+    o.gt.projection.zbuffer_radius_px = zbuffer_radius_px;
+    o.gt.projection.occlusion_radius_px = occlusion_radius_px;
+    o.gt.projection.min_depth_m = min_depth_m;
+    o.gt.projection.max_depth_m = max_depth_m;
+    o.mask_mode = MaskModeFromName(mask_kind);
+    o.mask_source = mask_source;
+    o.max_width = max_width;
+    o.sparse = sparse;
+    o.sparse_points = sparse_points;
+    o.sparse_splat_radius_px = splat_radius_px;
+    o.drop_dynamic_points = !keep_dynamic_points;
+    o.min_track_length = min_track_length;
+    o.min_triangulation_angle_deg = min_tri_angle_deg;
+    o.scale = scale;
+    o.colmap_model = colmap_model;
+    o.map_images = map_images;
+    o.matcher = matcher;
+    o.colmap.binary = colmap_binary;
+    o.colmap.max_num_features = max_features;
+    o.colmap.max_image_size = colmap_max_image_size;
+    o.colmap.first_octave = sift_first_octave;
+    o.colmap.sequential_overlap = sequential_overlap;
+    o.colmap.verbose = colmap_verbose;
+    o.test_list = test_list;
+    if (!test_sequences.empty()) o.test_sequences = SplitAndTrim(test_sequences, ',');
+    if (!test_time_range.empty()) {
+      const std::vector<std::string> parts = SplitAndTrim(test_time_range, ',');
+      dnd::Check(parts.size() == 2 && ParseInt64(parts[0]) && ParseInt64(parts[1]),
+                 "--test-time-range must be START,END (raw kapture timestamps)");
+      o.test_time_range = std::make_pair(*ParseInt64(parts[0]), *ParseInt64(parts[1]));
+    }
+    o.num_threads = threads;
+    o.max_frames_per_sensor = max_frames;
+    o.Check();
+    return o;
+  }
+};
+
+}  // namespace
+
+int RunIngestKaptureCommand(const CommandArgs& args) {
+  IngestKaptureFlags f;
+  OptionParser parser(
+      "dnd ingest kapture --input DIR --out SPLIT [--masks DIR] [--sensors ID,...] "
+      "[--timestamp-unit us|ns|s|seq] [--world-up X,Y,Z] ...",
+      "Turn a kapture capture into a split: undistorted PINHOLE images, person masks, LiDAR "
+      "ground truth (de-skewed, z-buffered, with confidence) and sparse depth from a metric "
+      "COLMAP model built with the known poses.");
+  parser.AddString("input", &f.input, "The kapture folder (holds sensors/).", true);
+  parser.AddString("out", &f.out, "The split folder to write.", true);
+  parser.AddString("masks", &f.masks,
+                   "Person masks: <DIR>/<image path relative to records_data>.png, 16-bit, "
+                   "0 = background, k = instance (binary masks are split into components).");
+  parser.AddString("mask-kind", &f.mask_kind, "auto | instance | binary (default auto).");
+  parser.AddString("mask-source", &f.mask_source,
+                   "Name recorded as mask_source (default: oracle when the path contains "
+                   "'oracle', else external).");
+  parser.AddString("dataset", &f.dataset, "Dataset name in split.json (default: folder name).");
+  parser.AddString("sensors", &f.sensors, "Comma list of camera ids (default: all cameras).");
+  parser.AddString("timestamp-unit", &f.timestamp_unit,
+                   "us | ns | s | seq: what kapture timestamps are (seq: sequence numbers, no "
+                   "time; default us).");
+  parser.AddString("world-up", &f.world_up,
+                   "World up vector X,Y,Z (default: oracle/scene.json beside the input, else none).");
+  parser.AddDouble("max-pose-gap", &f.max_pose_gap_s,
+                   "Largest gap between trajectory rows that is interpolated, seconds (0.25).");
+  parser.AddString("gt-source", &f.gt_source, "auto | lidar | depth | none (default auto).");
+  parser.AddString("lidar-sensors", &f.lidar_sensors, "Comma list of LiDAR / depth sensor ids.");
+  parser.AddDouble("lidar-window", &f.lidar_window_s,
+                   "Total accumulation window around the image time, seconds (0.3).");
+  parser.AddDouble("occlusion-tolerance", &f.occlusion_tolerance,
+                   "Relative depth margin of the ground-truth occlusion test (0.03).");
+  parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,
+                   "Ground-truth z-buffer disc radius in pixels (2).");
+  parser.AddDouble("occlusion-radius", &f.occlusion_radius_px,
+                   "Ground-truth 'surrounded by nearer points' test radius in pixels (8; 0 = off).");
+  parser.AddDouble("min-depth", &f.min_depth_m, "Ground-truth minimum depth, metres (0.1).");
+  parser.AddDouble("max-depth", &f.max_depth_m, "Ground-truth maximum depth, metres (100).");
+  parser.AddInt("max-width", &f.max_width, "Downscale written images to this width (0 = raw).");
+  parser.AddString("sparse", &f.sparse,
+                   "colmap | kapture (the capture's points3d/observations) | none (colmap).");
+  parser.AddString("sparse-points", &f.sparse_points,
+                   "track (points observed in the image) | all (z-buffer + splat) (track).");
+  parser.AddDouble("splat-radius", &f.splat_radius_px, "Splat radius for --sparse-points all (2).");
+  parser.AddFlag("keep-dynamic-points", &f.keep_dynamic_points,
+                 "Keep model points that any image observes on a person mask.");
+  parser.AddInt("min-track-length", &f.min_track_length,
+                "Drop COLMAP points observed in fewer images (3).");
+  parser.AddDouble("min-tri-angle", &f.min_tri_angle_deg,
+                   "Drop COLMAP points with a smaller largest triangulation angle, degrees (2).");
+  parser.AddString("scale", &f.scale, "metric | relative: the unit of the capture's poses.");
+  parser.AddString("colmap-model", &f.colmap_model, "Reuse this COLMAP model folder.");
+  parser.AddString("colmap-binary", &f.colmap_binary, "The COLMAP executable (colmap).");
+  parser.AddString("map-images", &f.map_images, "all | train: images that build the model.");
+  parser.AddString("matcher", &f.matcher,
+                   "sequential | exhaustive | spatial (default: sequential for timed captures).");
+  parser.AddInt("max-features", &f.max_features, "SIFT features per image (2048).");
+  parser.AddInt("colmap-max-image-size", &f.colmap_max_image_size,
+                "SiftExtraction.max_image_size (0 = COLMAP's default).");
+  parser.AddInt("sift-first-octave", &f.sift_first_octave,
+                "SiftExtraction.first_octave (0; -1 = COLMAP's default, 2x upsampled, ~3x slower).");
+  parser.AddInt("sequential-overlap", &f.sequential_overlap, "Sequential matching overlap (5).");
+  parser.AddFlag("colmap-verbose", &f.colmap_verbose, "Print the end of every COLMAP log.");
+  parser.AddString("test-list", &f.test_list, "File of frame ids or image paths that are test.");
+  parser.AddString("test-sequences", &f.test_sequences, "Comma list of sensors that are test.");
+  parser.AddString("test-time-range", &f.test_time_range,
+                   "START,END raw timestamps (inclusive) that are test.");
+  parser.AddInt("threads", &f.threads, "Worker threads (2).");
+  parser.AddInt("max-frames", &f.max_frames, "Only the first N frames of each camera (0 = all).");
+  parser.AddFlag("quiet", &f.quiet, "No progress output.");
+  if (!parser.Parse(args)) return 0;
+  if (f.quiet) Progress::SetQuiet(true);
+  const KaptureIngestOptions options = f.Check();
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.options = parser.Values();
+  const KaptureIngestSummary summary = IngestKapture(options, provenance);
+  std::printf("%s: split written\n%s", options.out.string().c_str(), summary.ToText().c_str());
+  return 0;
+}
+
+}  // namespace dnd

@@ -1,0 +1,53 @@
+#include "ingest/colmap/colmap_runner.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "util/error.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(ColmapRunner, MissingBinaryGivesAClearError) {
+  try {
+    ProbeColmap("/nonexistent/colmap");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("COLMAP not found"), std::string::npos) << error.what();
+  }
+  ColmapRunnerOptions options;
+  options.matcher = "nearest";
+  EXPECT_THROW(options.Check(), Error);
+}
+
+TEST(ColmapRunner, FailedStepReportsCommandAndLastLogLines) {
+  ColmapInfo info;
+  try {
+    info = ProbeColmap("colmap");
+  } catch (const Error& error) {
+    GTEST_SKIP() << "no COLMAP on this machine: " << error.what();
+  }
+  EXPECT_FALSE(info.version.empty());
+  const fs::path dir = fs::path(DND_BINARY_DIR) / "test_tmp" / "colmap_runner";
+  fs::remove_all(dir);
+  std::vector<std::string> commands;
+  try {
+    RunColmapStep("colmap", {"point_triangulator", "--database_path", (dir / "missing.db").string(),
+                             "--image_path", dir.string(), "--input_path", (dir / "none").string(),
+                             "--output_path", dir.string()},
+                  dir / "logs" / "point_triangulator.log", false, &commands);
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find("point_triangulator"), std::string::npos) << message;
+    EXPECT_NE(message.find("last lines"), std::string::npos) << message;
+  }
+  ASSERT_EQ(commands.size(), 1u);
+  EXPECT_EQ(commands[0].rfind("colmap point_triangulator", 0), 0u);
+}
+
+}  // namespace
+}  // namespace dnd

@@ -1,0 +1,99 @@
+// LiDAR (and depth-sensor) ground truth for one image: accumulation of sweeps in a time window,
+// per-point de-skew by firing time, z-buffered projection with an occlusion test, confidence.
+//
+// PCD files are read through PCL (any PCD encoding: ascii, binary, binary_compressed). Fields
+// x, y, z (metres, in the LiDAR frame) are required. An optional per-point firing time field
+// `t` gives the time after the record's timestamp: a floating-point `t` is in seconds, an
+// integer `t` in nanoseconds (the Ouster convention). Without `t` every point of a sweep is taken
+// at the record's timestamp.
+//
+// De-skew (issue 4): p_cam = cam_from_rig * rig_from_world(t_image) * world_from_rig(tau) *
+// rig_from_lidar * p_lidar, i.e. p_world = world_from_lidar(tau) * p_lidar with tau = record
+// time + t, interpolated from the trajectory (sensor-level rows of the LiDAR when a capture has
+// them, else the rig's rows composed with rigs.txt), then p_cam = cam_from_world(t_image) * p_world.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/image.h"
+#include "core/rigid3d.h"
+
+namespace dnd {
+
+// One LiDAR sweep as stored in a PCD file.
+struct LidarSweep {
+  std::vector<Eigen::Vector3f> points;  // in the LiDAR frame, metres
+  // Firing time after the record timestamp in ns (empty when the file has no `t` field).
+  std::vector<int64_t> time_offset_ns;
+};
+
+// Reads a PCD file; throws dnd::Error naming the file when it is missing, empty, unreadable, or
+// lacks x, y, z. Non-finite points are dropped.
+LidarSweep ReadPcdSweep(const std::filesystem::path& path);
+
+// Transforms a sweep to world coordinates with per-point de-skew. `world_from_lidar_at(t_ns)`
+// returns the LiDAR's pose at absolute time t_ns, or nullopt when the trajectory does not cover
+// it. Points without a pose are dropped and counted in `num_without_pose` (may be null).
+std::vector<Eigen::Vector3f> DeskewSweepToWorld(
+    const LidarSweep& sweep, int64_t record_timestamp_ns,
+    const std::function<std::optional<Rigid3d>(int64_t)>& world_from_lidar_at,
+    int64_t* num_without_pose);
+
+// Options of ProjectGroundTruth().
+struct GroundTruthProjectionOptions {
+  double min_depth_m = 0.1;
+  double max_depth_m = 100.0;
+  // z-buffer disc radius in pixels: a point is dropped when a point nearer by more than
+  // `occlusion_tolerance` (relative) covers its pixel within this radius.
+  double zbuffer_radius_px = 2.0;
+  double occlusion_tolerance = 0.03;
+  // Second occlusion test for sparse foreground sampling (LiDAR rings leave gaps of many
+  // pixels): the image is cut into cells of `occlusion_cell_px`; a point is dropped when cells
+  // within `occlusion_radius_px` on two opposite sides (left and right, above and below, or
+  // both diagonals' ends) hold a point nearer by more than the tolerance, i.e. the point lies
+  // behind a surface that surrounds it. 0 disables the test.
+  double occlusion_radius_px = 8.0;
+  int occlusion_cell_px = 4;
+
+  // Throws dnd::Error when an option is out of range.
+  void Check() const;
+};
+
+// One world point as seen in the image.
+struct ProjectedPoint {
+  Eigen::Vector2d pixel;  // COLMAP pixel coordinates (sub-pixel)
+  float z = 0;            // depth along the optical axis, metres
+  bool kept = false;      // survived the occlusion test
+};
+
+// The ground truth of one image.
+struct GroundTruthImage {
+  DepthMap depth;       // nearest kept point per pixel; 0 = none
+  DepthMap confidence;  // number of kept points in the pixel that agree with `depth`
+  int64_t num_input = 0;
+  int64_t num_in_view = 0;
+  int64_t num_occluded = 0;
+  int64_t num_written = 0;
+  // Every point in view, when requested (tests, quality reports).
+  std::vector<ProjectedPoint> points;
+};
+
+// Projects world points into a pinhole-or-distorted camera with a z-buffer and occlusion test.
+GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
+                                    const Rigid3d& cam_from_world, const Camera& camera,
+                                    const GroundTruthProjectionOptions& options,
+                                    bool keep_points = false);
+
+// Unprojects a depth map of a depth sensor (z-depth, 0 = none) to world points with the sensor's
+// camera and pose, for registration into another camera through the rig.
+std::vector<Eigen::Vector3f> DepthMapToWorld(const DepthMap& depth, const Camera& camera,
+                                             const Rigid3d& sensor_from_world);
+
+}  // namespace dnd
