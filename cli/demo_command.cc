@@ -30,7 +30,8 @@ struct DemoOptions {
   int64_t seed = 1;
   bool no_train = false;
   std::string model;
-  int64_t epochs = 2;
+  int64_t epochs = 20;
+  int64_t train_minutes = 4;
   std::string train_size = "128x96";
 
   void Check() const {
@@ -98,7 +99,9 @@ int RunDemoCommand(const CommandArgs& args) {
   parser.AddInt("seed", &options.seed, "Seed of the synthetic scene.");
   parser.AddFlag("no-train", &options.no_train, "Skip the DnD training run.");
   parser.AddString("model", &options.model, "Use this trained run instead of training.");
-  parser.AddInt("epochs", &options.epochs, "Epochs of the short training run.");
+  parser.AddInt("epochs", &options.epochs, "Epochs of the short training run (at most).");
+  parser.AddInt("train-minutes", &options.train_minutes,
+                "Time limit of the short training run (minutes).");
   parser.AddString("train-size", &options.train_size, "Training resolution WxH.");
   if (!parser.Parse(args)) return 0;
   options.Check();
@@ -157,7 +160,7 @@ int RunDemoCommand(const CommandArgs& args) {
     StageRunner::Command("predict",
                          {"--model", run.string(), "--pack", (out / "pack_test").string(), "--out",
                           (preds / "dnd").string()});
-    methods.emplace_back("dnd", preds / "dnd");
+    methods.emplace_back("dnd", preds / "dnd" / "depth.npy");
     return std::string();
   });
   std::vector<ReportMethod> report_methods;

@@ -1,0 +1,53 @@
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "ingest/pack/pack_writer.h"
+#include "util/error.h"
+#include "util/option_parser.h"
+#include "util/progress.h"
+#include "util/string_util.h"
+
+namespace dnd {
+
+int RunPackCommand(const CommandArgs& args) {
+  PackOptions o;
+  std::string size = "256x192";
+  bool no_flow = false;
+  bool quiet = false;
+  OptionParser parser(
+      "dnd pack --split SPLIT --size WxH [--sparse VARIANT] [--max-frames N] [--partition train|test] --out PACK",
+      "Resize a split once into a training pack (train centres, train-derived neighbours, poses, "
+      "DIS optical flow) or a test pack for `dnd predict`; never reads ground truth.");
+  parser.AddString("split", &o.split_dir, "The split folder.");
+  parser.AddString("out", &o.out_dir, "The pack folder to write.");
+  parser.AddString("size", &size, "Pack resolution WxH, multiples of 32 (256x192, 384x288).");
+  parser.AddString("sparse", &o.sparse_variant, "Sparse variant name (default: the sparse files).");
+  parser.AddInt("max-frames", &o.max_frames, "Keep at most N centre frames, evenly spaced.");
+  parser.AddString("partition", &o.partition, "train (default) or test.");
+  parser.AddInt("frames-per-shard", &o.frames_per_shard, "Frames per .npy shard.");
+  parser.AddFlag("no-flow", &no_flow, "Write zero flow instead of computing DIS flow.");
+  parser.AddFlag("quiet", &quiet, "No progress display.");
+  if (!parser.Parse(args)) return 0;
+  if (quiet) Progress::SetQuiet(true);
+  const size_t x = size.find('x');
+  const auto w = x == std::string::npos ? std::nullopt : ParseInt64(size.substr(0, x));
+  const auto h = x == std::string::npos ? std::nullopt : ParseInt64(size.substr(x + 1));
+  Check(w && h, "--size must be WxH (e.g. 256x192), got '", size, "'");
+  o.width = static_cast<int>(*w);
+  o.height = static_cast<int>(*h);
+  o.flow = !no_flow;
+  const PackSummary s = WritePack(o);
+  std::printf(
+      "packed %s: %lld centres, %lld context frames, %lld neighbours (refused test-derived %lld, "
+      "without pose %lld), %lld sparse points (%lld merged), frames without sparse %lld, "
+      "without mask %lld -> %s\n",
+      o.partition.c_str(), static_cast<long long>(s.centres),
+      static_cast<long long>(s.context_frames), static_cast<long long>(s.neighbours_used),
+      static_cast<long long>(s.neighbours_refused_test),
+      static_cast<long long>(s.neighbours_without_pose), static_cast<long long>(s.sparse_points),
+      static_cast<long long>(s.sparse_points_merged), static_cast<long long>(s.frames_without_sparse),
+      static_cast<long long>(s.frames_without_mask), o.out_dir.c_str());
+  return 0;
+}
+
+}  // namespace dnd

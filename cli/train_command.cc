@@ -1,0 +1,98 @@
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "model/trainer.h"
+#include "util/error.h"
+#include "util/option_parser.h"
+#include "util/progress.h"
+#include "util/string_util.h"
+
+namespace dnd {
+namespace {
+
+// Parses "WxH" into width and height; throws dnd::Error naming the option.
+void ParseSize(const std::string& text, const std::string& option, int* width, int* height) {
+  const size_t x = text.find('x');
+  const std::optional<int64_t> w = x == std::string::npos ? std::nullopt : ParseInt64(text.substr(0, x));
+  const std::optional<int64_t> h = x == std::string::npos ? std::nullopt : ParseInt64(text.substr(x + 1));
+  Check(w && h && *w > 0 && *h > 0 && *w % 32 == 0 && *h % 32 == 0, "--", option,
+        " must be WxH with multiples of 32 (e.g. 256x192), got '", text, "'");
+  *width = static_cast<int>(*w);
+  *height = static_cast<int>(*h);
+}
+
+}  // namespace
+
+int RunTrainCommand(const CommandArgs& args) {
+  TrainOptions o;
+  std::string speed_test;
+  std::string infer_size = "1024x768";
+  int speed_steps = 10;
+  int infer_runs = 5;
+  bool quiet = false;
+  OptionParser parser(
+      "dnd train --pack PACK --out RUN [--variant full] [--epochs N] [--batch B] [--device D] "
+      "[--seed S]",
+      "Train the DnD network on a training pack (Adam, lr halved at half the epochs); writes "
+      "config.json, log.csv, checkpoints and model.pt into RUN.");
+  parser.AddString("pack", &o.pack_dir, "Training pack from `dnd pack --partition train`.");
+  parser.AddString("out", &o.run_dir, "Run folder to write (or to resume with --resume).");
+  parser.AddString("variant", &o.variant, "full | no-fsc | no-nsc | no-fsc-nsc | ph-only.");
+  parser.AddInt("epochs", &o.epochs, "Epochs (the paper: 20; lr halved at half).");
+  parser.AddInt("batch", &o.batch, "Batch size.");
+  parser.AddString("device", &o.device, "cpu | cuda | cuda:N.");
+  parser.AddInt("seed", &o.seed, "Seed of initialisation, shuffling and NSC sampling.");
+  parser.AddDouble("lr", &o.learning_rate, "Initial learning rate.");
+  parser.AddInt("resnet", &o.resnet_layers, "RGB encoder: 34 (paper) or 18 (CPU runs).");
+  parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage (64).");
+  parser.AddString("init-weights", &o.init_weights,
+                   "ImageNet weights for the RGB encoder (model/bench/export_resnet_weights.py).");
+  parser.AddDouble("min-depth", &o.min_depth_m, "Smallest predictable depth in metres.");
+  parser.AddDouble("max-depth", &o.max_depth_m, "Largest predictable depth in metres.");
+  parser.AddString("loss-reduction", &o.loss_reduction,
+                   "mean (default) | paper (sums scaled by 1024*768/(W*H)).");
+  parser.AddFlag("paper-weights", &o.paper_weights,
+                 "Use the paper's weights 0.001, 1, 0.3, 0.1, 0.001 (with --loss-reduction paper).");
+  parser.AddDouble("w-depth", &o.weights.depth, "lambda_d.");
+  parser.AddDouble("w-photometric", &o.weights.photometric, "lambda_p.");
+  parser.AddDouble("w-smoothness", &o.weights.smoothness, "lambda_s.");
+  parser.AddDouble("w-flow-shape", &o.weights.flow_shape, "lambda_f (FSC).");
+  parser.AddDouble("w-normal-scale", &o.weights.normal_scale, "lambda_n (NSC).");
+  parser.AddString("nsc-mode", &o.nsc_mode,
+                   "paper (up = -y of the camera, 15 deg) | gravity (world_up, 8 deg).");
+  parser.AddDouble("nsc-threshold-deg", &o.nsc_threshold_deg, "Ground threshold S_th.");
+  parser.AddInt("workers", &o.workers, "Data loader threads.");
+  parser.AddInt("prefetch", &o.prefetch, "Batches prepared ahead.");
+  parser.AddInt("threads", &o.threads, "Torch threads (0: all cores).");
+  parser.AddInt("max-steps", &o.max_steps, "Stop after this many steps in total (-1: none).");
+  parser.AddDouble("max-minutes", &o.max_minutes, "Stop after this many minutes (-1: none).");
+  parser.AddFlag("resume", &o.resume, "Continue from RUN's last checkpoint.");
+  parser.AddFlag("quiet", &quiet, "No progress display.");
+  parser.AddString("speed-test", &speed_test,
+                   "WxH: only time the network (train images/s, inference ms/image) on random "
+                   "data; needs no pack.");
+  parser.AddString("infer-size", &infer_size, "WxH of the --speed-test inference timing.");
+  parser.AddInt("speed-steps", &speed_steps, "Train steps timed by --speed-test.");
+  parser.AddInt("infer-runs", &infer_runs, "Inference runs timed by --speed-test.");
+  if (!parser.Parse(args)) return 0;
+  if (quiet) Progress::SetQuiet(true);
+  if (!speed_test.empty()) {
+    SpeedTestOptions s;
+    ParseSize(speed_test, "speed-test", &s.width, &s.height);
+    ParseSize(infer_size, "infer-size", &s.infer_width, &s.infer_height);
+    Check(speed_steps >= 1, "--speed-steps must be >= 1");
+    s.steps = speed_steps;
+    Check(infer_runs >= 1, "--infer-runs must be >= 1");
+    s.infer_runs = infer_runs;
+    s.batch = o.batch;
+    s.resnet_layers = o.resnet_layers;
+    s.device = o.device;
+    s.threads = o.threads;
+    RunSpeedTest(s);
+    return 0;
+  }
+  RunTraining(o);
+  return 0;
+}
+
+}  // namespace dnd

@@ -1,0 +1,81 @@
+#!/bin/bash
+# The CPU ablation protocol of the DnD reference method on a synthetic metro split:
+# variants full, no-fsc-nsc and ph-only, 2 seeds each, every run time-limited, plus the
+# classical baselines; every prediction evaluated with `dnd eval` and compared with
+# `dnd compare` (bootstrap intervals); the table goes to WORK/table.md.
+#
+# Usage: model/bench/cpu_ablation.sh DND_BINARY WORK [MINUTES_PER_RUN] [SIZE] [RESNET] [FRAMES]
+#   defaults: 10 minutes per run (the issue's budget: 6 runs in 60 minutes), 128x96,
+#   ResNet18, 120 frames per camera. cam0 of the rig is the train split, cam1 the test split.
+# Environment: THREADS (default 2), EPOCHS (default 20; the time limit usually stops first),
+#   SEEDS (default "0 1"), VARIANTS (default "full no-fsc-nsc ph-only").
+set -euo pipefail
+dnd=$(realpath "${1:?usage: cpu_ablation.sh DND_BINARY WORK [MINUTES] [SIZE] [RESNET] [FRAMES]}")
+work=${2:?work folder}
+minutes=${3:-10}
+size=${4:-128x96}
+resnet=${5:-18}
+frames=${6:-120}
+threads=${THREADS:-2}
+epochs=${EPOCHS:-20}
+seeds=${SEEDS:-"0 1"}
+variants=${VARIANTS:-"full no-fsc-nsc ph-only"}
+here=$(cd "$(dirname "$0")" && pwd)
+mkdir -p "$work/logs" "$work/results"
+log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$work/logs/protocol.log"; }
+run() { log "$*"; "$@" >>"$work/logs/commands.log" 2>&1 || { log "FAILED: $*"; tail -20 "$work/logs/commands.log"; exit 1; }; }
+
+log "protocol: ${minutes} min/run, ${size}, ResNet${resnet}, ${frames} frames/camera, seeds ${seeds}, ${threads} threads"
+if [ ! -d "$work/synth/tum" ]; then
+  run "$dnd" synth --preset metro --format tum --frames "$frames" --cameras 2 --width 256 --height 192 \
+      --seed 7 --no-lidar --no-ply --quiet --threads "$threads" --out "$work/synth"
+fi
+cam0=$(ls -d "$work"/synth/tum/*cam0 | head -1)
+cam1=$(ls -d "$work"/synth/tum/*cam1 | head -1)
+for pair in "train:$cam0" "test:$cam1"; do
+  part=${pair%%:*}
+  seq=${pair#*:}
+  name=$(basename "$seq")
+  if [ ! -f "$work/${part}_split/split.json" ]; then
+    run "$dnd" ingest tum --input "$seq" --out "$work/${part}_split" --camera "$seq/calibration.json" \
+        --masks "$work/synth/oracle/tum/$name/masks" --partition "$part" --overwrite
+  fi
+  if [ ! -f "$work/${part}_pack/manifest.json" ]; then
+    run "$dnd" pack --split "$work/${part}_split" --partition "$part" --size "$size" --quiet \
+        --out "$work/${part}_pack"
+  fi
+done
+
+evaluate() {  # name prediction
+  run "$dnd" eval --split "$work/test_split" --pred "$2" --name "$1" --threads "$threads" \
+      --out "$work/results/$1.json"
+}
+for variant in $variants; do
+  for seed in $seeds; do
+    name="dnd-${variant}-s${seed}"
+    if [ ! -f "$work/runs/$name/model.pt" ]; then
+      run "$dnd" train --pack "$work/train_pack" --out "$work/runs/$name" --variant "$variant" \
+          --seed "$seed" --resnet "$resnet" --epochs "$epochs" --batch 4 --threads "$threads" \
+          --max-minutes "$minutes" --quiet
+    fi
+    run "$dnd" predict --model "$work/runs/$name" --pack "$work/test_pack" --out "$work/preds/$name" \
+        --threads "$threads" --quiet
+    evaluate "$name" "$work/preds/$name/depth.npy"
+  done
+done
+methods=$("$dnd" baseline --help 2>&1 | sed -n 's/.*One of: \(.*\)\./\1/p' | tr -d ',')
+for method in $methods; do
+  run "$dnd" baseline --method "$method" --split "$work/test_split" --out "$work/baselines/$method" \
+      --threads "$threads"
+  evaluate "baseline-$method" "$work/baselines/$method"
+done
+# Paired comparisons (bootstrap over test images) of full (seed 0) against the others.
+mkdir -p "$work/compare"
+for result in "$work"/results/*.json; do
+  other=$(basename "$result" .json)
+  [ "$other" = "dnd-full-s0" ] && continue
+  "$dnd" compare "$result" "$work/results/dnd-full-s0.json" --out "$work/compare/$other-vs-full.json" \
+      >>"$work/compare/compare.txt" 2>&1 || log "compare $other failed"
+done
+/usr/bin/python3 "$here/ablation_table.py" "$work" | tee "$work/table.md"
+log "done: $work/table.md"

@@ -1,0 +1,134 @@
+// The DnD losses, each its own function. Conventions for every function:
+//   images       float (B, 3, H, W) in [0, 1]
+//   depth        float (B, 1, H, W) z-depth in metres; inv_depth = 1 / depth
+//   intrinsics   float (B, 4): fx, fy, cx, cy in pixels at the tensor's resolution, COLMAP
+//                convention (pixel (row i, column j) has its centre at (j + 0.5, i + 0.5))
+//   tp_from_t    float (B, 4, 4): maps points of camera t into the neighbour t'
+//   flow         float (B, 2, H, W): (dx, dy) in pixels from t to t', I_t(p) ~ I_t'(p + flow)
+//   masks        bool (B, 1, H, W)
+// Sampling at a pixel position (x, y) uses grid_sample(align_corners = false) at
+// x_n = 2x / W - 1, y_n = 2y / H - 1.
+//
+// Each loss returns a LossTerm (sum and count of its per-pixel values); Reduce() turns it into
+// the mean (the default) or the paper's sum scaled to 1024x768 (sum * 1024 * 768 / (W * H)).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dnd {
+
+// How a LossTerm becomes a scalar.
+enum class LossReduction { kMean, kPaper };
+
+// Parses "mean" or "paper"; throws dnd::Error otherwise.
+LossReduction LossReductionFromName(const std::string& name);
+
+// A loss as the sum of its per-pixel values and their (possibly weighted) count.
+struct LossTerm {
+  torch::Tensor sum;
+  torch::Tensor count;
+
+  // Returns sum / count (0 when count is 0).
+  torch::Tensor Mean() const;
+  // Returns the mean, or for kPaper the sum scaled by 1024 * 768 / (width * height).
+  torch::Tensor Reduce(LossReduction reduction, int64_t width, int64_t height) const;
+};
+
+// L_d: |depth - sparse| on the pixels where sparse > 0.
+LossTerm SparseDepthLoss(const torch::Tensor& depth, const torch::Tensor& sparse);
+
+// Where the pixels of t land in t': `grid` (B, H, W, 2) in grid_sample coordinates and
+// `in_view` (B, 1, H, W), true when the point is in front of t' and inside its image.
+struct Reprojection {
+  torch::Tensor grid;
+  torch::Tensor in_view;
+};
+
+// Back-projects pixel centres with `depth` and `intrinsics`, moves them by `tp_from_t` and
+// projects them into t' (same intrinsics and size).
+Reprojection Reproject(const torch::Tensor& depth, const torch::Tensor& intrinsics,
+                       const torch::Tensor& tp_from_t);
+
+// Returns the pixel-centre positions moved by `flow` as a grid_sample grid (B, H, W, 2).
+torch::Tensor FlowGrid(const torch::Tensor& flow);
+
+// Samples `image` at `grid` (bilinear, border padding, align_corners = false).
+torch::Tensor SampleBilinear(const torch::Tensor& image, const torch::Tensor& grid);
+
+// Returns (1 - SSIM(x, y)) / 2 per pixel and channel, clamped to [0, 1]: 3x3 windows with
+// reflection padding, C1 = 0.01^2, C2 = 0.03^2.
+torch::Tensor SsimDissimilarity(const torch::Tensor& x, const torch::Tensor& y);
+
+// Returns 0.85 * (1 - SSIM) / 2 + 0.15 * L1, averaged over channels: (B, 1, H, W).
+torch::Tensor PhotometricError(const torch::Tensor& predicted, const torch::Tensor& target);
+
+// L_ph: reprojects each source into t with each scale's inverse depth (upsampled bilinearly to
+// the full resolution), takes the per-pixel minimum of the photometric error over the sources,
+// and keeps the pixels where that minimum beats the identity reprojection (auto-mask) and at
+// least one source is in view. `source_valid[k]` (B) marks which samples have source k.
+LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths,
+                         const torch::Tensor& target, const std::vector<torch::Tensor>& sources,
+                         const std::vector<torch::Tensor>& tp_from_t,
+                         const std::vector<torch::Tensor>& source_valid,
+                         const torch::Tensor& intrinsics);
+
+// L_s: edge-aware smoothness |d_x u| exp(-|d_x I|) + |d_y u| exp(-|d_y I|) of the mean-normalised
+// inverse depth u = inv / mean(inv), at each scale's own resolution (image area-downsampled,
+// person mask nearest), on pixel pairs where neither pixel is a person; scale s weighs 1 / 2^s.
+LossTerm SmoothnessLoss(const std::vector<torch::Tensor>& inv_depths, const torch::Tensor& image,
+                        const torch::Tensor& person);
+
+// Returns the scale-invariant gradient of u = inv / mean(inv) per image:
+// g_x = (u(j+1) - u(j)) / (|u(j+1)| + |u(j)|), g_y likewise: (B, 2, H, W), 0 on the last
+// column (g_x) and row (g_y).
+torch::Tensor ScaleInvariantGradient(const torch::Tensor& inv_depth);
+
+// L_f, the flow-guided shape constraint: on M = person_t and person_tp sampled at p + flow
+// (nearest) and in view, compares the scale-invariant gradient at t with that of t' sampled at
+// p + flow (bilinear): mean |g_t - g_t'| over M and the two components. `valid` (B) marks
+// samples with a neighbour.
+LossTerm FlowShapeLoss(const torch::Tensor& inv_depth_t, const torch::Tensor& inv_depth_tp,
+                       const torch::Tensor& flow, const torch::Tensor& person_t,
+                       const torch::Tensor& person_tp, const torch::Tensor& valid);
+
+// Returns unit surface normals (B, 3, H, W) of the back-projected depth, from the 8 neighbours
+// in 4 perpendicular pairs (E,N), (W,S), (NE,NW), (SW,SE) with one winding, summed, normalised
+// and oriented towards the camera (n . X <= 0). Borders replicate.
+torch::Tensor SurfaceNormals(const torch::Tensor& depth, const torch::Tensor& intrinsics);
+
+// Returns the ground pixels (B, 1, H, W): angle between the normal and `up` (B, 3, unit, camera
+// frame) under `threshold_deg`.
+torch::Tensor GroundMask(const torch::Tensor& normals, const torch::Tensor& up,
+                         double threshold_deg);
+
+// Parameters of the normal-guided scale constraint.
+struct NormalScaleOptions {
+  // Side of the square patch B below each person, in pixels (20 at 1024 wide, scaled).
+  int patch_size = 5;
+  // Fraction of each person's pixels sampled uniformly.
+  double sample_fraction = 0.3;
+  // Seed of the sampling.
+  uint64_t seed = 0;
+};
+
+// Returns the patch side for an image `width` pixels wide: round(20 * width / 1024), at least 2.
+int NormalScalePatchSize(int64_t width);
+
+// L_n, the normal-guided scale constraint: for each person instance k of `instances` (uint8
+// (B, 1, H, W), 0 = background), the patch B of patch_size x patch_size pixels whose top row is
+// just below the instance's lowest row, centred on that row's mean column, minus person pixels;
+// instances touching the bottom edge or with B and `ground` disjoint are skipped; a
+// `sample_fraction` of the instance's pixels are pulled towards m = median(depth on B and
+// ground), detached, by |D - m| / D. Returns the sum and count over the sampled pixels.
+LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground,
+                         const torch::Tensor& instances, const NormalScaleOptions& options);
+
+// Returns `(B, 1, h, w)` inverse depth upsampled bilinearly (align_corners = false) to
+// height x width.
+torch::Tensor UpsampleTo(const torch::Tensor& map, int64_t height, int64_t width);
+
+}  // namespace dnd

@@ -1,0 +1,461 @@
+#include "model/trainer.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <thread>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include "model/batch.h"
+#include "model/losses.h"
+#include "model/mini_json.h"
+#include "model/network.h"
+#include "model/pack_format.h"
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/json_writer.h"
+#include "util/progress.h"
+#include "util/provenance.h"
+#include "util/version.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Network, weights and reduction after the variant and --paper-weights are applied.
+struct Resolved {
+  NetworkOptions network;
+  LossWeights weights;
+  LossReduction reduction = LossReduction::kMean;
+  bool gravity = false;
+  double threshold_deg = 15.0;
+};
+
+Resolved Resolve(const TrainOptions& options) {
+  Resolved r;
+  r.network.resnet_layers = options.resnet_layers;
+  r.network.base_channels = options.base_channels;
+  r.network.min_depth_m = options.min_depth_m;
+  r.network.max_depth_m = options.max_depth_m;
+  r.weights = options.weights;
+  if (options.paper_weights) r.weights = LossWeights{0.001, 1.0, 0.3, 0.1, 0.001};
+  r.reduction = LossReductionFromName(options.loss_reduction);
+  const std::string& v = options.variant;
+  if (v == "no-fsc" || v == "no-fsc-nsc" || v == "ph-only") r.weights.flow_shape = 0;
+  if (v == "no-nsc" || v == "no-fsc-nsc" || v == "ph-only") r.weights.normal_scale = 0;
+  if (v == "ph-only") {
+    r.network.use_depth_encoder = false;
+    r.weights.depth = 0;
+  }
+  r.gravity = options.nsc_mode == "gravity";
+  r.threshold_deg = options.nsc_threshold_deg >= 0 ? options.nsc_threshold_deg
+                                                   : (r.gravity ? 8.0 : 15.0);
+  return r;
+}
+
+void WriteNetworkJson(JsonWriter* json, const NetworkOptions& n) {
+  json->Key("network");
+  json->BeginObject();
+  json->Key("resnet_layers");
+  json->Int(n.resnet_layers);
+  json->Key("base_channels");
+  json->Int(n.base_channels);
+  json->Key("use_depth_encoder");
+  json->Bool(n.use_depth_encoder);
+  json->Key("min_depth_m");
+  json->Double(n.min_depth_m);
+  json->Key("max_depth_m");
+  json->Double(n.max_depth_m);
+  json->EndObject();
+}
+
+std::string ConfigJson(const TrainOptions& o, const Resolved& r, const PackManifest& pack) {
+  JsonWriter json;
+  json.BeginObject();
+  auto str = [&](const char* key, const std::string& value) {
+    json.Key(key);
+    json.String(value);
+  };
+  auto num = [&](const char* key, double value) {
+    json.Key(key);
+    json.Double(value);
+  };
+  auto integer = [&](const char* key, int64_t value) {
+    json.Key(key);
+    json.Int(value);
+  };
+  str("pack", o.pack_dir);
+  str("variant", o.variant);
+  str("kind", o.variant == "ph-only" ? "relative_depth" : "metric_depth");
+  integer("epochs", o.epochs);
+  integer("batch", o.batch);
+  str("device", o.device);
+  integer("seed", o.seed);
+  num("learning_rate", o.learning_rate);
+  str("init_weights", o.init_weights);
+  str("loss_reduction", o.loss_reduction);
+  json.Key("weights");
+  json.BeginObject();
+  json.Key("depth");
+  json.Double(r.weights.depth);
+  json.Key("photometric");
+  json.Double(r.weights.photometric);
+  json.Key("smoothness");
+  json.Double(r.weights.smoothness);
+  json.Key("flow_shape");
+  json.Double(r.weights.flow_shape);
+  json.Key("normal_scale");
+  json.Double(r.weights.normal_scale);
+  json.EndObject();
+  str("nsc_mode", o.nsc_mode);
+  num("nsc_threshold_deg", r.threshold_deg);
+  integer("workers", o.workers);
+  integer("prefetch", o.prefetch);
+  WriteNetworkJson(&json, r.network);
+  str("split_sha256", pack.split_sha256);
+  integer("width", pack.width);
+  integer("height", pack.height);
+  str("dnd_version", DndVersion());
+  str("git_hash", DndGitHash());
+  json.EndObject();
+  return json.str() + "\n";
+}
+
+// Unweighted values of the five terms of one step, and their weighted sum.
+struct StepLosses {
+  torch::Tensor total;
+  double depth = 0, photometric = 0, smoothness = 0, flow_shape = 0, normal_scale = 0;
+};
+
+LossTerm Combine(const LossTerm& a, const LossTerm& b) {
+  return {a.sum + b.sum, a.count + b.count.to(a.count.scalar_type())};
+}
+
+StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_t seed) {
+  const int64_t n = b.rgb.size(0);
+  const int64_t h = b.rgb.size(2);
+  const int64_t w = b.rgb.size(3);
+  const bool fsc = r.weights.flow_shape > 0;
+  torch::Tensor rgb_in = b.rgb;
+  torch::Tensor sparse_in = b.sparse;
+  torch::Tensor side, fsc_valid;
+  auto select = [&](const torch::Tensor& a0, const torch::Tensor& a1) {
+    std::vector<int64_t> shape(a0.dim(), 1);
+    shape[0] = n;
+    return torch::where(side.view(shape), a1, a0);
+  };
+  if (fsc) {
+    const torch::Tensor coin = (torch::rand({n}) < 0.5).to(b.rgb.device());
+    side = b.nb_valid[1] & (~b.nb_valid[0] | coin);
+    fsc_valid = b.nb_valid[0] | b.nb_valid[1];
+    rgb_in = torch::cat({b.rgb, select(b.nb_rgb[0], b.nb_rgb[1])});
+    sparse_in = torch::cat({b.sparse, select(b.nb_sparse[0], b.nb_sparse[1])});
+  }
+  const std::vector<torch::Tensor> outputs = net->forward(rgb_in, sparse_in);
+  std::vector<torch::Tensor> inv;
+  for (const torch::Tensor& o : outputs) inv.push_back(o.narrow(0, 0, n));
+  const torch::Tensor depth0 = 1.0 / UpsampleTo(inv[0], h, w);
+  const torch::Tensor person = b.instances > 0;
+  StepLosses out;
+  out.total = torch::zeros({}, b.rgb.options());
+  auto add = [&](double weight, const LossTerm& term, double* value) {
+    const torch::Tensor reduced = term.Reduce(r.reduction, w, h);
+    *value = reduced.item<double>();
+    if (weight > 0) out.total = out.total + weight * reduced;
+  };
+  if (r.weights.depth > 0) {
+    LossTerm term = SparseDepthLoss(1.0 / UpsampleTo(inv[0], h, w), b.sparse);
+    for (size_t s = 1; s < inv.size(); ++s) {
+      term = Combine(term, SparseDepthLoss(1.0 / UpsampleTo(inv[s], h, w), b.sparse));
+    }
+    add(r.weights.depth, term, &out.depth);
+  }
+  if (r.weights.photometric > 0) {
+    add(r.weights.photometric,
+        PhotometricLoss(inv, b.rgb, {b.nb_rgb[0], b.nb_rgb[1]}, {b.tp_from_t[0], b.tp_from_t[1]},
+                        {b.nb_valid[0], b.nb_valid[1]}, b.intrinsics),
+        &out.photometric);
+  }
+  if (r.weights.smoothness > 0) {
+    add(r.weights.smoothness, SmoothnessLoss(inv, b.rgb, person), &out.smoothness);
+  }
+  if (fsc) {
+    const torch::Tensor inv_tp = outputs[0].narrow(0, n, n);
+    add(r.weights.flow_shape,
+        FlowShapeLoss(inv[0], inv_tp, select(b.flow[0], b.flow[1]), person,
+                      select(b.nb_instances[0], b.nb_instances[1]) > 0, fsc_valid),
+        &out.flow_shape);
+  }
+  if (r.weights.normal_scale > 0) {
+    const torch::Tensor normals = SurfaceNormals(depth0, b.intrinsics);
+    torch::Tensor up = b.cam_up;
+    if (!r.gravity) {
+      up = torch::tensor({0.0f, -1.0f, 0.0f}, b.rgb.options()).view({1, 3}).expand({n, 3});
+    }
+    const torch::Tensor ground = GroundMask(normals, up, r.threshold_deg);
+    NormalScaleOptions nsc;
+    nsc.patch_size = NormalScalePatchSize(w);
+    nsc.seed = seed;
+    add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc),
+        &out.normal_scale);
+  }
+  return out;
+}
+
+void SaveAtomically(const fs::path& path, const std::function<void(const std::string&)>& save) {
+  const fs::path temporary = TemporarySiblingPath(path);
+  try {
+    save(temporary.string());
+  } catch (const c10::Error& e) {
+    std::error_code ignored;
+    fs::remove(temporary, ignored);
+    Fail(path.string(), ": cannot write (", e.what_without_backtrace(), ")");
+  }
+  fs::rename(temporary, path);
+}
+
+void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimizer, int epoch,
+                    int64_t step) {
+  SaveAtomically(run / "checkpoint_model.pt",
+                 [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(run / "checkpoint_optimizer.pt",
+                 [&](const std::string& p) { torch::save(optimizer, p); });
+  WriteFileAtomic(run / "checkpoint_state.json",
+                  StrCat("{\"epoch\":", epoch, ",\"step\":", step, "}\n"));
+}
+
+void SetThreads(int threads) {
+  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(n);
+}
+
+}  // namespace
+
+void TrainOptions::Check() const {
+  dnd::Check(!pack_dir.empty(), "--pack is required");
+  dnd::Check(!run_dir.empty(), "--out is required");
+  dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
+                 variant == "no-fsc-nsc" || variant == "ph-only",
+             "--variant must be full, no-fsc, no-nsc, no-fsc-nsc or ph-only, got '", variant, "'");
+  dnd::Check(epochs >= 1, "--epochs must be >= 1, got ", epochs);
+  dnd::Check(batch >= 1, "--batch must be >= 1, got ", batch);
+  dnd::Check(learning_rate > 0, "--lr must be > 0");
+  dnd::Check(nsc_mode == "paper" || nsc_mode == "gravity",
+             "--nsc-mode must be paper or gravity, got '", nsc_mode, "'");
+  dnd::Check(nsc_threshold_deg < 90, "--nsc-threshold-deg must be < 90");
+  dnd::Check(workers >= 1 && prefetch >= 1, "--workers and --prefetch must be >= 1");
+  dnd::Check(threads >= 0, "--threads must be >= 0");
+  dnd::Check(weights.depth >= 0 && weights.photometric >= 0 && weights.smoothness >= 0 &&
+                 weights.flow_shape >= 0 && weights.normal_scale >= 0,
+             "loss weights must be >= 0");
+  LossReductionFromName(loss_reduction);
+  NetworkOptions network;
+  network.resnet_layers = resnet_layers;
+  network.base_channels = base_channels;
+  network.min_depth_m = min_depth_m;
+  network.max_depth_m = max_depth_m;
+  network.Check();
+}
+
+TrainSummary RunTraining(const TrainOptions& options) {
+  options.Check();
+  const Resolved resolved = Resolve(options);
+  const torch::Device device = ParseDevice(options.device);
+  SetThreads(options.threads);
+  PackData pack = ReadPack(options.pack_dir);
+  const PackManifest& m = pack.manifest;
+  Check(m.partition == "train", options.pack_dir, ": a ", m.partition,
+        " pack; `dnd train` needs a training pack (dnd pack --partition train)");
+  Check(m.width % 32 == 0 && m.height % 32 == 0, options.pack_dir, ": pack size ", m.width, "x",
+        m.height, " must be multiples of 32");
+  if (resolved.gravity && resolved.weights.normal_scale > 0) {
+    Check(m.world_up.has_value(), options.pack_dir,
+          ": --nsc-mode gravity needs world_up, which this split does not have (null)");
+  }
+  const std::vector<int64_t> centres = pack.CentreIndices();
+  Check(!centres.empty(), options.pack_dir, ": the pack has no centre frames");
+  int64_t with_neighbour = 0;
+  for (int64_t i : centres) {
+    const int32_t* nb = pack.neighbors.As<int32_t>() + 2 * i;
+    with_neighbour += (nb[0] >= 0 || nb[1] >= 0) ? 1 : 0;
+  }
+
+  const fs::path run(options.run_dir);
+  CreateDirectories(run);
+  torch::manual_seed(static_cast<uint64_t>(options.seed));
+  DndNet net(resolved.network);
+  if (!options.init_weights.empty()) LoadEncoderWeights(net->rgb_encoder, options.init_weights);
+  net->to(device);
+  torch::optim::Adam optimizer(
+      net->parameters(),
+      torch::optim::AdamOptions(options.learning_rate).betas(std::make_tuple(0.9, 0.999)));
+
+  int start_epoch = 0;
+  int64_t step = 0;
+  const fs::path state_path = run / "checkpoint_state.json";
+  if (options.resume && fs::exists(state_path)) {
+    const MiniJson state = ParseMiniJson(ReadFileToString(state_path), state_path.string());
+    start_epoch = static_cast<int>(state.At("epoch", state_path.string()).AsInt(state_path.string(), "epoch"));
+    step = state.At("step", state_path.string()).AsInt(state_path.string(), "step");
+    try {
+      torch::load(net, (run / "checkpoint_model.pt").string(), device);
+      torch::load(optimizer, (run / "checkpoint_optimizer.pt").string(), device);
+    } catch (const c10::Error& e) {
+      Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
+    }
+    std::fprintf(stderr, "resuming %s after epoch %d (step %lld)\n", run.string().c_str(),
+                 start_epoch, static_cast<long long>(step));
+  } else {
+    Check(!options.resume || !fs::exists(run / "log.csv"), run.string(),
+          ": --resume given but there is no checkpoint_state.json");
+  }
+  WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, m));
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);
+  provenance.AddInputHash("split", m.split_dir, m.split_sha256);
+  provenance.versions["libtorch"] = TORCH_VERSION;
+  provenance.notes.push_back(StrCat("centres ", centres.size(), ", with a neighbour ",
+                                    with_neighbour, ", variant ", options.variant));
+  provenance.WriteToDirectory(run);
+
+  const bool append = options.resume && start_epoch > 0;
+  std::ofstream log(run / "log.csv", append ? std::ios::app : std::ios::trunc);
+  Check(static_cast<bool>(log), (run / "log.csv").string(), ": cannot open for writing");
+  if (!append) {
+    log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s\n";
+  }
+
+  const int64_t batch = std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()));
+  const int64_t steps_per_epoch = static_cast<int64_t>(centres.size()) / batch;
+  int64_t total_steps = steps_per_epoch * (options.epochs - start_epoch);
+  if (options.max_steps >= 0) total_steps = std::min(total_steps, options.max_steps - step);
+  total_steps = std::max<int64_t>(0, total_steps);
+  Progress progress(StrCat("train ", options.variant, " (images)"), total_steps * batch);
+  const auto start = std::chrono::steady_clock::now();
+  TrainSummary summary;
+  summary.epochs_done = start_epoch;
+  int64_t images = 0;
+  bool stop = total_steps == 0;
+  net->train();
+  for (int epoch = start_epoch; epoch < options.epochs && !stop; ++epoch) {
+    const double lr = epoch >= std::max(1, options.epochs / 2) ? options.learning_rate / 2
+                                                                : options.learning_rate;
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
+    }
+    std::vector<int64_t> order = centres;
+    std::mt19937_64 rng(static_cast<uint64_t>(options.seed) * 1000003u + static_cast<uint64_t>(epoch));
+    std::shuffle(order.begin(), order.end(), rng);
+    std::vector<std::vector<int64_t>> batches;
+    for (int64_t s = 0; s < steps_per_epoch; ++s) {
+      batches.emplace_back(order.begin() + s * batch, order.begin() + (s + 1) * batch);
+    }
+    BatchLoader loader(pack, batches, options.workers, options.prefetch);
+    Batch cpu_batch;
+    while (loader.Next(&cpu_batch)) {
+      const Batch b = cpu_batch.To(device);
+      optimizer.zero_grad();
+      const StepLosses losses = ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed) + step);
+      losses.total.backward();
+      optimizer.step();
+      ++step;
+      images += b.rgb.size(0);
+      progress.Advance(b.rgb.size(0));
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      summary.last_total_loss = losses.total.item<double>();
+      Check(std::isfinite(summary.last_total_loss), "step ", step, ": the loss is not finite (",
+            summary.last_total_loss, "); lower --lr or check the pack");
+      char line[512];
+      std::snprintf(line, sizeof(line), "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f\n",
+                    static_cast<long long>(step), epoch, lr, summary.last_total_loss,
+                    losses.depth, losses.photometric, losses.smoothness, losses.flow_shape,
+                    losses.normal_scale, seconds > 0 ? images / seconds : 0.0);
+      log << line;
+      log.flush();
+      if ((options.max_steps >= 0 && step >= options.max_steps) ||
+          (options.max_minutes > 0 && seconds > 60.0 * options.max_minutes)) {
+        stop = true;
+        break;
+      }
+    }
+    summary.epochs_done = stop ? epoch : epoch + 1;
+    SaveCheckpoint(run, net, optimizer, summary.epochs_done, step);
+  }
+  progress.Finish();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.steps = step;
+  summary.images_per_s = seconds > 0 ? images / seconds : 0;
+  SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net, p); });
+  std::printf("trained %s: %lld steps, %d epochs, %.2f images/s, last loss %.6g -> %s\n",
+              options.variant.c_str(), static_cast<long long>(step), summary.epochs_done,
+              summary.images_per_s, summary.last_total_loss, run.string().c_str());
+  return summary;
+}
+
+std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
+  const torch::Device device = ParseDevice(o.device);
+  SetThreads(o.threads);
+  torch::manual_seed(0);
+  NetworkOptions options;
+  options.resnet_layers = o.resnet_layers;
+  DndNet net(options);
+  net->to(device);
+  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-4));
+  const torch::Tensor rgb = torch::rand({o.batch, 3, o.height, o.width}).to(device);
+  const torch::Tensor sparse =
+      (torch::rand({o.batch, 1, o.height, o.width}) * 10 *
+       (torch::rand({o.batch, 1, o.height, o.width}) < 0.01).to(torch::kFloat))
+          .to(device);
+  auto train_step = [&] {
+    optimizer.zero_grad();
+    const std::vector<torch::Tensor> inv = net->forward(rgb, sparse);
+    torch::Tensor loss = torch::zeros({}, rgb.options());
+    for (const torch::Tensor& s : inv) {
+      loss = loss + SparseDepthLoss(1.0 / UpsampleTo(s, o.height, o.width), sparse).Mean();
+    }
+    loss.backward();
+    optimizer.step();
+    if (device.is_cuda()) torch::cuda::synchronize();
+  };
+  net->train();
+  train_step();  // warm-up
+  auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < o.steps; ++i) train_step();
+  const double train_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double images_per_s = o.steps * o.batch / train_s;
+
+  net->eval();
+  torch::NoGradGuard no_grad;
+  const torch::Tensor rgb1 = torch::rand({1, 3, o.infer_height, o.infer_width}).to(device);
+  const torch::Tensor sparse1 = torch::zeros({1, 1, o.infer_height, o.infer_width}).to(device);
+  net->forward(rgb1, sparse1);
+  if (device.is_cuda()) torch::cuda::synchronize();
+  start = std::chrono::steady_clock::now();
+  for (int i = 0; i < o.infer_runs; ++i) {
+    const torch::Tensor depth = 1.0 / net->forward(rgb1, sparse1)[0];
+    if (device.is_cuda()) torch::cuda::synchronize();
+  }
+  const double infer_ms =
+      1000.0 * std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() /
+      o.infer_runs;
+  int64_t parameters = 0;
+  for (const torch::Tensor& p : net->parameters()) parameters += p.numel();
+  std::printf(
+      "speed (C++ LibTorch %s, %s, %d threads, %lld parameters): ResNet%d train %dx%d batch %d: "
+      "%.3f images/s (%d steps); inference %dx%d batch 1: %.1f ms/image (%d runs)\n",
+      TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters), o.resnet_layers, o.width,
+      o.height, o.batch, images_per_s, o.steps, o.infer_width, o.infer_height, infer_ms,
+      o.infer_runs);
+  return {images_per_s, infer_ms};
+}
+
+}  // namespace dnd

@@ -1,0 +1,138 @@
+// `dnd train` and `dnd predict` entry points (no Torch in this header, so that cli/ compiles
+// fast).
+//
+// A run folder RUN holds:
+//   config.json          every TrainOptions value plus the effective network and loss settings
+//                        ("network": {resnet_layers, base_channels, use_depth_encoder,
+//                        min_depth_m, max_depth_m}), the pack's split_sha256 and resolution
+//   provenance.json      util/provenance.h
+//   log.csv              one line per step: step, epoch, lr, total, depth, photometric,
+//                        smoothness, flow_shape, normal_scale (the weighted terms' unweighted
+//                        values), images_per_s
+//   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
+//                        "step": steps done}): written at the end of every epoch, state last;
+//                        --resume continues from them
+//   model.pt             the final weights (torch::save of the network), read by `dnd predict`
+//
+// A prediction folder PRED holds a stack for `dnd eval --pred PRED/depth.npy` (the stack form
+// of metrics/prediction.h):
+//   depth.npy            float32 (N, H, W): predicted z-depth in metres at the split's image
+//                        resolution (the inverse depth upsampled bilinearly, then inverted)
+//   pred.json            {"kind": "metric_depth" | "relative_depth" (ph-only: median-scaled by
+//                        `dnd eval`), "format": "npy", "method": "dnd-<variant>", "file":
+//                        "depth.npy", "frame_ids": [N ids, slice order of depth.npy],
+//                        "split_hash" and "split_sha256": SplitHash() of the split the test pack
+//                        was made from, "width", "height", "variant", "model": RUN}
+//   provenance.json
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace dnd {
+
+// Weights of the loss terms in L_total.
+struct LossWeights {
+  double depth = 0.1;        // lambda_d (the paper, with its reduction: 0.001)
+  double photometric = 1.0;  // lambda_p (paper: 1)
+  double smoothness = 0.001; // lambda_s (paper: 0.3)
+  double flow_shape = 0.1;   // lambda_f (paper: 0.1)
+  double normal_scale = 0.1; // lambda_n (paper: 0.001)
+};
+
+// Everything `dnd train` takes.
+struct TrainOptions {
+  std::string pack_dir;
+  std::string run_dir;
+  // full | no-fsc | no-nsc | no-fsc-nsc | ph-only.
+  std::string variant = "full";
+  int epochs = 20;
+  int batch = 4;
+  std::string device = "cpu";
+  int64_t seed = 0;
+  double learning_rate = 1e-4;
+  // RGB encoder: ResNet 34 (paper) or 18 (CPU runs); base width 64 (tests use less).
+  int resnet_layers = 34;
+  int base_channels = 64;
+  // ImageNet weights for the RGB encoder (model/network.h SaveEncoderWeights format).
+  std::string init_weights;
+  double min_depth_m = 0.1;
+  double max_depth_m = 20.0;
+  // mean (default) | paper (sums scaled to 1024x768, to use with --paper-weights).
+  std::string loss_reduction = "mean";
+  // Use the paper's weights (0.001, 1, 0.3, 0.1, 0.001) instead of the defaults.
+  bool paper_weights = false;
+  LossWeights weights;
+  // NSC ground labelling: paper (up = (0, -1, 0), 15 deg) | gravity (world_up, 8 deg).
+  std::string nsc_mode = "paper";
+  // Ground threshold in degrees; < 0 picks the mode's default.
+  double nsc_threshold_deg = -1;
+  // Data loader worker threads and batches prefetched.
+  int workers = 2;
+  int prefetch = 4;
+  // Torch intra-op threads (0: the number of hardware threads).
+  int threads = 0;
+  // Stop after this many steps (-1: no limit) or minutes (-1: no limit); a checkpoint is
+  // written either way.
+  int64_t max_steps = -1;
+  double max_minutes = -1;
+  // Continue from RUN's checkpoint.
+  bool resume = false;
+
+  // Throws dnd::Error naming the option for a bad value.
+  void Check() const;
+};
+
+// What a training run did.
+struct TrainSummary {
+  int64_t steps = 0;
+  int epochs_done = 0;
+  double images_per_s = 0;
+  double last_total_loss = 0;
+};
+
+// Trains on a pack and writes RUN (see above). Throws dnd::Error for a bad pack or options,
+// and refuses a pack with ground truth (model/pack_format.h ReadPack).
+TrainSummary RunTraining(const TrainOptions& options);
+
+// Everything `dnd predict` takes.
+struct PredictOptions {
+  std::string model_dir;
+  std::string pack_dir;
+  std::string out_dir;
+  std::string device = "cpu";
+  int threads = 0;
+
+  // Throws dnd::Error naming the option for a bad value.
+  void Check() const;
+};
+
+// What a prediction run did.
+struct PredictSummary {
+  int64_t frames = 0;
+  double ms_per_image = 0;  // network forward and upsampling, batch 1, after one warm-up
+};
+
+// Predicts every centre frame of a test pack and writes PRED (see above).
+PredictSummary RunPrediction(const PredictOptions& options);
+
+// What the speed test measures: the network alone (forward, an L1 loss, backward, Adam step)
+// on random inputs, the same work as model/bench/speed.py does in PyTorch Python.
+struct SpeedTestOptions {
+  int width = 256;
+  int height = 192;
+  int batch = 4;
+  int steps = 10;
+  int resnet_layers = 34;
+  std::string device = "cpu";
+  int threads = 0;
+  // Inference timing resolution (batch 1).
+  int infer_width = 1024;
+  int infer_height = 768;
+  int infer_runs = 5;
+};
+
+// Prints and returns (train images/s, inference ms/image).
+std::pair<double, double> RunSpeedTest(const SpeedTestOptions& options);
+
+}  // namespace dnd

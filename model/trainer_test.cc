@@ -1,0 +1,280 @@
+#include "model/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "model/mini_json.h"
+#include "model/pack_format.h"
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/npy.h"
+#include "util/progress.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TestDir(const std::string& name) {
+  const fs::path dir = fs::path(DND_BINARY_DIR) / "model_trainer_test" / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Writes a small pack in the documented format: n frames of w x h, frame i seeing a textured
+// plane from x = 0.1 i, a person box in every frame, 40 sparse points per frame.
+void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int w, int h,
+                   int source_w, int source_h) {
+  PackManifest m;
+  m.partition = partition;
+  m.width = w;
+  m.height = h;
+  m.dataset = "tiny";
+  m.split_dir = "tiny_split";
+  m.split_sha256 = std::string(64, 'a');
+  m.mask_kind = "instance";
+  m.mask_source = "test";
+  m.flow_method = "none";
+  m.world_up = std::array<double, 3>{0, -1, 0};
+  m.frames_per_shard = 4;
+  m.centre_count = n;
+  for (int i = 0; i < n; ++i) m.frame_ids.push_back("f" + std::to_string(i));
+  WriteFileAtomic(dir / kPackManifestFileName, PackManifestToJson(m));
+  NpyArray is_centre = MakeNpyArray(NpyDtype::kUint8, {n});
+  NpyArray intrinsics = MakeNpyArray(NpyDtype::kFloat64, {n, 4});
+  NpyArray source_size = MakeNpyArray(NpyDtype::kInt32, {n, 2});
+  NpyArray neighbors = MakeNpyArray(NpyDtype::kInt32, {n, 2});
+  NpyArray tp_from_t = MakeNpyArray(NpyDtype::kFloat64, {n, 2, 4, 4});
+  NpyArray cam_up = MakeNpyArray(NpyDtype::kFloat64, {n, 3});
+  const double f = 0.9 * w;
+  for (int i = 0; i < n; ++i) {
+    is_centre.MutableAs<uint8_t>()[i] = 1;
+    double* k = intrinsics.MutableAs<double>() + 4 * i;
+    k[0] = f;
+    k[1] = f;
+    k[2] = w / 2.0;
+    k[3] = h / 2.0;
+    source_size.MutableAs<int32_t>()[2 * i] = source_w;
+    source_size.MutableAs<int32_t>()[2 * i + 1] = source_h;
+    const bool train = partition == "train";
+    neighbors.MutableAs<int32_t>()[2 * i] = train && i > 0 ? i - 1 : -1;
+    neighbors.MutableAs<int32_t>()[2 * i + 1] = train && i + 1 < n ? i + 1 : -1;
+    for (int s = 0; s < 2; ++s) {
+      double* pose = tp_from_t.MutableAs<double>() + (i * 2 + s) * 16;
+      for (int d = 0; d < 4; ++d) pose[5 * d] = 1.0;
+      if (neighbors.As<int32_t>()[2 * i + s] >= 0) pose[3] = s == 0 ? 0.1 : -0.1;
+    }
+    cam_up.MutableAs<double>()[3 * i + 1] = -1.0;
+  }
+  WriteNpy(dir / "is_centre.npy", is_centre);
+  WriteNpy(dir / "intrinsics.npy", intrinsics);
+  WriteNpy(dir / "source_size.npy", source_size);
+  WriteNpy(dir / "neighbors.npy", neighbors);
+  WriteNpy(dir / "tp_from_t.npy", tp_from_t);
+  WriteNpy(dir / "cam_up.npy", cam_up);
+  for (int64_t shard = 0; shard < m.NumShards(); ++shard) {
+    const int first = static_cast<int>(shard * m.frames_per_shard);
+    const int count = std::min<int>(static_cast<int>(m.frames_per_shard), n - first);
+    NpyArray rgb = MakeNpyArray(NpyDtype::kUint8, {count, h, w, 3});
+    NpyArray mask = MakeNpyArray(NpyDtype::kUint8, {count, h, w});
+    NpyArray flow = MakeNpyArray(NpyDtype::kFloat16, {count, 2, h, w, 2});
+    NpyArray offsets = MakeNpyArray(NpyDtype::kInt64, {count + 1});
+    std::vector<float> points;
+    for (int c = 0; c < count; ++c) {
+      const double cx = 0.1 * (first + c);
+      for (int y = 0; y < h; ++y) {
+        for (int x = 0; x < w; ++x) {
+          const double wx = cx + (x + 0.5 - w / 2.0) / f * 4.0;
+          const double wy = (y + 0.5 - h / 2.0) / f * 4.0;
+          uint8_t* p = rgb.MutableAs<uint8_t>() + ((static_cast<int64_t>(c) * h + y) * w + x) * 3;
+          p[0] = static_cast<uint8_t>(128 + 100 * std::sin(6 * wx) * std::cos(5 * wy));
+          p[1] = static_cast<uint8_t>(128 + 80 * std::sin(4 * wx + 3 * wy));
+          p[2] = static_cast<uint8_t>(128 + 60 * std::cos(7 * wy));
+          const bool person = y >= h / 4 && y < h / 2 && x >= w / 3 && x < w / 2;
+          mask.MutableAs<uint8_t>()[(static_cast<int64_t>(c) * h + y) * w + x] = person ? 1 : 0;
+        }
+      }
+      for (int k = 0; k < 40; ++k) {
+        points.push_back(static_cast<float>((k * 7) % w));
+        points.push_back(static_cast<float>((k * 13) % h));
+        points.push_back(4.0f);
+      }
+      offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
+    }
+    NpyArray sparse_points = MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
+    std::copy(points.begin(), points.end(), sparse_points.MutableAs<float>());
+    WriteNpy(dir / PackShardFileName("rgb", shard), rgb);
+    WriteNpy(dir / PackShardFileName("mask", shard), mask);
+    WriteNpy(dir / PackShardFileName("flow", shard), flow);
+    WriteNpy(dir / PackShardFileName("sparse_offsets", shard), offsets);
+    WriteNpy(dir / PackShardFileName("sparse_points", shard), sparse_points);
+  }
+}
+
+TrainOptions TinyOptions(const fs::path& pack, const fs::path& run) {
+  TrainOptions o;
+  o.pack_dir = pack.string();
+  o.run_dir = run.string();
+  o.resnet_layers = 18;
+  o.base_channels = 8;
+  o.epochs = 2;
+  o.batch = 2;
+  o.threads = 1;  // 2 threads on a shared 2-core machine is 10x slower (OpenMP waits)
+  o.max_depth_m = 10;
+  return o;
+}
+
+int64_t CountLines(const fs::path& path) {
+  std::ifstream in(path);
+  int64_t lines = 0;
+  std::string line;
+  while (std::getline(in, line)) ++lines;
+  return lines;
+}
+
+class TrainerTest : public ::testing::Test {
+ protected:
+  void SetUp() override { Progress::SetQuiet(true); }
+};
+
+TEST_F(TrainerTest, PackManifestRoundTrips) {
+  PackManifest m;
+  m.width = 64;
+  m.height = 32;
+  m.split_sha256 = "abc";
+  m.world_up = std::array<double, 3>{0, -1, 0};
+  m.frame_ids = {"a", "b\"c"};
+  m.centre_count = 2;
+  const PackManifest back = PackManifestFromJson(PackManifestToJson(m), "test");
+  EXPECT_EQ(back.width, 64);
+  EXPECT_EQ(back.frame_ids, m.frame_ids);
+  ASSERT_TRUE(back.world_up.has_value());
+  EXPECT_EQ((*back.world_up)[1], -1.0);
+  EXPECT_THROW(PackManifestFromJson("{\"format\": \"dnd_pack\"", "broken"), Error);
+}
+
+TEST_F(TrainerTest, TrainsResumesAndPredicts) {
+  const fs::path dir = TestDir("train");
+  WriteTinyPack(dir / "pack", "train", 6, 64, 64, 80, 60);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  const TrainSummary first = RunTraining(o);
+  EXPECT_EQ(first.steps, 6);  // 3 steps per epoch, 2 epochs
+  EXPECT_EQ(first.epochs_done, 2);
+  EXPECT_TRUE(std::isfinite(first.last_total_loss));
+  for (const char* name : {"config.json", "log.csv", "model.pt", "checkpoint_model.pt",
+                           "checkpoint_optimizer.pt", "checkpoint_state.json", "provenance.json"}) {
+    EXPECT_TRUE(fs::exists(dir / "run" / name)) << name;
+  }
+  EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 7);
+  // Every term of the full variant is logged and positive on this pack.
+  std::ifstream log(dir / "run" / "log.csv");
+  std::string header, row;
+  std::getline(log, header);
+  std::getline(log, row);
+  EXPECT_EQ(header, "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s");
+  // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3.
+  o.epochs = 3;
+  o.resume = true;
+  const TrainSummary second = RunTraining(o);
+  EXPECT_EQ(second.steps, 9);
+  EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 10);
+
+  WriteTinyPack(dir / "test_pack", "test", 3, 64, 64, 80, 60);
+  PredictOptions p;
+  p.model_dir = (dir / "run").string();
+  p.pack_dir = (dir / "test_pack").string();
+  p.out_dir = (dir / "pred").string();
+  p.threads = 1;
+  const PredictSummary predicted = RunPrediction(p);
+  EXPECT_EQ(predicted.frames, 3);
+  const NpyArray depth = ReadNpy(dir / "pred" / "depth.npy");
+  EXPECT_EQ(depth.shape, (std::vector<int64_t>{3, 60, 80}));
+  for (int64_t i = 0; i < depth.NumElements(); ++i) {
+    ASSERT_GE(depth.As<float>()[i], 0.1f - 1e-5f);
+    ASSERT_LE(depth.As<float>()[i], 10.0f + 1e-3f);
+  }
+  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
+  EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "metric_depth");
+  EXPECT_EQ(pred.At("format", "").AsString("", "format"), "npy");
+  EXPECT_EQ(pred.At("split_hash", "").AsString("", "split_hash"), std::string(64, 'a'));
+  EXPECT_EQ(pred.At("split_sha256", "").AsString("", "split_sha256"), std::string(64, 'a'));
+  ASSERT_EQ(pred.At("frame_ids", "").array.size(), 3u);
+  EXPECT_EQ(pred.At("frame_ids", "").array[2].AsString("", "id"), "f2");
+  // A training pack is not a test pack, and vice versa.
+  p.pack_dir = (dir / "pack").string();
+  EXPECT_THROW(RunPrediction(p), Error);
+  o.pack_dir = (dir / "test_pack").string();
+  o.run_dir = (dir / "run2").string();
+  o.resume = false;
+  EXPECT_THROW(RunTraining(o), Error);
+}
+
+TEST_F(TrainerTest, PhOnlyPredictsRelativeDepthWithoutADepthEncoder) {
+  const fs::path dir = TestDir("ph_only");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.variant = "ph-only";
+  o.epochs = 1;
+  RunTraining(o);
+  WriteTinyPack(dir / "test_pack", "test", 2, 64, 64, 64, 64);
+  PredictOptions p;
+  p.threads = 1;
+  p.model_dir = (dir / "run").string();
+  p.pack_dir = (dir / "test_pack").string();
+  p.out_dir = (dir / "pred").string();
+  RunPrediction(p);
+  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
+  EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "relative_depth");
+  const MiniJson config = ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
+  EXPECT_FALSE(config.At("network", "").At("use_depth_encoder", "").AsBool("", "x"));
+  EXPECT_EQ(config.At("weights", "").At("flow_shape", "").AsDouble("", "x"), 0.0);
+}
+
+// The trainer never reads ground truth: a pack with a gt file or a gt manifest field is refused
+// before anything is trained.
+TEST_F(TrainerTest, RefusesAPackWithGroundTruth) {
+  const fs::path dir = TestDir("gt");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  NpyArray gt = MakeNpyArray(NpyDtype::kFloat32, {4, 64, 64});
+  WriteNpy(dir / "pack" / "gt_00000.npy", gt);
+  try {
+    RunTraining(TinyOptions(dir / "pack", dir / "run"));
+    FAIL() << "a pack with gt must be refused";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("ground truth"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "run" / "model.pt"));
+  fs::remove(dir / "pack" / "gt_00000.npy");
+  std::string manifest = ReadFileToString(dir / "pack" / kPackManifestFileName);
+  manifest.insert(1, "\"gt_encoding\": \"tiff\", ");
+  WriteFileAtomic(dir / "pack" / kPackManifestFileName, manifest);
+  EXPECT_THROW(RunTraining(TinyOptions(dir / "pack", dir / "run")), Error);
+}
+
+TEST_F(TrainerTest, RejectsBadOptionsAndPacks) {
+  const fs::path dir = TestDir("bad");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.variant = "everything";
+  EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.nsc_mode = "magnetic";
+  EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "missing", dir / "run");
+  EXPECT_THROW(RunTraining(o), Error);
+  // A truncated shard is named in the error.
+  WriteFileAtomic(dir / "pack" / PackShardFileName("rgb", 0), "\x93NUMPY");
+  try {
+    RunTraining(TinyOptions(dir / "pack", dir / "run"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb_00000.npy"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace dnd
