@@ -1,0 +1,55 @@
+#include <cstdio>
+
+#include "cli/commands.h"
+#include "synth/synth.h"
+#include "util/option_parser.h"
+#include "util/progress.h"
+
+namespace dnd {
+
+int RunSynthCommand(const CommandArgs& args) {
+  SynthOptions options;
+  std::string out_dir;
+  bool no_lidar = false, no_ply = false, quiet = false;
+  int64_t seed = 0;
+  OptionParser parser(
+      "dnd synth --preset metro|store --out DIR [--format kapture|tum|both] [--frames N] "
+      "[--cameras K] [--width W --height H] [--fps F] [--crowd SHARE] [--seed S]",
+      "Generate a synthetic crowded indoor capture: kapture (cameras + 2 LiDARs, as a NAVER "
+      "LABS release) and/or TUM RGB-D sequences, with an oracle of exact depth and person masks.");
+  parser.AddString("preset", &options.preset, "Scene: metro (concourse) or store (department store).");
+  parser.AddString("out", &out_dir, "Output folder (gets kapture/, tum/, oracle/, scene.ply).", true);
+  parser.AddString("format", &options.format, "kapture, tum or both.");
+  parser.AddInt("frames", &options.frames, "Frames per camera.");
+  parser.AddInt("cameras", &options.cameras, "Cameras on the rig.");
+  parser.AddInt("width", &options.width, "Image width in pixels.");
+  parser.AddInt("height", &options.height, "Image height in pixels.");
+  parser.AddDouble("fps", &options.fps, "Camera frames per second.");
+  parser.AddDouble("crowd", &options.crowd,
+                   "Target share of person pixels; -1: the preset's (metro 0.13, store 0.07).");
+  parser.AddInt("seed", &seed, "Random seed; the same seed gives byte-identical files.");
+  parser.AddInt("threads", &options.threads, "Worker threads; 0: all cores. Never changes the output.");
+  parser.AddDouble("lidar-noise", &options.lidar_noise_m,
+                   "LiDAR range noise sigma in metres (0 = exact).");
+  parser.AddFlag("no-lidar", &no_lidar, "Do not write LiDAR sweeps.");
+  parser.AddFlag("no-ply", &no_ply, "Do not write scene.ply.");
+  parser.AddFlag("overwrite", &options.overwrite, "Replace the outputs of an earlier run in --out.");
+  parser.AddFlag("quiet", &quiet, "No progress display.");
+  if (!parser.Parse(args)) return 0;
+  options.seed = seed;
+  options.lidar = !no_lidar;
+  options.scene_ply = !no_ply;
+  if (quiet) Progress::SetQuiet(true);
+  const SynthSummary summary = GenerateCapture(options, out_dir);
+  std::printf(
+      "%s: %lld images, %lld TUM frames, %lld LiDAR sweeps (%lld points), %d people; "
+      "person pixels %.4f (target %.4f), %.2f people per image; %.1f s\n",
+      out_dir.c_str(), static_cast<long long>(summary.num_images),
+      static_cast<long long>(summary.num_tum_frames), static_cast<long long>(summary.num_sweeps),
+      static_cast<long long>(summary.num_lidar_points), summary.num_people,
+      summary.person_pixel_share, summary.target_person_share, summary.people_per_image,
+      summary.seconds);
+  return 0;
+}
+
+}  // namespace dnd

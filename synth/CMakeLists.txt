@@ -1,0 +1,10 @@
+# synth: synthetic crowded indoor captures in kapture / TUM format (Embree ray casting).
+dnd_folder_sources(sources)
+if(NOT sources)
+  return()
+endif()
+find_package(embree 3 REQUIRED)
+dnd_library(dnd_synth ${sources})
+target_link_libraries(dnd_synth PUBLIC dnd_core_io PRIVATE embree Threads::Threads)
+dnd_folder_tests(dnd_synth opencv_features2d opencv_imgproc)
+dnd_folder_benchmarks(dnd_synth)
