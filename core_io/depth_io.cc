@@ -55,6 +55,9 @@ void WriteFloatImage(const fs::path& path, const DepthMap& depth, const std::str
     if (!output) Fail(path.string(), ": no writer for this format: ", OIIO::geterror());
     OIIO::ImageSpec spec(depth.width, depth.height, 1, OIIO::TypeDesc::FLOAT);
     spec.attribute("compression", format == "exr" ? "zip" : "none");
+    // A fixed time stamp keeps files byte-identical between runs (OpenImageIO writes the
+    // current time otherwise), so generated data can be compared byte for byte.
+    spec.attribute("DateTime", "2000:01:01 00:00:00");
     if (!output->open(tmp.string(), spec) ||
         !output->write_image(OIIO::TypeDesc::FLOAT, depth.data.data()) || !output->close()) {
       Fail(path.string(), ": write failed: ", output->geterror());

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <filesystem>
 
 #include "util/error.h"
@@ -55,6 +57,23 @@ TEST_F(DepthIoTest, FloatFormatsRoundTripExactly) {
     // "auto" picks the format from the extension.
     EXPECT_EQ(ReadDepth(path, DepthEncoding{"auto", 0}, depth_.width, depth_.height).data,
               depth_.data);
+  }
+}
+
+TEST_F(DepthIoTest, WritesAreByteIdenticalBetweenRuns) {
+  const std::vector<std::string> formats = {"tiff", "exr", "png16", "npy", "kapture_depth"};
+  for (int run = 0; run < 2; ++run) {
+    for (const std::string& format : formats) {
+      const DepthEncoding encoding{format, format == "png16" ? 1000.0 : 0.0};
+      WriteDepth(dir_ / (std::to_string(run) + DepthFormatExtension(format)), depth_, encoding);
+    }
+    // A time stamp in a file header would change between the two runs.
+    if (run == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  }
+  for (const std::string& format : formats) {
+    EXPECT_EQ(ReadFileToString(dir_ / ("0" + DepthFormatExtension(format))),
+              ReadFileToString(dir_ / ("1" + DepthFormatExtension(format))))
+        << format;
   }
 }
 
