@@ -20,7 +20,8 @@ int RunSparsifyCommand(const CommandArgs& args) {
   parser.AddInt("uniform", &options.num_points, "Points per frame.", true);
   parser.AddInt("seed", &options.seed, "Seed of the random choice (combined with each frame id).");
   parser.AddString("variant", &options.variant, "Name of the new variant.", true);
-  parser.AddString("format", &format, "Depth encoding of the written files: tiff, exr, png16, npy.");
+  parser.AddString("format", &format,
+                   "Depth encoding of the written files: tiff, exr, png16, npy.");
   parser.AddDouble("scale", &scale, "Values per metre for png16 (e.g. 5000).");
   parser.AddFlag("overwrite", &options.overwrite, "Replace a variant of the same name.");
   if (!parser.Parse(args)) return 0;
