@@ -1,4 +1,5 @@
 // `dnd demo`: the embedded synthetic dataset end to end, each stage timed.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include "util/file_util.h"
 #include "util/option_parser.h"
 #include "util/provenance.h"
+#include "util/string_util.h"
 
 namespace dnd {
 
@@ -82,6 +84,27 @@ class StageRunner {
   double total_s_ = 0;
 };
 
+// Returns the [first, last] raw timestamps of the last `share` of the distinct image times in
+// kapture's records_camera.txt.
+std::pair<int64_t, int64_t> LastShareOfRecordTimes(const fs::path& kapture_dir, double share) {
+  const fs::path records = kapture_dir / "sensors" / "records_camera.txt";
+  std::vector<int64_t> times;
+  for (const std::string& line : ReadLines(records)) {
+    const std::string_view trimmed = Trim(line);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    const auto fields = SplitAndTrim(trimmed, ',');
+    const auto t = ParseInt64(fields[0]);
+    if (!t) Fail(records.string(), ": bad timestamp '", fields[0], "'");
+    times.push_back(*t);
+  }
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  if (times.size() < 2) Fail(records.string(), ": fewer than two image times");
+  const size_t first = std::min(
+      times.size() - 1, static_cast<size_t>((1.0 - share) * static_cast<double>(times.size())));
+  return {times[first], times.back()};
+}
+
 }  // namespace
 
 int RunDemoCommand(const CommandArgs& args) {
@@ -126,9 +149,15 @@ int RunDemoCommand(const CommandArgs& args) {
   const bool have_split = stages.Run("ingest (dnd ingest kapture)", [&] {
     if (!HasCommand("ingest kapture")) return std::string(kNotBuilt);
     if (!fs::exists(synth / "kapture")) return std::string("no synthetic capture");
-    StageRunner::Command("ingest kapture", {"--input", (synth / "kapture").string(), "--masks",
-                                            (synth / "oracle" / "kapture" / "masks").string(),
-                                            "--out", split.string()});
+    // The last 30 % of the capture's time is the test partition; all images build the model.
+    const auto [test_start, test_end] = LastShareOfRecordTimes(synth / "kapture", 0.3);
+    std::printf("test partition: timestamps %lld..%lld (the last 30 %% of the capture)\n",
+                static_cast<long long>(test_start), static_cast<long long>(test_end));
+    StageRunner::Command(
+        "ingest kapture",
+        {"--input", (synth / "kapture").string(), "--masks",
+         (synth / "oracle" / "kapture" / "masks").string(), "--out", split.string(),
+         "--test-time-range", std::to_string(test_start) + "," + std::to_string(test_end)});
     return std::string();
   });
   stages.Run("classical baselines", [&] {
