@@ -182,7 +182,8 @@ int RunDemoCommand(const CommandArgs& args) {
                                     "--out", (out / "pack_train").string()});
       run = out / "run";
       StageRunner::Command("train", {"--pack", (out / "pack_train").string(), "--out", run.string(),
-                                     "--epochs", std::to_string(options.epochs)});
+                                     "--epochs", std::to_string(options.epochs), "--resnet", "18",
+                                     "--max-minutes", std::to_string(options.train_minutes)});
     }
     StageRunner::Command("pack", {"--split", split.string(), "--size", options.train_size,
                                   "--partition", "test", "--out", (out / "pack_test").string()});

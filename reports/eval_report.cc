@@ -44,6 +44,28 @@ DepthMap LoadDepthOrEmpty(const Split& split, const FrameRecord& frame, const st
   return ReadDepth(split.Resolve(relative), encoding, frame.camera.width, frame.camera.height);
 }
 
+// Returns `depth` with every valid pixel spread over its 3x3 neighbourhood where that has no
+// value, so that single-pixel samples are visible in a figure (display only).
+DepthMap DilateForDisplay(const DepthMap& depth) {
+  DepthMap shown = depth;
+  for (int y = 0; y < depth.height; ++y) {
+    for (int x = 0; x < depth.width; ++x) {
+      const float d = depth.at(x, y);
+      if (d <= 0) continue;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int nx = x + dx, ny = y + dy;
+          if (nx >= 0 && ny >= 0 && nx < depth.width && ny < depth.height &&
+              depth.at(nx, ny) <= 0) {
+            shown.at(nx, ny) = d;
+          }
+        }
+      }
+    }
+  }
+  return shown;
+}
+
 }  // namespace
 
 void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& methods,
@@ -124,25 +146,13 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     save("rgb", rgb, caption);
     if (!frame.sparse.empty()) {
       // Sparse points are single pixels: dilate them for display only.
-      DepthMap sparse = LoadDepthOrEmpty(split, frame, "sparse", frame.sparse);
-      DepthMap shown = sparse;
-      for (int y = 0; y < sparse.height; ++y) {
-        for (int x = 0; x < sparse.width; ++x) {
-          const float d = sparse.at(x, y);
-          if (d <= 0) continue;
-          for (int dy = -1; dy <= 1; ++dy) {
-            for (int dx = -1; dx <= 1; ++dx) {
-              const int nx = x + dx, ny = y + dy;
-              if (nx >= 0 && ny >= 0 && nx < sparse.width && ny < sparse.height)
-                shown.at(nx, ny) = d;
-            }
-          }
-        }
-      }
+      const DepthMap sparse = LoadDepthOrEmpty(split, frame, "sparse", frame.sparse);
+      const DepthMap shown = DilateForDisplay(sparse);
       save("sparse", ColorizeDepth(shown, range[0], range[1]),
            "sparse input (" + std::to_string(CountValidDepth(sparse)) + " px)");
     }
-    save("gt", ColorizeDepth(gt, range[0], range[1]), "ground truth");
+    save("gt", ColorizeDepth(DilateForDisplay(gt), range[0], range[1]),
+         "ground truth (LiDAR; dilated for display)");
     report.AddImageRow(row);
     row.clear();
     for (size_t m = 0; m < sources.size(); ++m) {
