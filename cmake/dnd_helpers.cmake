@@ -33,15 +33,20 @@ function(dnd_folder_tests)
       DND_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       DND_BINARY_DIR="${CMAKE_BINARY_DIR}")
     set_target_properties(${target} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    # One label per test: the folder, or "slow" (a list of labels does not survive
+    # gtest_discover_tests' property forwarding).
     set(labels ${folder})
     if(test_name MATCHES "_slow_test$")
-      list(APPEND labels slow)
+      set(labels slow)
     endif()
-    # A list value must reach the test properties escaped, or only its first item is kept.
-    string(REPLACE ";" "\\;" labels_escaped "${labels}")
+    # Tests of one executable share fixture folders under their temporary directory, so they
+    # never run at the same time (RESOURCE_LOCK), and each executable gets its own TMPDIR so
+    # that parallel executables cannot collide either.
+    set(test_tmp ${CMAKE_BINARY_DIR}/test_tmp/${target})
+    file(MAKE_DIRECTORY ${test_tmp})
     gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
-      PROPERTIES LABELS "${labels_escaped}")
+      PROPERTIES LABELS ${labels} RESOURCE_LOCK ${target} ENVIRONMENT "TMPDIR=${test_tmp}")
   endforeach()
 endfunction()
 
