@@ -39,30 +39,46 @@ TEST(CliExitCodes, EvalCompareBaselineAndBench) {
   }
   WriteSyntheticSplit(dir / "split", frames, {0.1, 100.0});
   const std::string d = dnd.string(), s = (dir / "split").string();
-  EXPECT_EQ(RunShell(d + " baseline --method nearest --split " + s + " --out " + (dir / "nn").string()), 0);
-  EXPECT_EQ(RunShell(d + " baseline --method delaunay --split " + s + " --out " + (dir / "dl").string()), 0);
-  EXPECT_NE(RunShell(d + " baseline --method nope --split " + s + " --out " + (dir / "x").string()), 0);
+  EXPECT_EQ(
+      RunShell(d + " baseline --method nearest --split " + s + " --out " + (dir / "nn").string()),
+      0);
+  EXPECT_EQ(
+      RunShell(d + " baseline --method delaunay --split " + s + " --out " + (dir / "dl").string()),
+      0);
+  EXPECT_NE(RunShell(d + " baseline --method nope --split " + s + " --out " + (dir / "x").string()),
+            0);
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "nn").string() + " --out " +
-                (dir / "nn.json").string() + " --per-image " + (dir / "nn.csv").string()), 0);
+                     (dir / "nn.json").string() + " --per-image " + (dir / "nn.csv").string()),
+            0);
   EXPECT_TRUE(fs::exists(dir / "nn.csv"));
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "dl").string() + " --out " +
-                (dir / "dl.json").string()), 0);
-  EXPECT_EQ(RunShell(d + " compare " + (dir / "nn.json").string() + " " + (dir / "dl.json").string()), 0);
+                     (dir / "dl.json").string()),
+            0);
+  EXPECT_EQ(
+      RunShell(d + " compare " + (dir / "nn.json").string() + " " + (dir / "dl.json").string()), 0);
   // Missing prediction: an error, exit 1, no RESULT.json written.
   fs::remove(dir / "nn" / "c1.tiff");
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "nn").string() + " --out " +
-                (dir / "bad.json").string()), 1);
+                     (dir / "bad.json").string()),
+            1);
   EXPECT_FALSE(fs::exists(dir / "bad.json"));
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "nn").string() + " --out " +
-                (dir / "subset.json").string() + " --allow-missing"), 0);
+                     (dir / "subset.json").string() + " --allow-missing"),
+            0);
   // Different image sets or protocols: refused.
-  EXPECT_EQ(RunShell(d + " compare " + (dir / "subset.json").string() + " " + (dir / "dl.json").string()), 1);
+  EXPECT_EQ(
+      RunShell(d + " compare " + (dir / "subset.json").string() + " " + (dir / "dl.json").string()),
+      1);
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "dl").string() + " --out " +
-                (dir / "dl_kitti.json").string() + " --protocol kitti_devkit"), 0);
-  EXPECT_EQ(RunShell(d + " compare " + (dir / "dl_kitti.json").string() + " " + (dir / "dl.json").string()), 1);
+                     (dir / "dl_kitti.json").string() + " --protocol kitti_devkit"),
+            0);
+  EXPECT_EQ(RunShell(d + " compare " + (dir / "dl_kitti.json").string() + " " +
+                     (dir / "dl.json").string()),
+            1);
   // Bad options and unknown benchmarks.
   EXPECT_EQ(RunShell(d + " eval --split " + s + " --pred " + (dir / "dl").string() + " --out " +
-                (dir / "p.json").string() + " --protocol nyu"), 1);
+                     (dir / "p.json").string() + " --protocol nyu"),
+            1);
   EXPECT_EQ(RunShell(d + " bench nothing"), 1);
   EXPECT_EQ(RunShell(d + " bench ipbasic --help"), 0);
 }

@@ -1,13 +1,13 @@
 // `dnd bench eval`: speed of the metric kernel and of `dnd eval`, with NumPy side by side.
 #include <unistd.h>
 
+#include <time.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <thread>
-#include <time.h>
 
 #include <nlohmann/json.hpp>
 
@@ -61,8 +61,8 @@ double Seconds(std::chrono::steady_clock::time_point start) {
 // Runs the kernel over all images with `threads` threads; returns the best wall time of
 // `repeat` and sets `cpu_seconds` to the CPU time of that run (all threads together).
 double TimeKernel(const std::vector<DepthMap>& gt, const std::vector<DepthMap>& pred,
-                  const std::vector<InstanceMask>& mask, const KernelOptions& kernel,
-                  int threads, int repeat, std::vector<ImageSums>* sums, double* cpu_seconds) {
+                  const std::vector<InstanceMask>& mask, const KernelOptions& kernel, int threads,
+                  int repeat, std::vector<ImageSums>* sums, double* cpu_seconds) {
   double best = 1e30;
   sums->assign(gt.size(), ImageSums());
   for (int r = 0; r < repeat; ++r) {
@@ -110,9 +110,9 @@ int RunEvalBench(const std::vector<std::string>& args) {
   if (!parser.Parse(args)) return 0;
   options.Check();
   const bool own_work_dir = options.work_dir.empty();
-  const fs::path work = own_work_dir ? fs::temp_directory_path() /
-                                           ("dnd_bench_eval_" + std::to_string(getpid()))
-                                     : fs::path(options.work_dir);
+  const fs::path work =
+      own_work_dir ? fs::temp_directory_path() / ("dnd_bench_eval_" + std::to_string(getpid()))
+                   : fs::path(options.work_dir);
   CreateDirectories(work);
 
   std::vector<DepthMap> gt, pred;
@@ -139,10 +139,10 @@ int RunEvalBench(const std::vector<std::string>& args) {
   const double tn =
       TimeKernel(gt, pred, mask, kernel, options.threads, options.repeat, &sums, &cpun);
   const double kernel1 = pixels / t1 / 1e6, kernel_n = pixels / tn / 1e6;
-  std::printf("eval kernel [%s], %dx%d, %d images, fused pass (Mpixel/s over all pixels, best "
-              "of %d; per CPU-second in brackets, which a busy machine does not distort):\n",
-              KernelInstructionSet(), options.width, options.height, options.images,
-              options.repeat);
+  std::printf(
+      "eval kernel [%s], %dx%d, %d images, fused pass (Mpixel/s over all pixels, best "
+      "of %d; per CPU-second in brackets, which a busy machine does not distort):\n",
+      KernelInstructionSet(), options.width, options.height, options.images, options.repeat);
   std::printf("  1 thread, portable 4-lane kernel: %8.1f Mpixel/s  [%8.1f Mpixel/CPU-s]\n",
               pixels / t_portable / 1e6, pixels / cpu_portable / 1e6);
   std::printf("  1 thread:   %8.1f Mpixel/s  [%8.1f Mpixel/CPU-s]\n", kernel1, pixels / cpu1 / 1e6);
@@ -177,10 +177,11 @@ int RunEvalBench(const std::vector<std::string>& args) {
   }
   Progress::SetQuiet(false);
   const double images_per_s = options.images / best_e2e;
-  std::printf("dnd eval end to end (read split, TIFF prediction + ground truth, PNG mask, kernel, "
-              "%d-sample bootstrap), %d threads: %.1f images/s (%.1f Mpixel/s)\n",
-              eval_options.bootstrap.samples, options.threads, images_per_s,
-              images_per_s * options.width * options.height / 1e6);
+  std::printf(
+      "dnd eval end to end (read split, TIFF prediction + ground truth, PNG mask, kernel, "
+      "%d-sample bootstrap), %d threads: %.1f images/s (%.1f Mpixel/s)\n",
+      eval_options.bootstrap.samples, options.threads, images_per_s,
+      images_per_s * options.width * options.height / 1e6);
 
   nlohmann::json j;
   j["machine_threads"] = std::thread::hardware_concurrency();
@@ -201,11 +202,11 @@ int RunEvalBench(const std::vector<std::string>& args) {
     if (!HasNumpy(options.python)) {
       std::printf("numpy: %s cannot import numpy; side by side skipped\n", options.python.c_str());
     } else {
-      const fs::path script = options.script.empty() ? DefaultNumpyScript() : fs::path(options.script);
+      const fs::path script =
+          options.script.empty() ? DefaultNumpyScript() : fs::path(options.script);
       const NumpyMetricsRun numpy =
-          RunNumpyMetrics(options.python, script, work / "numpy", gt, pred, mask,
-                          protocol.gt_min_m, protocol.gt_max_m, true,
-                          std::min(3, options.repeat));
+          RunNumpyMetrics(options.python, script, work / "numpy", gt, pred, mask, protocol.gt_min_m,
+                          protocol.gt_max_m, true, std::min(3, options.repeat));
       // Cross-check of the values (F+B, F, B of every image).
       double worst = 0;
       const SqRelVariant variant = SqRelVariant::kOverGt;
@@ -227,8 +228,10 @@ int RunEvalBench(const std::vector<std::string>& args) {
                   numpy.numpy_version.c_str(), numpy.mpixel_per_s);
       std::printf("ratio C++ / numpy: %.1fx (1 thread), %.1fx (%d threads)\n",
                   kernel1 / numpy.mpixel_per_s, kernel_n / numpy.mpixel_per_s, options.threads);
-      std::printf("largest relative difference C++ vs numpy over all metrics, regions and images: "
-                  "%.2g\n", worst);
+      std::printf(
+          "largest relative difference C++ vs numpy over all metrics, regions and images: "
+          "%.2g\n",
+          worst);
       j["numpy_mpixel_per_s"] = numpy.mpixel_per_s;
       j["numpy_version"] = numpy.numpy_version;
       j["ratio_1_thread"] = kernel1 / numpy.mpixel_per_s;

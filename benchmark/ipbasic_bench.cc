@@ -4,9 +4,9 @@
 #include <chrono>
 #include <cstdio>
 
+#include <time.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-#include <time.h>
 
 #include "benchmark/baselines/completion.h"
 #include "benchmark/bench_registry.h"
@@ -75,8 +75,9 @@ int RunIpBasicBench(const std::vector<std::string>& args) {
           const double cpu_start = ProcessCpuSeconds();
           const auto start = std::chrono::steady_clock::now();
           const DepthMap dense = method.run(sparse, &image.rgb);
-          ms.push_back(1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() -
-                                                           start).count());
+          ms.push_back(
+              1e3 *
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
           cpu_ms.push_back(1e3 * (ProcessCpuSeconds() - cpu_start));
           Check(dense.width == size[0], "baseline returned a wrong size");
         }
@@ -88,8 +89,11 @@ int RunIpBasicBench(const std::vector<std::string>& args) {
         std::snprintf(size_text, sizeof(size_text), "%dx%d", size[0], size[1]);
         std::printf("%-10s %-10s %-22s %12.2f %14.2f\n", method.name.c_str(), size_text,
                     label.c_str(), median, cpu_median);
-        j.push_back({{"method", method.name}, {"width", size[0]}, {"height", size[1]},
-                     {"points", count}, {"ms_per_image", median},
+        j.push_back({{"method", method.name},
+                     {"width", size[0]},
+                     {"height", size[1]},
+                     {"points", count},
+                     {"ms_per_image", median},
                      {"cpu_ms_per_image", cpu_median}});
       }
     }

@@ -31,7 +31,9 @@ std::string Quote(const std::string& text) {
 
 }  // namespace
 
-fs::path DefaultNumpyScript() { return fs::path(DND_SOURCE_DIR) / "benchmark" / "numpy_metrics.py"; }
+fs::path DefaultNumpyScript() {
+  return fs::path(DND_SOURCE_DIR) / "benchmark" / "numpy_metrics.py";
+}
 
 bool HasNumpy(const std::string& python) {
   const std::string command = Quote(python) + " -c 'import numpy' > /dev/null 2>&1";
@@ -41,8 +43,8 @@ bool HasNumpy(const std::string& python) {
 NumpyMetricsRun RunNumpyMetrics(const std::string& python, const fs::path& script,
                                 const fs::path& work_dir, const std::vector<DepthMap>& gt,
                                 const std::vector<DepthMap>& pred,
-                                const std::vector<InstanceMask>& mask, double min_m,
-                                double max_m, bool clip, int repeat) {
+                                const std::vector<InstanceMask>& mask, double min_m, double max_m,
+                                bool clip, int repeat) {
   Check(!gt.empty() && gt.size() == pred.size() && gt.size() == mask.size(),
         "RunNumpyMetrics: need equally many ground-truth, prediction and mask images");
   CreateDirectories(work_dir);
@@ -60,12 +62,11 @@ NumpyMetricsRun RunNumpyMetrics(const std::string& python, const fs::path& scrip
   fs::remove(out);
   char range[128];
   std::snprintf(range, sizeof(range), " --min %.17g --max %.17g", min_m, max_m);
-  const std::string command = Quote(python) + " " + Quote(script.string()) + " --gt " +
-                              Quote((work_dir / "gt.npy").string()) + " --pred " +
-                              Quote((work_dir / "pred.npy").string()) + " --mask " +
-                              Quote((work_dir / "mask.npy").string()) + range +
-                              (clip ? " --clip" : "") + " --repeat " + std::to_string(repeat) +
-                              " --out " + Quote(out.string());
+  const std::string command =
+      Quote(python) + " " + Quote(script.string()) + " --gt " +
+      Quote((work_dir / "gt.npy").string()) + " --pred " + Quote((work_dir / "pred.npy").string()) +
+      " --mask " + Quote((work_dir / "mask.npy").string()) + range + (clip ? " --clip" : "") +
+      " --repeat " + std::to_string(repeat) + " --out " + Quote(out.string());
   const int status = std::system(command.c_str());
   if (status != 0) Fail("numpy side-by-side failed (status ", status, "): ", command);
   nlohmann::json j;

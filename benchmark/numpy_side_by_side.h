@@ -31,9 +31,8 @@ bool HasNumpy(const std::string& python);
 // Throws dnd::Error with the script's exit status when it fails.
 NumpyMetricsRun RunNumpyMetrics(const std::string& python, const std::filesystem::path& script,
                                 const std::filesystem::path& work_dir,
-                                const std::vector<DepthMap>& gt,
-                                const std::vector<DepthMap>& pred,
-                                const std::vector<InstanceMask>& mask, double min_m,
-                                double max_m, bool clip, int repeat);
+                                const std::vector<DepthMap>& gt, const std::vector<DepthMap>& pred,
+                                const std::vector<InstanceMask>& mask, double min_m, double max_m,
+                                bool clip, int repeat);
 
 }  // namespace dnd

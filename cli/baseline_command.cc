@@ -35,9 +35,9 @@ int RunBaselineCommand(const CommandArgs& args) {
               static_cast<long long>(summary.frames), out.c_str(), summary.seconds,
               summary.written > 0 ? 1e3 * summary.seconds / summary.written : 0.0);
   if (summary.no_sparse + summary.empty_sparse > 0) {
-    std::vector<std::string> shown(summary.skipped_ids.begin(),
-                                   summary.skipped_ids.begin() +
-                                       std::min<size_t>(10, summary.skipped_ids.size()));
+    std::vector<std::string> shown(
+        summary.skipped_ids.begin(),
+        summary.skipped_ids.begin() + std::min<size_t>(10, summary.skipped_ids.size()));
     std::printf("  no prediction: %lld without sparse file, %lld with no sparse point (%s%s)\n",
                 static_cast<long long>(summary.no_sparse),
                 static_cast<long long>(summary.empty_sparse), Join(shown, ", ").c_str(),

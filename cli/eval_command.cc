@@ -83,7 +83,8 @@ int RunEvalCommand(const CommandArgs& args) {
   parser.AddFlag("allow-missing", &o.allow_missing,
                  "Evaluate the frames with predictions and count the missing ones.");
   parser.AddInt("threads", &o.threads, "Threads over images (default: all cores).");
-  parser.AddInt("bootstrap", &o.bootstrap, "Bootstrap resamples for 95 % intervals (default 1000).");
+  parser.AddInt("bootstrap", &o.bootstrap,
+                "Bootstrap resamples for 95 % intervals (default 1000).");
   parser.AddInt("seed", &o.seed, "Bootstrap seed (default 0).");
   parser.AddDouble("gt-min", &o.gt_min, "Override: ground truth valid above this (m).");
   parser.AddDouble("gt-max", &o.gt_max, "Override: ground truth valid below this (m).");

@@ -19,7 +19,8 @@ struct IngestKaptureFlags {
   std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
   std::string test_time_range;
   double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
-  double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0, splat_radius_px = 2.0;
+  double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0,
+         splat_radius_px = 2.0;
   int max_width = 0, max_features = 2048, sequential_overlap = 5, threads = 2;
   int colmap_max_image_size = 0, min_track_length = 3, sift_first_octave = 0;
   double min_tri_angle_deg = 2.0;
@@ -113,8 +114,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddString("timestamp-unit", &f.timestamp_unit,
                    "us | ns | s | seq: what kapture timestamps are (seq: sequence numbers, no "
                    "time; default us).");
-  parser.AddString("world-up", &f.world_up,
-                   "World up vector X,Y,Z (default: oracle/scene.json beside the input, else none).");
+  parser.AddString(
+      "world-up", &f.world_up,
+      "World up vector X,Y,Z (default: oracle/scene.json beside the input, else none).");
   parser.AddDouble("max-pose-gap", &f.max_pose_gap_s,
                    "Largest gap between trajectory rows that is interpolated, seconds (0.25).");
   parser.AddString("gt-source", &f.gt_source, "auto | lidar | depth | none (default auto).");
@@ -125,8 +127,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "Relative depth margin of the ground-truth occlusion test (0.03).");
   parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,
                    "Ground-truth z-buffer disc radius in pixels (2).");
-  parser.AddDouble("occlusion-radius", &f.occlusion_radius_px,
-                   "Ground-truth 'surrounded by nearer points' test radius in pixels (8; 0 = off).");
+  parser.AddDouble(
+      "occlusion-radius", &f.occlusion_radius_px,
+      "Ground-truth 'surrounded by nearer points' test radius in pixels (8; 0 = off).");
   parser.AddDouble("min-depth", &f.min_depth_m, "Ground-truth minimum depth, metres (0.1).");
   parser.AddDouble("max-depth", &f.max_depth_m, "Ground-truth maximum depth, metres (100).");
   parser.AddInt("max-width", &f.max_width, "Downscale written images to this width (0 = raw).");
@@ -150,8 +153,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddInt("max-features", &f.max_features, "SIFT features per image (2048).");
   parser.AddInt("colmap-max-image-size", &f.colmap_max_image_size,
                 "SiftExtraction.max_image_size (0 = COLMAP's default).");
-  parser.AddInt("sift-first-octave", &f.sift_first_octave,
-                "SiftExtraction.first_octave (0; -1 = COLMAP's default, 2x upsampled, ~3x slower).");
+  parser.AddInt(
+      "sift-first-octave", &f.sift_first_octave,
+      "SiftExtraction.first_octave (0; -1 = COLMAP's default, 2x upsampled, ~3x slower).");
   parser.AddInt("sequential-overlap", &f.sequential_overlap, "Sequential matching overlap (5).");
   parser.AddFlag("colmap-verbose", &f.colmap_verbose, "Print the end of every COLMAP log.");
   parser.AddString("test-list", &f.test_list, "File of frame ids or image paths that are test.");

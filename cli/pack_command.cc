@@ -15,7 +15,8 @@ int RunPackCommand(const CommandArgs& args) {
   bool no_flow = false;
   bool quiet = false;
   OptionParser parser(
-      "dnd pack --split SPLIT --size WxH [--sparse VARIANT] [--max-frames N] [--partition train|test] --out PACK",
+      "dnd pack --split SPLIT --size WxH [--sparse VARIANT] [--max-frames N] [--partition "
+      "train|test] --out PACK",
       "Resize a split once into a training pack (train centres, train-derived neighbours, poses, "
       "DIS optical flow) or a test pack for `dnd predict`; never reads ground truth.");
   parser.AddString("split", &o.split_dir, "The split folder.");
@@ -45,7 +46,8 @@ int RunPackCommand(const CommandArgs& args) {
       static_cast<long long>(s.context_frames), static_cast<long long>(s.neighbours_used),
       static_cast<long long>(s.neighbours_refused_test),
       static_cast<long long>(s.neighbours_without_pose), static_cast<long long>(s.sparse_points),
-      static_cast<long long>(s.sparse_points_merged), static_cast<long long>(s.frames_without_sparse),
+      static_cast<long long>(s.sparse_points_merged),
+      static_cast<long long>(s.frames_without_sparse),
       static_cast<long long>(s.frames_without_mask), o.out_dir.c_str());
   return 0;
 }

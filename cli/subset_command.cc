@@ -25,12 +25,12 @@ int RunSubsetCommand(const CommandArgs& args) {
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.options = parser.Values();
   const CrowdSubsetSummary summary = MakeCrowdSubset(split, out, options, provenance);
-  std::printf("%s: %lld centre frames, %lld context frames (of %lld in %s; %lld without the "
-              "needed stats)\n",
-              out.c_str(), static_cast<long long>(summary.centre_frames),
-              static_cast<long long>(summary.context_frames),
-              static_cast<long long>(summary.parent_frames), split.c_str(),
-              static_cast<long long>(summary.missing_stats));
+  std::printf(
+      "%s: %lld centre frames, %lld context frames (of %lld in %s; %lld without the "
+      "needed stats)\n",
+      out.c_str(), static_cast<long long>(summary.centre_frames),
+      static_cast<long long>(summary.context_frames), static_cast<long long>(summary.parent_frames),
+      split.c_str(), static_cast<long long>(summary.missing_stats));
   return 0;
 }
 

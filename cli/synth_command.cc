@@ -17,8 +17,10 @@ int RunSynthCommand(const CommandArgs& args) {
       "[--cameras K] [--width W --height H] [--fps F] [--crowd SHARE] [--seed S]",
       "Generate a synthetic crowded indoor capture: kapture (cameras + 2 LiDARs, as a NAVER "
       "LABS release) and/or TUM RGB-D sequences, with an oracle of exact depth and person masks.");
-  parser.AddString("preset", &options.preset, "Scene: metro (concourse) or store (department store).");
-  parser.AddString("out", &out_dir, "Output folder (gets kapture/, tum/, oracle/, scene.ply).", true);
+  parser.AddString("preset", &options.preset,
+                   "Scene: metro (concourse) or store (department store).");
+  parser.AddString("out", &out_dir, "Output folder (gets kapture/, tum/, oracle/, scene.ply).",
+                   true);
   parser.AddString("format", &options.format, "kapture, tum or both.");
   parser.AddInt("frames", &options.frames, "Frames per camera.");
   parser.AddInt("cameras", &options.cameras, "Cameras on the rig.");
@@ -28,12 +30,14 @@ int RunSynthCommand(const CommandArgs& args) {
   parser.AddDouble("crowd", &options.crowd,
                    "Target share of person pixels; -1: the preset's (metro 0.13, store 0.07).");
   parser.AddInt("seed", &seed, "Random seed; the same seed gives byte-identical files.");
-  parser.AddInt("threads", &options.threads, "Worker threads; 0: all cores. Never changes the output.");
+  parser.AddInt("threads", &options.threads,
+                "Worker threads; 0: all cores. Never changes the output.");
   parser.AddDouble("lidar-noise", &options.lidar_noise_m,
                    "LiDAR range noise sigma in metres (0 = exact).");
   parser.AddFlag("no-lidar", &no_lidar, "Do not write LiDAR sweeps.");
   parser.AddFlag("no-ply", &no_ply, "Do not write scene.ply.");
-  parser.AddFlag("overwrite", &options.overwrite, "Replace the outputs of an earlier run in --out.");
+  parser.AddFlag("overwrite", &options.overwrite,
+                 "Replace the outputs of an earlier run in --out.");
   parser.AddFlag("quiet", &quiet, "No progress display.");
   if (!parser.Parse(args)) return 0;
   options.seed = seed;

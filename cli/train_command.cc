@@ -13,8 +13,10 @@ namespace {
 // Parses "WxH" into width and height; throws dnd::Error naming the option.
 void ParseSize(const std::string& text, const std::string& option, int* width, int* height) {
   const size_t x = text.find('x');
-  const std::optional<int64_t> w = x == std::string::npos ? std::nullopt : ParseInt64(text.substr(0, x));
-  const std::optional<int64_t> h = x == std::string::npos ? std::nullopt : ParseInt64(text.substr(x + 1));
+  const std::optional<int64_t> w =
+      x == std::string::npos ? std::nullopt : ParseInt64(text.substr(0, x));
+  const std::optional<int64_t> h =
+      x == std::string::npos ? std::nullopt : ParseInt64(text.substr(x + 1));
   Check(w && h && *w > 0 && *h > 0 && *w % 32 == 0 && *h % 32 == 0, "--", option,
         " must be WxH with multiples of 32 (e.g. 256x192), got '", text, "'");
   *width = static_cast<int>(*w);
@@ -51,8 +53,9 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddDouble("max-depth", &o.max_depth_m, "Largest predictable depth in metres.");
   parser.AddString("loss-reduction", &o.loss_reduction,
                    "mean (default) | paper (sums scaled by 1024*768/(W*H)).");
-  parser.AddFlag("paper-weights", &o.paper_weights,
-                 "Use the paper's weights 0.001, 1, 0.3, 0.1, 0.001 (with --loss-reduction paper).");
+  parser.AddFlag(
+      "paper-weights", &o.paper_weights,
+      "Use the paper's weights 0.001, 1, 0.3, 0.1, 0.001 (with --loss-reduction paper).");
   parser.AddDouble("w-depth", &o.weights.depth, "lambda_d.");
   parser.AddDouble("w-photometric", &o.weights.photometric, "lambda_p.");
   parser.AddDouble("w-smoothness", &o.weights.smoothness, "lambda_s.");

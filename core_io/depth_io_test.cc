@@ -4,8 +4,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <thread>
 #include <filesystem>
+#include <thread>
 
 #include "util/error.h"
 #include "util/file_util.h"

@@ -33,8 +33,8 @@ std::string FirstDifferences(const std::set<std::string>& a, const std::set<std:
     std::vector<std::string> shown(ids.begin(), ids.begin() + std::min<size_t>(5, ids.size()));
     return Join(shown, ", ") + (ids.size() > 5 ? ", ..." : "");
   };
-  return StrCat(only_a.size(), " only in A (", head(only_a), "), ", only_b.size(),
-                " only in B (", head(only_b), ")");
+  return StrCat(only_a.size(), " only in A (", head(only_a), "), ", only_b.size(), " only in B (",
+                head(only_b), ")");
 }
 
 }  // namespace
@@ -74,8 +74,8 @@ Comparison CompareResults(const EvaluationResult& a, const EvaluationResult& b,
   for (int r = 0; r < kNumRegions; ++r) {
     const std::set<std::string> ids_a = IdsInRegion(a, r), ids_b = IdsInRegion(b, r);
     if (ids_a != ids_b) {
-      Fail("refusing to compare: region ", RegionName(r), " averages different images: ",
-           FirstDifferences(ids_a, ids_b));
+      Fail("refusing to compare: region ", RegionName(r),
+           " averages different images: ", FirstDifferences(ids_a, ids_b));
     }
     std::vector<std::vector<double>> diffs(fields.size());
     std::vector<std::vector<double>> va(fields.size()), vb(fields.size());
@@ -146,9 +146,12 @@ nlohmann::json ComparisonToJson(const Comparison& c) {
     rj["num_images"] = c.num_images[r];
     nlohmann::json metrics = nlohmann::json::object();
     for (const MetricDifference& d : c.differences[r]) {
-      metrics[d.metric] = {{"mean_a", number(d.mean_a)},       {"mean_b", number(d.mean_b)},
-                           {"difference", number(d.difference)}, {"ci_low", number(d.ci_low)},
-                           {"ci_high", number(d.ci_high)},     {"significant", d.significant},
+      metrics[d.metric] = {{"mean_a", number(d.mean_a)},
+                           {"mean_b", number(d.mean_b)},
+                           {"difference", number(d.difference)},
+                           {"ci_low", number(d.ci_low)},
+                           {"ci_high", number(d.ci_high)},
+                           {"significant", d.significant},
                            {"b_better", d.b_better}};
     }
     rj["metrics"] = metrics;

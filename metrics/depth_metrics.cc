@@ -101,7 +101,6 @@ void AddPixelReference(double d, double g, MetricSums* s) {
   s->delta3 += ratio < 1.25 * 1.25 * 1.25 ? 1 : 0;
 }
 
-
 namespace {
 
 // N floats / int32 / uint16 as GCC vector extensions: N = 4 is one SSE2 / NEON register,
@@ -235,7 +234,7 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
       std::memcpy(&valid, vl, sizeof(valid));
     }
     if (p.clip) {
-      const I below = d < SplatN<N>(p.lo), above = d > SplatN<N>(p.hi);
+      const I below = d<SplatN<N>(p.lo), above = d> SplatN<N>(p.hi);
       d = (F)(((I)SplatN<N>(p.lo) & below) | ((I)d & ~below));
       d = (F)(((I)SplatN<N>(p.hi) & above) | ((I)d & ~above));
     }
@@ -256,18 +255,23 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
     const F inv = rel / d;           // 1/g - 1/d (sign irrelevant: |.| and ^2)
     const F e = LogN<N>(ratio);
     const F abs_mask = (F)SplatNi<N>(0x7fffffff);
-    const F terms[kTerms - 3] = {
-        (F)((I)rel & (I)abs_mask), rel * diff, rel * rel, diff * diff, e * e, e,
-        (F)((I)e & (I)abs_mask), (F)((I)diff & (I)abs_mask), (F)((I)inv & (I)abs_mask),
-        inv * inv};
+    const F terms[kTerms - 3] = {(F)((I)rel & (I)abs_mask),
+                                 rel * diff,
+                                 rel * rel,
+                                 diff * diff,
+                                 e * e,
+                                 e,
+                                 (F)((I)e & (I)abs_mask),
+                                 (F)((I)diff & (I)abs_mask),
+                                 (F)((I)inv & (I)abs_mask),
+                                 inv * inv};
     for (int k = 0; k < kTerms - 3; ++k) {
       part[0][k] += (F)((I)terms[k] & fm);
       part[1][k] += (F)((I)terms[k] & bm);
     }
     const I c1 = (ratio < SplatN<N>(1.25f)) & (ratio > SplatN<N>(1.0f / 1.25f)) & one_bits;
     const I c2 = (ratio < SplatN<N>(1.5625f)) & (ratio > SplatN<N>(1.0f / 1.5625f)) & one_bits;
-    const I c3 =
-        (ratio < SplatN<N>(1.953125f)) & (ratio > SplatN<N>(1.0f / 1.953125f)) & one_bits;
+    const I c3 = (ratio < SplatN<N>(1.953125f)) & (ratio > SplatN<N>(1.0f / 1.953125f)) & one_bits;
     part[0][10] += (F)(c1 & fm);
     part[1][10] += (F)(c1 & bm);
     part[0][11] += (F)(c2 & fm);
@@ -295,14 +299,14 @@ void ProcessRowDefault(const float* grow, const float* prow, const uint16_t* mro
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define DND_HAVE_AVX2_KERNEL 1
 __attribute__((target("arch=x86-64-v3"))) void ProcessRowAvx2(
-    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1,
-    const RowParams& p, double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
+    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1, const RowParams& p,
+    double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
   ProcessRowN<8>(grow, prow, mrow, x0, x1, p, sums, counts, invalid);
 }
 
 __attribute__((target("arch=x86-64-v4"))) void ProcessRowAvx512(
-    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1,
-    const RowParams& p, double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
+    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1, const RowParams& p,
+    double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
   ProcessRowN<8>(grow, prow, mrow, x0, x1, p, sums, counts, invalid);
 }
 #endif

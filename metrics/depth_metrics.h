@@ -62,16 +62,16 @@ const std::vector<MetricField>& MetricFields();
 // Double-precision sums from which DepthMetrics are finalised; sums of regions add up.
 struct MetricSums {
   int64_t n = 0;
-  double abs_rel = 0;        // sum |d - g| / g
-  double sq_rel_gt = 0;      // sum (d - g)^2 / g
-  double sq_rel_gt2 = 0;     // sum (d - g)^2 / g^2
-  double sq_err = 0;         // sum (d - g)^2
-  double log_sq = 0;         // sum e^2
-  double log_sum = 0;        // sum e
-  double log_abs = 0;        // sum |e|
-  double abs_err = 0;        // sum |d - g|
-  double inv_abs = 0;        // sum |1/d - 1/g| (1/m)
-  double inv_sq = 0;         // sum (1/d - 1/g)^2 (1/m^2)
+  double abs_rel = 0;     // sum |d - g| / g
+  double sq_rel_gt = 0;   // sum (d - g)^2 / g
+  double sq_rel_gt2 = 0;  // sum (d - g)^2 / g^2
+  double sq_err = 0;      // sum (d - g)^2
+  double log_sq = 0;      // sum e^2
+  double log_sum = 0;     // sum e
+  double log_abs = 0;     // sum |e|
+  double abs_err = 0;     // sum |d - g|
+  double inv_abs = 0;     // sum |1/d - 1/g| (1/m)
+  double inv_sq = 0;      // sum (1/d - 1/g)^2 (1/m^2)
   int64_t delta1 = 0;
   int64_t delta2 = 0;
   int64_t delta3 = 0;

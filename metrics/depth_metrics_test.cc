@@ -28,8 +28,8 @@ KernelOptions PlainOptions() {
 
 DepthMetrics Eval(const std::vector<float>& d, const std::vector<float>& g,
                   SqRelVariant variant = SqRelVariant::kOverGt) {
-  const ImageSums sums = AccumulateImage(d.data(), g.data(), nullptr,
-                                         static_cast<int>(d.size()), 1, PlainOptions());
+  const ImageSums sums =
+      AccumulateImage(d.data(), g.data(), nullptr, static_cast<int>(d.size()), 1, PlainOptions());
   return FinalizeMetrics(sums.b, variant);
 }
 
@@ -37,9 +37,9 @@ DepthMetrics Eval(const std::vector<float>& d, const std::vector<float>& g,
 TEST(DepthMetrics, HandComputedValues) {
   const DepthMetrics m = Eval({1.1f, 2.0f, 3.0f, 6.0f}, {1.0f, 2.0f, 4.0f, 5.0f});
   EXPECT_EQ(m.num_pixels, 4);
-  EXPECT_NEAR(m.abs_rel, (0.1 + 0.0 + 0.25 + 0.2) / 4, 1e-6);               // 0.1375
-  EXPECT_NEAR(m.sq_rel, (0.01 + 0.0 + 0.25 + 0.2) / 4, 1e-6);               // 0.115
-  EXPECT_NEAR(m.rmse_m, std::sqrt((0.01 + 0.0 + 1.0 + 1.0) / 4), 1e-6);     // 0.70887
+  EXPECT_NEAR(m.abs_rel, (0.1 + 0.0 + 0.25 + 0.2) / 4, 1e-6);            // 0.1375
+  EXPECT_NEAR(m.sq_rel, (0.01 + 0.0 + 0.25 + 0.2) / 4, 1e-6);            // 0.115
+  EXPECT_NEAR(m.rmse_m, std::sqrt((0.01 + 0.0 + 1.0 + 1.0) / 4), 1e-6);  // 0.70887
   const double l1 = std::log(1.1), l3 = std::log(0.75), l4 = std::log(1.2);
   EXPECT_NEAR(m.rmse_log, std::sqrt((l1 * l1 + l3 * l3 + l4 * l4) / 4), 1e-6);
   EXPECT_DOUBLE_EQ(m.delta1, 0.75);  // ratios 1.1, 1, 1.333, 1.2
@@ -191,16 +191,19 @@ TEST_P(FusedKernel, MatchesIndependentReference) {
     const int w = 37 + 13 * trial, h = 23 + 7 * trial;  // odd sizes exercise the tails
     std::vector<float> g(w * h), d(w * h);
     std::vector<uint16_t> mask(w * h);
-    std::uniform_real_distribution<float> depth(0.05f, 12.0f), noise(-0.8f, 0.8f),
-        unit(0.0f, 1.0f);
+    std::uniform_real_distribution<float> depth(0.05f, 12.0f), noise(-0.8f, 0.8f), unit(0.0f, 1.0f);
     for (int i = 0; i < w * h; ++i) {
       g[i] = unit(rng) < 0.2f ? 0.0f : depth(rng);
       d[i] = std::max(0.01f, g[i] * std::exp(noise(rng)) + 0.02f);
       const float u = unit(rng);
-      if (u < 0.01f) d[i] = kNaNf;
-      else if (u < 0.02f) d[i] = kInff;
-      else if (u < 0.03f) d[i] = -1.0f;
-      else if (u < 0.04f) d[i] = 0.0f;
+      if (u < 0.01f)
+        d[i] = kNaNf;
+      else if (u < 0.02f)
+        d[i] = kInff;
+      else if (u < 0.03f)
+        d[i] = -1.0f;
+      else if (u < 0.04f)
+        d[i] = 0.0f;
       mask[i] = unit(rng) < 0.3f ? 1 + trial : 0;
     }
     KernelOptions k;
@@ -228,9 +231,12 @@ TEST_P(FusedKernel, MatchesIndependentReference) {
         if (!ok) continue;
         double dv = d[i];
         if (std::isnan(dv) || std::isinf(dv) || dv <= 0) {
-          if (std::isnan(dv)) ++nan;
-          else if (std::isinf(dv)) ++inf;
-          else ++nonpos;
+          if (std::isnan(dv))
+            ++nan;
+          else if (std::isinf(dv))
+            ++inf;
+          else
+            ++nonpos;
           if (k.invalid == InvalidPredictionPolicy::kExclude) continue;
           dv = (std::isinf(dv) && dv > 0) ? k.clamp_max_m : k.clamp_min_m;
         }
@@ -310,8 +316,7 @@ TEST(Protocol, NamedProtocolsAndResolution) {
   EXPECT_EQ(ProtocolByName("void").gt_max_m, 5.0);
   EXPECT_THROW(ProtocolByName("nyu"), Error);
   // JSON round trip keeps every field.
-  const ResolvedProtocol back =
-      ResolvedProtocolFromJson(ResolvedProtocolToJson(kitti), "test");
+  const ResolvedProtocol back = ResolvedProtocolFromJson(ResolvedProtocolToJson(kitti), "test");
   EXPECT_EQ(ResolvedProtocolToJson(back), ResolvedProtocolToJson(kitti));
   EXPECT_NE(DescribeProtocol(kitti).find("(d-g)^2 / g^2"), std::string::npos);
   EvalProtocol bad;
@@ -329,16 +334,16 @@ TEST(Alignment, EveryModeDoesWhatItSays) {
   // median: prediction = gt / 3.
   DepthMap pred = gt;
   for (float& v : pred.data) v /= 3.0f;
-  AlignmentResult a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth,
-                                      AlignmentMode::kMedian, k);
+  AlignmentResult a =
+      AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth, AlignmentMode::kMedian, k);
   EXPECT_NEAR(a.scale, 3.0, 1e-5);
   EXPECT_EQ(a.num_pixels, w * h);
   for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-4);
   // lsq in depth: prediction = (gt - 0.5) / 2.
   pred = gt;
   for (float& v : pred.data) v = (v - 0.5f) / 2.0f;
-  a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth,
-                      AlignmentMode::kLeastSquaresDepth, k);
+  a = AlignPrediction(&pred, gt, PredictionKind::kRelativeDepth, AlignmentMode::kLeastSquaresDepth,
+                      k);
   EXPECT_NEAR(a.scale, 2.0, 1e-4);
   EXPECT_NEAR(a.shift, 0.5, 1e-4);
   for (int i = 0; i < w * h; ++i) EXPECT_NEAR(pred.data[i], gt.data[i], 1e-4);

@@ -44,7 +44,8 @@ nlohmann::json MetricsToJson(const DepthMetrics& m) {
 
 DepthMetrics MetricsFromJson(const nlohmann::json& j) {
   DepthMetrics m;
-  for (const MetricField& field : MetricFields()) m.*field.member = NumberFromJson(j.at(field.name));
+  for (const MetricField& field : MetricFields())
+    m.*field.member = NumberFromJson(j.at(field.name));
   return m;
 }
 
@@ -65,8 +66,8 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   gt_encoding.format = "auto";
   auto it = split.info.encodings.find("gt");
   if (it != split.info.encodings.end()) gt_encoding = it->second;
-  const DepthMap gt = ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width,
-                                frame.camera.height);
+  const DepthMap gt =
+      ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height);
   InstanceMask mask;
   if (!frame.mask.empty()) {
     mask = ReadInstanceMask(split.Resolve(frame.mask));
@@ -89,9 +90,9 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   }
   const KernelOptions kernel = MakeKernelOptions(protocol, gt.width, gt.height);
   image.alignment = AlignPrediction(&depth, gt, pred.info().kind, mode, kernel);
-  const ImageSums sums = AccumulateImage(depth.data.data(), gt.data.data(),
-                                         image.has_mask ? mask.data.data() : nullptr, gt.width,
-                                         gt.height, kernel);
+  const ImageSums sums =
+      AccumulateImage(depth.data.data(), gt.data.data(),
+                      image.has_mask ? mask.data.data() : nullptr, gt.width, gt.height, kernel);
   image.pred_nan = sums.pred_nan;
   image.pred_inf = sums.pred_inf;
   image.pred_nonpositive = sums.pred_nonpositive;
@@ -199,8 +200,8 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   // Threads over images.
   result.images.resize(todo.size());
   std::vector<char> resized(todo.size(), 0);
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::thread::hardware_concurrency());
+  int threads =
+      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min<int>(threads, static_cast<int>(todo.size())));
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
@@ -213,8 +214,8 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
       if (k >= todo.size()) return;
       try {
         bool was_resized = false;
-        result.images[k] = EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol,
-                                         mode, &was_resized);
+        result.images[k] =
+            EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode, &was_resized);
         resized[k] = was_resized ? 1 : 0;
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
@@ -294,8 +295,8 @@ nlohmann::json ResultToJson(const EvaluationResult& result) {
   j["schema"] = "dnd.eval_result";
   j["schema_version"] = 1;
   j["method"] = result.method;
-  j["split"] = {{"path", result.split_path}, {"hash", result.split_hash},
-                {"dataset", result.dataset}};
+  j["split"] = {
+      {"path", result.split_path}, {"hash", result.split_hash}, {"dataset", result.dataset}};
   j["prediction"] = {{"path", result.prediction_path},
                      {"kind", result.prediction_kind},
                      {"alignment", result.alignment}};
@@ -321,12 +322,10 @@ nlohmann::json ResultToJson(const EvaluationResult& result) {
   nlohmann::json regions = nlohmann::json::object();
   for (int r = 0; r < kNumRegions; ++r) {
     const RegionSummary& s = result.regions[r];
-    regions[RegionName(r)] = {{"num_images", s.num_images},
-                              {"num_pixels", s.num_pixels},
-                              {"mean", MetricsToJson(s.mean)},
-                              {"ci_low", MetricsToJson(s.ci_low)},
-                              {"ci_high", MetricsToJson(s.ci_high)},
-                              {"pooled", MetricsToJson(s.pooled)}};
+    regions[RegionName(r)] = {
+        {"num_images", s.num_images},          {"num_pixels", s.num_pixels},
+        {"mean", MetricsToJson(s.mean)},       {"ci_low", MetricsToJson(s.ci_low)},
+        {"ci_high", MetricsToJson(s.ci_high)}, {"pooled", MetricsToJson(s.pooled)}};
   }
   j["regions"] = regions;
   nlohmann::json images = nlohmann::json::object();
@@ -471,8 +470,8 @@ std::string FormatTable(const std::vector<EvaluationResult>& results) {
   size_t name_width = 8;
   for (const EvaluationResult& r : results) name_width = std::max(name_width, r.method.size() + 2);
   const size_t cell_width = 16;
-  const char* headings[] = {"Abs Rel", "Sq Rel", "RMSE (m)", "RMSE log",
-                            "d<1.25", "d<1.25^2", "d<1.25^3"};
+  const char* headings[] = {"Abs Rel", "Sq Rel",   "RMSE (m)", "RMSE log",
+                            "d<1.25",  "d<1.25^2", "d<1.25^3"};
   out << "each cell: F+B / F (mean over images; F over images with >= "
       << results[0].protocol.protocol.min_person_pixels << " valid person pixels)\n";
   out << Pad("Method", name_width);
@@ -483,9 +482,8 @@ std::string FormatTable(const std::vector<EvaluationResult>& results) {
     out << Pad(r.method, name_width);
     for (size_t f = 0; f < 7; ++f) {
       const double fb = r.regions[kRegionFB].mean.*fields[f].member;
-      const double fv = r.regions[kRegionF].num_images > 0
-                            ? r.regions[kRegionF].mean.*fields[f].member
-                            : kNaN;
+      const double fv =
+          r.regions[kRegionF].num_images > 0 ? r.regions[kRegionF].mean.*fields[f].member : kNaN;
       out << Pad(Cell(fb, fv), cell_width);
     }
     out << "\n";
@@ -495,9 +493,8 @@ std::string FormatTable(const std::vector<EvaluationResult>& results) {
     out << Pad(r.method, name_width);
     for (size_t f = 0; f < 7; ++f) {
       const double fb = r.regions[kRegionFB].pooled.*fields[f].member;
-      const double fv = r.regions[kRegionF].num_images > 0
-                            ? r.regions[kRegionF].pooled.*fields[f].member
-                            : kNaN;
+      const double fv =
+          r.regions[kRegionF].num_images > 0 ? r.regions[kRegionF].pooled.*fields[f].member : kNaN;
       out << Pad(Cell(fb, fv), cell_width);
     }
     out << "\n";
@@ -528,15 +525,14 @@ std::string FormatCounts(const EvaluationResult& r) {
   const EvaluationCounts& c = r.counts;
   std::ostringstream out;
   out << r.method << ": " << c.evaluated << " of " << c.test_frames
-      << " test frames evaluated (prediction " << r.prediction_kind << ", alignment "
-      << r.alignment << "); images averaged: F+B " << r.regions[kRegionFB].num_images << ", F "
+      << " test frames evaluated (prediction " << r.prediction_kind << ", alignment " << r.alignment
+      << "); images averaged: F+B " << r.regions[kRegionFB].num_images << ", F "
       << r.regions[kRegionF].num_images << ", B " << r.regions[kRegionB].num_images << "\n";
   out << "  missing predictions " << c.missing_predictions << ", no ground truth "
       << c.no_ground_truth << ", no mask " << c.no_mask << ", resized " << c.resized
       << ", alignment fallbacks " << c.alignment_fallbacks << "\n";
   out << "  invalid predictions at evaluated pixels: NaN " << c.pred_nan << ", inf " << c.pred_inf
-      << ", <= 0 " << c.pred_nonpositive << " (" << r.protocol.protocol.invalid_prediction
-      << ")\n";
+      << ", <= 0 " << c.pred_nonpositive << " (" << r.protocol.protocol.invalid_prediction << ")\n";
   for (const std::string& note : r.notes) out << "  note: " << note << "\n";
   return out.str();
 }
@@ -550,8 +546,8 @@ void WritePerImageCsv(const fs::path& path, const EvaluationResult& result) {
   char buffer[64];
   for (const ImageResult& image : result.images) {
     for (int r = 0; r < kNumRegions; ++r) {
-      out << image.frame_id << "," << RegionName(r) << "," << (image.in_average[r] ? 1 : 0)
-          << "," << image.metrics[r].num_pixels;
+      out << image.frame_id << "," << RegionName(r) << "," << (image.in_average[r] ? 1 : 0) << ","
+          << image.metrics[r].num_pixels;
       for (const MetricField& field : MetricFields()) {
         const double v = image.metrics[r].*field.member;
         if (std::isfinite(v)) {

@@ -53,10 +53,10 @@ EvaluateOptions QuietOptions() {
 // prediction (known evaluator mistake: pairing by sorted file order).
 TEST(Evaluate, MatchesPredictionsByIdNotByOrder) {
   const fs::path dir = TempDir("by_id");
-  WriteSyntheticSplit(dir / "split",
-                      {ConstantFrame("b", 2.0f, 30), ConstantFrame("a", 4.0f, 30),
-                       ConstantFrame("c", 8.0f, 30)},
-                      {0.1, 100.0});
+  WriteSyntheticSplit(
+      dir / "split",
+      {ConstantFrame("b", 2.0f, 30), ConstantFrame("a", 4.0f, 30), ConstantFrame("c", 8.0f, 30)},
+      {0.1, 100.0});
   CreateDirectories(dir / "pred");
   WritePrediction(dir / "pred", "a", DepthMap(10, 8, 1, 4.0f));
   WritePrediction(dir / "pred", "b", DepthMap(10, 8, 1, 2.0f));
@@ -90,10 +90,10 @@ TEST(Evaluate, MatchesPredictionsByIdNotByOrder) {
 
 TEST(Evaluate, MissingPredictionsAreAnErrorOrCounted) {
   const fs::path dir = TempDir("missing");
-  WriteSyntheticSplit(dir / "split",
-                      {ConstantFrame("f0", 2.0f, 30), ConstantFrame("f1", 2.0f, 30),
-                       ConstantFrame("f2", 2.0f, 30)},
-                      {0.1, 100.0});
+  WriteSyntheticSplit(
+      dir / "split",
+      {ConstantFrame("f0", 2.0f, 30), ConstantFrame("f1", 2.0f, 30), ConstantFrame("f2", 2.0f, 30)},
+      {0.1, 100.0});
   CreateDirectories(dir / "pred");
   WritePrediction(dir / "pred", "f1", DepthMap(10, 8, 1, 3.0f));
   WritePredictionInfo(dir / "pred", PredictionInfo());
@@ -210,8 +210,8 @@ TEST(Evaluate, SizeMismatchNeedsResizeAndRelativeKindsAreAligned) {
   // Forcing no alignment gives the unaligned error.
   options.protocol.alignment = "none";
   options.protocol.clip = "none";
-  EXPECT_NEAR(Evaluate(dir / "split", dir / "pred", options).regions[kRegionFB].mean.abs_rel,
-              0.75, 1e-6);
+  EXPECT_NEAR(Evaluate(dir / "split", dir / "pred", options).regions[kRegionFB].mean.abs_rel, 0.75,
+              1e-6);
 }
 
 TEST(Evaluate, Png16WithScaleAndInverseDepthOnASubset) {

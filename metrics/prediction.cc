@@ -47,8 +47,9 @@ PredictionInfo PredictionInfoFromJson(const nlohmann::json& j, const std::string
   PredictionInfo info;
   try {
     if (!j.contains("kind")) {
-      Fail(source, ": field 'kind' is missing (metric_depth, relative_depth or "
-                   "relative_inverse_depth)");
+      Fail(source,
+           ": field 'kind' is missing (metric_depth, relative_depth or "
+           "relative_inverse_depth)");
     }
     info.kind = PredictionKindFromName(j.at("kind").get<std::string>(), source);
     if (j.contains("format")) info.format = j.at("format").get<std::string>();
@@ -118,8 +119,7 @@ PredictionSource PredictionSource::Open(const fs::path& path) {
   if (!fs::exists(info_path)) {
     Fail(path.string(), ": a prediction stack needs its metadata in ",
          fs::path(path).replace_extension(".json").string(), " or ",
-         (path.parent_path() / kPredictionInfoFileName).string(),
-         " (kind, frame_ids, split_hash)");
+         (path.parent_path() / kPredictionInfoFileName).string(), " (kind, frame_ids, split_hash)");
   }
   source.info_ = ReadInfoFile(info_path);
   source.is_stack_ = true;
@@ -150,15 +150,14 @@ DepthMap PredictionSource::Load(const std::string& id, int width, int height) co
   auto it = files_.find(id);
   if (it == files_.end()) Fail(path_.string(), ": no prediction for frame '", id, "'");
   if (it->second.size() > 1) {
-    Fail(path_.string(), ": frame '", id, "' has ", it->second.size(),
-         " prediction files (", it->second[0].filename().string(), ", ",
-         it->second[1].filename().string(), "); keep one");
+    Fail(path_.string(), ": frame '", id, "' has ", it->second.size(), " prediction files (",
+         it->second[0].filename().string(), ", ", it->second[1].filename().string(), "); keep one");
   }
   DepthEncoding encoding;
   encoding.format = info_.format;
   encoding.scale = info_.scale;
-  const std::string format = info_.format == "auto" ? DepthFormatFromPath(it->second[0])
-                                                    : info_.format;
+  const std::string format =
+      info_.format == "auto" ? DepthFormatFromPath(it->second[0]) : info_.format;
   // Only kapture_depth needs the size; other formats are checked against it by the caller,
   // which may resize.
   if (format == "kapture_depth") return ReadDepth(it->second[0], encoding, width, height);

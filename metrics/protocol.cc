@@ -1,8 +1,8 @@
 #include "metrics/protocol.h"
 
 #include <cmath>
-#include <sstream>
 #include <limits>
+#include <sstream>
 #include <vector>
 
 #include "util/error.h"
@@ -37,27 +37,29 @@ double JsonNumber(const nlohmann::json& json, const char* key, const std::string
 
 void EvalProtocol::Check() const {
   dnd::Check(OneOf(name, {"dnd", "monodepth2", "bts_nyu", "kitti_devkit", "void"}),
-        "protocol: unknown name '", name, "' (known: ", ProtocolNames(), ")");
-  dnd::Check(std::isnan(gt_min_m) || gt_min_m >= 0, "protocol: gt_min_m must be >= 0, got ", gt_min_m);
-  dnd::Check(std::isnan(gt_max_m) || gt_max_m > 0, "protocol: gt_max_m must be > 0, got ", gt_max_m);
+             "protocol: unknown name '", name, "' (known: ", ProtocolNames(), ")");
+  dnd::Check(std::isnan(gt_min_m) || gt_min_m >= 0, "protocol: gt_min_m must be >= 0, got ",
+             gt_min_m);
+  dnd::Check(std::isnan(gt_max_m) || gt_max_m > 0, "protocol: gt_max_m must be > 0, got ",
+             gt_max_m);
   dnd::Check(OneOf(clip, {"none", "gt_range"}), "protocol: clip must be none or gt_range, got '",
-        clip, "'");
+             clip, "'");
   dnd::Check(OneOf(invalid_prediction, {"clamp", "exclude", "error"}),
-        "protocol: invalid_prediction must be clamp, exclude or error, got '",
-        invalid_prediction, "'");
+             "protocol: invalid_prediction must be clamp, exclude or error, got '",
+             invalid_prediction, "'");
   dnd::Check(OneOf(crop, {"none", "eigen_matlab", "eigen_py", "garg"}),
-        "protocol: crop must be none, eigen_matlab, eigen_py or garg, got '", crop, "'");
+             "protocol: crop must be none, eigen_matlab, eigen_py or garg, got '", crop, "'");
   dnd::Check(OneOf(sq_rel, {"over_gt", "over_gt_squared"}),
-        "protocol: sq_rel must be over_gt or over_gt_squared, got '", sq_rel, "'");
+             "protocol: sq_rel must be over_gt or over_gt_squared, got '", sq_rel, "'");
   dnd::Check(OneOf(resize, {"none", "nearest", "bilinear"}),
-        "protocol: resize must be none, nearest or bilinear, got '", resize, "'");
+             "protocol: resize must be none, nearest or bilinear, got '", resize, "'");
   dnd::Check(OneOf(alignment, {"auto", "none", "median", "lsq", "lsq_inverse"}),
-        "protocol: alignment must be auto, none, median, lsq or lsq_inverse, got '", alignment,
-        "'");
+             "protocol: alignment must be auto, none, median, lsq or lsq_inverse, got '", alignment,
+             "'");
   dnd::Check(min_person_pixels >= 1, "protocol: min_person_pixels must be >= 1, got ",
-        min_person_pixels);
+             min_person_pixels);
   dnd::Check(min_valid_pixels >= 1, "protocol: min_valid_pixels must be >= 1, got ",
-        min_valid_pixels);
+             min_valid_pixels);
 }
 
 std::string ProtocolNames() { return "dnd, monodepth2, bts_nyu, kitti_devkit, void"; }
@@ -96,8 +98,8 @@ ResolvedProtocol ResolveProtocol(const EvalProtocol& protocol,
   protocol.Check();
   ResolvedProtocol r;
   r.protocol = protocol;
-  const int from_split = (std::isnan(protocol.gt_min_m) ? 1 : 0) +
-                         (std::isnan(protocol.gt_max_m) ? 1 : 0);
+  const int from_split =
+      (std::isnan(protocol.gt_min_m) ? 1 : 0) + (std::isnan(protocol.gt_max_m) ? 1 : 0);
   r.gt_min_m = std::isnan(protocol.gt_min_m) ? split_gt_range_m[0] : protocol.gt_min_m;
   r.gt_max_m = std::isnan(protocol.gt_max_m) ? split_gt_range_m[1] : protocol.gt_max_m;
   r.gt_range_source = from_split == 2   ? "split.json"

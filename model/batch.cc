@@ -81,13 +81,12 @@ Batch MakeBatch(const PackData& pack, const std::vector<int64_t>& frames) {
     rgb.push_back(FrameRgb(pack, i));
     sparse.push_back(FrameSparse(pack, i));
     mask.push_back(FrameMask(pack, i));
-    intrinsics.push_back(
-        torch::from_blob(const_cast<double*>(pack.intrinsics.As<double>() + 4 * i), {4},
-                         torch::kDouble)
+    intrinsics.push_back(torch::from_blob(const_cast<double*>(pack.intrinsics.As<double>() + 4 * i),
+                                          {4}, torch::kDouble)
+                             .to(torch::kFloat));
+    up.push_back(
+        torch::from_blob(const_cast<double*>(pack.cam_up.As<double>() + 3 * i), {3}, torch::kDouble)
             .to(torch::kFloat));
-    up.push_back(torch::from_blob(const_cast<double*>(pack.cam_up.As<double>() + 3 * i), {3},
-                                  torch::kDouble)
-                     .to(torch::kFloat));
     for (int k = 0; k < 2; ++k) {
       const int32_t j = neighbors[2 * i + k];
       valid[k].push_back(j >= 0 ? 1 : 0);

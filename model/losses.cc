@@ -74,10 +74,10 @@ Reprojection Reproject(const torch::Tensor& depth, const torch::Tensor& intrinsi
   const torch::Tensor z = moved.select(1, 2);
   const torch::Tensor z_safe = torch::clamp_min(z, 1e-6);
   const torch::Tensor k = intrinsics.to(depth.scalar_type());
-  const torch::Tensor u = k.select(1, 0).view({b, 1}) * moved.select(1, 0) / z_safe +
-                          k.select(1, 2).view({b, 1});
-  const torch::Tensor v = k.select(1, 1).view({b, 1}) * moved.select(1, 1) / z_safe +
-                          k.select(1, 3).view({b, 1});
+  const torch::Tensor u =
+      k.select(1, 0).view({b, 1}) * moved.select(1, 0) / z_safe + k.select(1, 2).view({b, 1});
+  const torch::Tensor v =
+      k.select(1, 1).view({b, 1}) * moved.select(1, 1) / z_safe + k.select(1, 3).view({b, 1});
   Reprojection result;
   result.in_view = ((z > 1e-6) & (u >= 0) & (u <= w) & (v >= 0) & (v <= h)).view({b, 1, h, w});
   result.grid = torch::stack({2.0 * u / w - 1.0, 2.0 * v / h - 1.0}, -1).view({b, h, w, 2});
@@ -123,8 +123,8 @@ torch::Tensor PhotometricError(const torch::Tensor& predicted, const torch::Tens
   return 0.85 * ssim + 0.15 * l1;
 }
 
-LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths,
-                         const torch::Tensor& target, const std::vector<torch::Tensor>& sources,
+LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths, const torch::Tensor& target,
+                         const std::vector<torch::Tensor>& sources,
                          const std::vector<torch::Tensor>& tp_from_t,
                          const std::vector<torch::Tensor>& source_valid,
                          const torch::Tensor& intrinsics) {
@@ -138,8 +138,8 @@ LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths,
   std::vector<torch::Tensor> identity;
   for (size_t k = 0; k < sources.size(); ++k) {
     const torch::Tensor valid = source_valid[k].to(torch::kBool).view({b, 1, 1, 1});
-    identity.push_back(
-        torch::where(valid, PhotometricError(sources[k], target), torch::full_like(target.narrow(1, 0, 1), kOut)));
+    identity.push_back(torch::where(valid, PhotometricError(sources[k], target),
+                                    torch::full_like(target.narrow(1, 0, 1), kOut)));
   }
   const torch::Tensor min_identity = std::get<0>(torch::cat(identity, 1).min(1, true)).detach();
   torch::Tensor sum = ZeroLike(inv_depths[0]);
@@ -152,8 +152,8 @@ LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths,
       const torch::Tensor warped = SampleBilinear(sources[k], reprojection.grid);
       const torch::Tensor ok =
           reprojection.in_view & source_valid[k].to(torch::kBool).view({b, 1, 1, 1});
-      errors.push_back(torch::where(ok, PhotometricError(warped, target),
-                                    torch::full_like(depth, kOut)));
+      errors.push_back(
+          torch::where(ok, PhotometricError(warped, target), torch::full_like(depth, kOut)));
     }
     const torch::Tensor min_error = std::get<0>(torch::cat(errors, 1).min(1, true));
     const torch::Tensor keep = ((min_error < min_identity) & (min_error < 0.5 * kOut)).detach();
@@ -175,23 +175,25 @@ LossTerm SmoothnessLoss(const std::vector<torch::Tensor>& inv_depths, const torc
     torch::Tensor free = (~person.to(torch::kBool)).to(image.scalar_type());
     if (h != image.size(2) || w != image.size(3)) {
       img = F::adaptive_avg_pool2d(image, F::AdaptiveAvgPool2dFuncOptions({h, w}));
-      free = F::interpolate(free, F::InterpolateFuncOptions()
-                                      .size(std::vector<int64_t>{h, w})
-                                      .mode(torch::kNearest));
+      free = F::interpolate(
+          free, F::InterpolateFuncOptions().size(std::vector<int64_t>{h, w}).mode(torch::kNearest));
     }
     const double weight = 1.0 / std::pow(2.0, static_cast<double>(s));
     const torch::Tensor u = inv / inv.mean({2, 3}, true);
-    const torch::Tensor dx = torch::abs(u.index({"...", Slice(1, None)}) -
-                                        u.index({"...", Slice(None, -1)}));
+    const torch::Tensor dx =
+        torch::abs(u.index({"...", Slice(1, None)}) - u.index({"...", Slice(None, -1)}));
     const torch::Tensor dy = torch::abs(u.index({"...", Slice(1, None), Slice()}) -
                                         u.index({"...", Slice(None, -1), Slice()}));
-    const torch::Tensor ix = torch::abs(img.index({"...", Slice(1, None)}) -
-                                        img.index({"...", Slice(None, -1)})).mean(1, true);
+    const torch::Tensor ix =
+        torch::abs(img.index({"...", Slice(1, None)}) - img.index({"...", Slice(None, -1)}))
+            .mean(1, true);
     const torch::Tensor iy = torch::abs(img.index({"...", Slice(1, None), Slice()}) -
-                                        img.index({"...", Slice(None, -1), Slice()})).mean(1, true);
-    const torch::Tensor okx = free.index({"...", Slice(1, None)}) * free.index({"...", Slice(None, -1)});
-    const torch::Tensor oky =
-        free.index({"...", Slice(1, None), Slice()}) * free.index({"...", Slice(None, -1), Slice()});
+                                        img.index({"...", Slice(None, -1), Slice()}))
+                                 .mean(1, true);
+    const torch::Tensor okx =
+        free.index({"...", Slice(1, None)}) * free.index({"...", Slice(None, -1)});
+    const torch::Tensor oky = free.index({"...", Slice(1, None), Slice()}) *
+                              free.index({"...", Slice(None, -1), Slice()});
     sum = sum + weight * ((dx * torch::exp(-ix) * okx).sum() + (dy * torch::exp(-iy) * oky).sum());
     count = count + weight * (okx.sum() + oky.sum());
   }
@@ -231,8 +233,10 @@ LossTerm FlowShapeLoss(const torch::Tensor& inv_depth_t, const torch::Tensor& in
   const torch::Tensor m = (person_t.to(torch::kBool) & person_tp_sampled & in_view &
                            valid.to(torch::kBool).view({b, 1, 1, 1}))
                               .detach();
-  const torch::Tensor col = torch::arange(w, inv_depth_t.options().dtype(torch::kLong)).view({1, 1, 1, w});
-  const torch::Tensor row = torch::arange(h, inv_depth_t.options().dtype(torch::kLong)).view({1, 1, h, 1});
+  const torch::Tensor col =
+      torch::arange(w, inv_depth_t.options().dtype(torch::kLong)).view({1, 1, 1, w});
+  const torch::Tensor row =
+      torch::arange(h, inv_depth_t.options().dtype(torch::kLong)).view({1, 1, h, 1});
   const torch::Tensor mx = (m & (col < w - 1)).to(inv_depth_t.scalar_type());
   const torch::Tensor my = (m & (row < h - 1)).to(inv_depth_t.scalar_type());
   const torch::Tensor diff = torch::abs(g_t - g_tp);
@@ -251,8 +255,8 @@ torch::Tensor SurfaceNormals(const torch::Tensor& depth, const torch::Tensor& in
   };
   const torch::Tensor e = shift(0, 1), n = shift(-1, 0), wv = shift(0, -1), s = shift(1, 0);
   const torch::Tensor ne = shift(-1, 1), nw = shift(-1, -1), sw = shift(1, -1), se = shift(1, 1);
-  torch::Tensor normal = torch::cross(e, n, 1) + torch::cross(wv, s, 1) +
-                         torch::cross(ne, nw, 1) + torch::cross(sw, se, 1);
+  torch::Tensor normal = torch::cross(e, n, 1) + torch::cross(wv, s, 1) + torch::cross(ne, nw, 1) +
+                         torch::cross(sw, se, 1);
   normal = normal / (normal.norm(2, 1, true) + 1e-12);
   const torch::Tensor away = (normal * points).sum(1, true) > 0;
   return torch::where(away, -normal, normal);
@@ -261,7 +265,8 @@ torch::Tensor SurfaceNormals(const torch::Tensor& depth, const torch::Tensor& in
 torch::Tensor GroundMask(const torch::Tensor& normals, const torch::Tensor& up,
                          double threshold_deg) {
   const int64_t b = normals.size(0);
-  const torch::Tensor cosine = (normals * up.to(normals.scalar_type()).view({b, 3, 1, 1})).sum(1, true);
+  const torch::Tensor cosine =
+      (normals * up.to(normals.scalar_type()).view({b, 3, 1, 1})).sum(1, true);
   return cosine > std::cos(threshold_deg * M_PI / 180.0);
 }
 
@@ -316,10 +321,12 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       if (patch.empty()) continue;
       std::nth_element(patch.begin(), patch.begin() + patch.size() / 2, patch.end());
       const float median = patch[patch.size() / 2];
-      const size_t want = std::max<size_t>(
-          1, static_cast<size_t>(std::lround(options.sample_fraction * static_cast<double>(own.size()))));
+      const size_t want =
+          std::max<size_t>(1, static_cast<size_t>(std::lround(options.sample_fraction *
+                                                              static_cast<double>(own.size()))));
       std::vector<int64_t> sampled;
-      std::sample(own.begin(), own.end(), std::back_inserter(sampled), std::min(want, own.size()), rng);
+      std::sample(own.begin(), own.end(), std::back_inserter(sampled), std::min(want, own.size()),
+                  rng);
       for (int64_t p : sampled) {
         indices.push_back(base + p);
         medians.push_back(median);

@@ -70,8 +70,8 @@ torch::Tensor PhotometricError(const torch::Tensor& predicted, const torch::Tens
 // the full resolution), takes the per-pixel minimum of the photometric error over the sources,
 // and keeps the pixels where that minimum beats the identity reprojection (auto-mask) and at
 // least one source is in view. `source_valid[k]` (B) marks which samples have source k.
-LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths,
-                         const torch::Tensor& target, const std::vector<torch::Tensor>& sources,
+LossTerm PhotometricLoss(const std::vector<torch::Tensor>& inv_depths, const torch::Tensor& target,
+                         const std::vector<torch::Tensor>& sources,
                          const std::vector<torch::Tensor>& tp_from_t,
                          const std::vector<torch::Tensor>& source_valid,
                          const torch::Tensor& intrinsics);

@@ -60,7 +60,8 @@ TEST(LossesTest, IdentityPoseReproducesTheImage) {
   EXPECT_TRUE(r.in_view.all().item<bool>());
   EXPECT_LT((SampleBilinear(image, r.grid) - image).abs().max().item<double>(), 1e-6);
   // ... and in float32 (training) to float rounding of the grid coordinates.
-  const Reprojection rf = Reproject(depth.to(torch::kFloat), k.to(torch::kFloat), identity.to(torch::kFloat));
+  const Reprojection rf =
+      Reproject(depth.to(torch::kFloat), k.to(torch::kFloat), identity.to(torch::kFloat));
   const torch::Tensor image_f = image.to(torch::kFloat);
   EXPECT_LT((SampleBilinear(image_f, rf.grid) - image_f).abs().max().item<double>(), 2e-5);
 }
@@ -73,7 +74,8 @@ TEST(LossesTest, PhotometricLossIsNearZeroWithTheTrueDepthAndLargerWithAWrongOne
   const auto [next, unused_next] = RenderPlane(0.15, h, w, f);
   // tp_from_t: a point X of t is X - c' in the camera centred at c'.
   const std::vector<torch::Tensor> poses = {Translation(0.15), Translation(-0.15)};
-  const std::vector<torch::Tensor> valid = {torch::ones({1}, torch::kBool), torch::ones({1}, torch::kBool)};
+  const std::vector<torch::Tensor> valid = {torch::ones({1}, torch::kBool),
+                                            torch::ones({1}, torch::kBool)};
   const torch::Tensor k = Intrinsics(f, f, w / 2.0, h / 2.0);
   auto loss = [&](const torch::Tensor& d) {
     return PhotometricLoss({1.0 / d}, target, {prev, next}, poses, valid, k).Mean().item<double>();
@@ -95,9 +97,10 @@ TEST(LossesTest, PhotometricLossIgnoresMissingSources) {
   const auto [next, unused] = RenderPlane(0.15, 64, 96, 80);
   const torch::Tensor k = Intrinsics(80, 80, 48, 32);
   // Source 0 is garbage but marked missing: the loss equals the one-source loss.
-  const LossTerm both = PhotometricLoss({1.0 / depth}, target, {torch::rand_like(target), next},
-                                        {Translation(0.15), Translation(-0.15)},
-                                        {torch::zeros({1}, torch::kBool), torch::ones({1}, torch::kBool)}, k);
+  const LossTerm both =
+      PhotometricLoss({1.0 / depth}, target, {torch::rand_like(target), next},
+                      {Translation(0.15), Translation(-0.15)},
+                      {torch::zeros({1}, torch::kBool), torch::ones({1}, torch::kBool)}, k);
   const LossTerm one = PhotometricLoss({1.0 / depth}, target, {next}, {Translation(-0.15)},
                                        {torch::ones({1}, torch::kBool)}, k);
   EXPECT_NEAR(both.Mean().item<double>(), one.Mean().item<double>(), 1e-7);
@@ -130,7 +133,9 @@ TEST(LossesTest, SmoothnessIgnoresPersonPixels) {
   EXPECT_GT(SmoothnessLoss({inv}, image, person).Mean().item<double>(), 0.01);
   person.index_put_({0, 0, Slice(), Slice(3, 5)}, true);
   EXPECT_LT(SmoothnessLoss({inv}, image, person).Mean().item<double>(), 1e-7);
-  EXPECT_LT(SmoothnessLoss({torch::full({1, 1, 8, 8}, 0.3)}, image, person * false).Mean().item<double>(), 1e-7);
+  EXPECT_LT(
+      SmoothnessLoss({torch::full({1, 1, 8, 8}, 0.3)}, image, person * false).Mean().item<double>(),
+      1e-7);
 }
 
 TEST(LossesTest, FlowShapeLossIsZeroOnIdenticalMapsAndPositiveOtherwise) {
@@ -143,19 +148,24 @@ TEST(LossesTest, FlowShapeLossIsZeroOnIdenticalMapsAndPositiveOtherwise) {
   EXPECT_GT(same.count.item<double>(), 0);
   EXPECT_LT(same.Mean().item<double>(), 1e-6);
   // A scaled copy has the same scale-invariant gradients.
-  EXPECT_LT(FlowShapeLoss(inv, 3.0 * inv, zero_flow, person, person, valid).Mean().item<double>(), 1e-6);
+  EXPECT_LT(FlowShapeLoss(inv, 3.0 * inv, zero_flow, person, person, valid).Mean().item<double>(),
+            1e-6);
   const torch::Tensor other = 0.2 + torch::rand({2, 1, 24, 32});
-  EXPECT_GT(FlowShapeLoss(inv, other, zero_flow, person, person, valid).Mean().item<double>(), 0.05);
+  EXPECT_GT(FlowShapeLoss(inv, other, zero_flow, person, person, valid).Mean().item<double>(),
+            0.05);
   // A copy shifted by 3 columns, with the flow that says so, matches on the interior.
   torch::Tensor shifted = torch::zeros_like(inv) + 0.5;
-  shifted.index_put_({Slice(), Slice(), Slice(), Slice(3, 32)}, inv.index({Slice(), Slice(), Slice(), Slice(0, 29)}));
+  shifted.index_put_({Slice(), Slice(), Slice(), Slice(3, 32)},
+                     inv.index({Slice(), Slice(), Slice(), Slice(0, 29)}));
   torch::Tensor flow = torch::zeros({2, 2, 24, 32});
   flow.index_put_({Slice(), 0}, 3.0);
   torch::Tensor person_t = torch::zeros({2, 1, 24, 32}, torch::kBool);
   person_t.index_put_({Slice(), Slice(), Slice(), Slice(2, 26)}, true);
   EXPECT_LT(FlowShapeLoss(inv, shifted, flow, person_t, person, valid).Mean().item<double>(), 1e-5);
   // No neighbour: nothing counted.
-  EXPECT_EQ(FlowShapeLoss(inv, other, zero_flow, person, person, torch::zeros({2}, torch::kBool)).count.item<double>(), 0);
+  EXPECT_EQ(FlowShapeLoss(inv, other, zero_flow, person, person, torch::zeros({2}, torch::kBool))
+                .count.item<double>(),
+            0);
 }
 
 TEST(LossesTest, NormalsOfATiltedPlanePointTowardsTheCamera) {
@@ -169,7 +179,8 @@ TEST(LossesTest, NormalsOfATiltedPlanePointTowardsTheCamera) {
   const torch::Tensor normals =
       SurfaceNormals(s.view({1, 1, h, w}).to(torch::kFloat), Intrinsics(f, f, w / 2.0, h / 2.0));
   const torch::Tensor interior = normals.index({0, Slice(), Slice(1, h - 1), Slice(1, w - 1)});
-  const torch::Tensor expected = torch::tensor({nx / norm, ny / norm, nz / norm}, torch::kFloat).view({3, 1, 1});
+  const torch::Tensor expected =
+      torch::tensor({nx / norm, ny / norm, nz / norm}, torch::kFloat).view({3, 1, 1});
   const double min_dot = (interior * expected).sum(0).min().item<double>();
   EXPECT_GT(min_dot, 0.9999);
 }
@@ -199,16 +210,21 @@ TEST(LossesTest, APitchedCameraLabelsTheFloorAsGroundAndTheWallNot) {
   ASSERT_GT(pure_floor.sum().item<int64_t>(), 100);
   ASSERT_GT(pure_wall.sum().item<int64_t>(), 100);
   // paper mode: up = (0, -1, 0) in the camera, 15 degrees.
-  const torch::Tensor paper = GroundMask(normals, torch::tensor({0.0f, -1.0f, 0.0f}).view({1, 3}), 15.0);
+  const torch::Tensor paper =
+      GroundMask(normals, torch::tensor({0.0f, -1.0f, 0.0f}).view({1, 3}), 15.0);
   EXPECT_TRUE(paper.index({pure_floor}).all().item<bool>());
   EXPECT_FALSE(paper.index({pure_wall}).any().item<bool>());
   // gravity mode: up = R * (0, -1, 0) with a tight threshold.
-  const torch::Tensor up = torch::tensor({0.0f, static_cast<float>(-c), static_cast<float>(-sn)}).view({1, 3});
+  const torch::Tensor up =
+      torch::tensor({0.0f, static_cast<float>(-c), static_cast<float>(-sn)}).view({1, 3});
   const torch::Tensor gravity = GroundMask(normals, up, 3.0);
   EXPECT_TRUE(gravity.index({pure_floor}).all().item<bool>());
   EXPECT_FALSE(gravity.index({pure_wall}).any().item<bool>());
   // Without the tilt allowance (threshold 5 deg), paper mode misses the floor.
-  EXPECT_FALSE(GroundMask(normals, torch::tensor({0.0f, -1.0f, 0.0f}).view({1, 3}), 5.0).index({pure_floor}).any().item<bool>());
+  EXPECT_FALSE(GroundMask(normals, torch::tensor({0.0f, -1.0f, 0.0f}).view({1, 3}), 5.0)
+                   .index({pure_floor})
+                   .any()
+                   .item<bool>());
 }
 
 TEST(LossesTest, NormalScaleLossPullsPersonsTowardTheDetachedPatchMedian) {
@@ -249,7 +265,9 @@ TEST(LossesTest, NormalScaleLossPullsPersonsTowardTheDetachedPatchMedian) {
   const double person_mean = param.index({0, 0, Slice(5, 21), Slice(10, 16)}).mean().item<double>();
   EXPECT_NEAR(person_mean, 3.0, 0.3);
   // No ground in the patch: nothing counted.
-  EXPECT_EQ(NormalScaleLoss(depth, torch::zeros_like(ground), instances, options).count.item<double>(), 0);
+  EXPECT_EQ(
+      NormalScaleLoss(depth, torch::zeros_like(ground), instances, options).count.item<double>(),
+      0);
 }
 
 TEST(LossesTest, PatchSizeScalesWithTheWidth) {

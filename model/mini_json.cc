@@ -110,10 +110,10 @@ class Parser {
     if (Consume("null")) return value;
     if (c == '-' || (c >= '0' && c <= '9')) {
       const size_t start = pos_;
-      while (pos_ < text_.size() && (std::isdigit(static_cast<unsigned char>(text_[pos_])) ||
-                                     text_[pos_] == '-' || text_[pos_] == '+' ||
-                                     text_[pos_] == '.' || text_[pos_] == 'e' ||
-                                     text_[pos_] == 'E')) {
+      while (pos_ < text_.size() &&
+             (std::isdigit(static_cast<unsigned char>(text_[pos_])) || text_[pos_] == '-' ||
+              text_[pos_] == '+' || text_[pos_] == '.' || text_[pos_] == 'e' ||
+              text_[pos_] == 'E')) {
         ++pos_;
       }
       const std::string number = text_.substr(start, pos_ - start);
@@ -142,18 +142,34 @@ class Parser {
       if (pos_ >= text_.size()) Error("unterminated escape");
       const char e = text_[pos_++];
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
         case 'u': {
           if (pos_ + 4 > text_.size()) Error("short \\u escape");
-          const unsigned code = static_cast<unsigned>(
-              std::strtoul(text_.substr(pos_, 4).c_str(), nullptr, 16));
+          const unsigned code =
+              static_cast<unsigned>(std::strtoul(text_.substr(pos_, 4).c_str(), nullptr, 16));
           pos_ += 4;
           // Basic multilingual plane only (enough for ids and paths), encoded as UTF-8.
           if (code < 0x80) {
@@ -168,7 +184,8 @@ class Parser {
           }
           break;
         }
-        default: Error(std::string("unknown escape \\") + e);
+        default:
+          Error(std::string("unknown escape \\") + e);
       }
     }
   }
@@ -205,8 +222,8 @@ double MiniJson::AsDouble(const std::string& source, const std::string& what) co
 }
 
 int64_t MiniJson::AsInt(const std::string& source, const std::string& what) const {
-  Check(type == Type::kNumber && std::floor(number) == number && std::fabs(number) < 9.0e15,
-        source, ": field '", what, "' must be an integer");
+  Check(type == Type::kNumber && std::floor(number) == number && std::fabs(number) < 9.0e15, source,
+        ": field '", what, "' must be an integer");
   return static_cast<int64_t>(number);
 }
 

@@ -11,8 +11,7 @@ namespace nn = torch::nn;
 namespace {
 
 nn::Conv2d Conv(int in, int out, int kernel, int stride, int padding, bool bias) {
-  return nn::Conv2d(
-      nn::Conv2dOptions(in, out, kernel).stride(stride).padding(padding).bias(bias));
+  return nn::Conv2d(nn::Conv2dOptions(in, out, kernel).stride(stride).padding(padding).bias(bias));
 }
 
 // Reflection-padded 3x3 convolution followed by ELU (the decoder's block).
@@ -134,9 +133,9 @@ DepthDecoderImpl::DepthDecoderImpl(const std::vector<int64_t>& encoder_channels,
     upconv1[i] = register_module("upconv" + std::to_string(i) + "_1", ConvElu(in1, dec[i]));
   }
   for (int s = 0; s < 4; ++s) {
-    dispconv.push_back(register_module(
-        "dispconv" + std::to_string(s),
-        nn::Sequential(nn::ReflectionPad2d(1), Conv(dec[s], 1, 3, 1, 0, true))));
+    dispconv.push_back(
+        register_module("dispconv" + std::to_string(s),
+                        nn::Sequential(nn::ReflectionPad2d(1), Conv(dec[s], 1, 3, 1, 0, true))));
   }
 }
 
@@ -155,8 +154,8 @@ std::vector<torch::Tensor> DepthDecoderImpl::forward(const std::vector<torch::Te
 
 DndNetImpl::DndNetImpl(const NetworkOptions& options) : options_(options) {
   options_.Check();
-  rgb_encoder = register_module("rgb_encoder",
-                                ResNetEncoder(options.resnet_layers, options.base_channels));
+  rgb_encoder =
+      register_module("rgb_encoder", ResNetEncoder(options.resnet_layers, options.base_channels));
   std::vector<int64_t> channels = rgb_encoder->channels();
   if (options.use_depth_encoder) {
     depth_encoder = register_module("depth_encoder", DepthEncoder(options.base_channels));
@@ -169,8 +168,8 @@ DndNetImpl::DndNetImpl(const NetworkOptions& options) : options_(options) {
   // output, whose stage has the fewest channels, otherwise needs thousands of steps to leave it.
   const double min_inv = 1.0 / options.max_depth_m;
   const double max_inv = 1.0 / options.min_depth_m;
-  const double start = (1.0 / std::sqrt(options.min_depth_m * options.max_depth_m) - min_inv) /
-                       (max_inv - min_inv);
+  const double start =
+      (1.0 / std::sqrt(options.min_depth_m * options.max_depth_m) - min_inv) / (max_inv - min_inv);
   torch::NoGradGuard no_grad;
   for (auto& disp : decoder->dispconv) {
     disp->ptr<nn::Conv2dImpl>(1)->bias.fill_(std::log(start / (1.0 - start)));
@@ -179,16 +178,16 @@ DndNetImpl::DndNetImpl(const NetworkOptions& options) : options_(options) {
 
 std::vector<torch::Tensor> DndNetImpl::forward(const torch::Tensor& rgb,
                                                const torch::Tensor& sparse) {
-  dnd::Check(rgb.dim() == 4 && rgb.size(1) == 3 && rgb.size(2) % 32 == 0 &&
-                 rgb.size(3) % 32 == 0 && rgb.size(2) >= 64 && rgb.size(3) >= 64,
+  dnd::Check(rgb.dim() == 4 && rgb.size(1) == 3 && rgb.size(2) % 32 == 0 && rgb.size(3) % 32 == 0 &&
+                 rgb.size(2) >= 64 && rgb.size(3) >= 64,
              "the network takes RGB (B, 3, H, W) with H and W multiples of 32, at least 64, got ",
              ShapeText(rgb));
   static const float kMean[3] = {0.485f, 0.456f, 0.406f};
   static const float kStd[3] = {0.229f, 0.224f, 0.225f};
-  const torch::Tensor mean = torch::from_blob(const_cast<float*>(kMean), {1, 3, 1, 1})
-                                 .to(rgb.device(), rgb.scalar_type());
-  const torch::Tensor std = torch::from_blob(const_cast<float*>(kStd), {1, 3, 1, 1})
-                                .to(rgb.device(), rgb.scalar_type());
+  const torch::Tensor mean =
+      torch::from_blob(const_cast<float*>(kMean), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
+  const torch::Tensor std =
+      torch::from_blob(const_cast<float*>(kStd), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
   std::vector<torch::Tensor> features = rgb_encoder->forward((rgb - mean) / std);
   if (depth_encoder) {
     dnd::Check(sparse.defined() && sparse.dim() == 4 && sparse.size(1) == 1 &&

@@ -50,13 +50,15 @@ TEST(NetworkTest, GradientsReachBothEncoders) {
   torch::manual_seed(0);
   DndNet net(Tiny());
   torch::Tensor sparse = torch::zeros({2, 1, 64, 64});
-  sparse.index_put_({torch::indexing::Slice(), 0, torch::indexing::Slice(torch::indexing::None, torch::indexing::None, 4),
+  sparse.index_put_({torch::indexing::Slice(), 0,
+                     torch::indexing::Slice(torch::indexing::None, torch::indexing::None, 4),
                      torch::indexing::Slice(torch::indexing::None, torch::indexing::None, 4)},
                     3.0);
   const std::vector<torch::Tensor> inv = net->forward(torch::rand({2, 3, 64, 64}), sparse);
   SparseDepthLoss(1.0 / inv[0], sparse).Mean().backward();
   const torch::Tensor rgb_grad = net->rgb_encoder->conv1->weight.grad();
-  const torch::Tensor depth_grad = net->depth_encoder->block1->ptr<torch::nn::Conv2dImpl>(0)->weight.grad();
+  const torch::Tensor depth_grad =
+      net->depth_encoder->block1->ptr<torch::nn::Conv2dImpl>(0)->weight.grad();
   ASSERT_TRUE(rgb_grad.defined());
   ASSERT_TRUE(depth_grad.defined());
   EXPECT_GT(rgb_grad.abs().sum().item<double>(), 0);
@@ -68,12 +70,16 @@ TEST(NetworkTest, OverfitsOneBatch) {
   DndNet net(Tiny());
   // Target: a ramp in depth (1.5 m to 6 m) that the image shows as brightness (plus noise),
   // sparse input on a grid, dense supervision.
-  const torch::Tensor ramp = torch::linspace(1.5, 6.0, 64).view({1, 1, 1, 64}).expand({2, 1, 64, 64}).contiguous();
+  const torch::Tensor ramp =
+      torch::linspace(1.5, 6.0, 64).view({1, 1, 1, 64}).expand({2, 1, 64, 64}).contiguous();
   const torch::Tensor rgb = (ramp / 6.0).expand({2, 3, 64, 64}) + 0.1 * torch::rand({2, 3, 64, 64});
   torch::Tensor sparse = torch::zeros_like(ramp);
   using torch::indexing::Slice;
-  sparse.index_put_({Slice(), Slice(), Slice(torch::indexing::None, torch::indexing::None, 8), Slice(torch::indexing::None, torch::indexing::None, 8)},
-                    ramp.index({Slice(), Slice(), Slice(torch::indexing::None, torch::indexing::None, 8), Slice(torch::indexing::None, torch::indexing::None, 8)}));
+  sparse.index_put_(
+      {Slice(), Slice(), Slice(torch::indexing::None, torch::indexing::None, 8),
+       Slice(torch::indexing::None, torch::indexing::None, 8)},
+      ramp.index({Slice(), Slice(), Slice(torch::indexing::None, torch::indexing::None, 8),
+                  Slice(torch::indexing::None, torch::indexing::None, 8)}));
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(2e-3));
   double first = 0, last = 0;
   for (int step = 0; step < 100; ++step) {
@@ -102,7 +108,8 @@ TEST(NetworkTest, EncoderWeightsRoundTripAndRejectShapeMismatches) {
   EXPECT_FALSE(torch::equal(a->conv1->weight, b->conv1->weight));
   LoadEncoderWeights(b, path);
   EXPECT_TRUE(torch::equal(a->conv1->weight, b->conv1->weight));
-  EXPECT_TRUE(torch::equal(a->layer4->named_parameters()["1.bn2.bias"], b->layer4->named_parameters()["1.bn2.bias"]));
+  EXPECT_TRUE(torch::equal(a->layer4->named_parameters()["1.bn2.bias"],
+                           b->layer4->named_parameters()["1.bn2.bias"]));
   ResNetEncoder wider(18, 16);
   try {
     LoadEncoderWeights(wider, path);

@@ -19,8 +19,8 @@ std::string ShapeText(const std::vector<int64_t>& shape) {
 
 void CheckArray(const NpyArray& array, NpyDtype dtype, const std::vector<int64_t>& shape,
                 const std::filesystem::path& path) {
-  Check(array.dtype == dtype, path.string(), ": dtype ", NpyDtypeDescr(array.dtype),
-        ", expected ", NpyDtypeDescr(dtype));
+  Check(array.dtype == dtype, path.string(), ": dtype ", NpyDtypeDescr(array.dtype), ", expected ",
+        NpyDtypeDescr(dtype));
   Check(array.shape == shape, path.string(), ": shape ", ShapeText(array.shape), ", expected ",
         ShapeText(shape));
 }
@@ -61,8 +61,8 @@ PackManifest PackManifestFromJson(const std::string& text, const std::string& so
   Check(manifest.format == "dnd_pack", source, ": format '", manifest.format,
         "', expected 'dnd_pack'");
   manifest.version = static_cast<int>(json.At("version", source).AsInt(source, "version"));
-  Check(manifest.version == kPackFormatVersion, source, ": pack format version ",
-        manifest.version, ", this build reads version ", kPackFormatVersion);
+  Check(manifest.version == kPackFormatVersion, source, ": pack format version ", manifest.version,
+        ", this build reads version ", kPackFormatVersion);
   manifest.partition = json.At("partition", source).AsString(source, "partition");
   Check(manifest.partition == "train" || manifest.partition == "test", source, ": partition '",
         manifest.partition, "' must be train or test");
@@ -90,7 +90,8 @@ PackManifest PackManifestFromJson(const std::string& text, const std::string& so
   manifest.centre_count = json.At("centre_count", source).AsInt(source, "centre_count");
   const MiniJson& ids = json.At("frame_ids", source);
   Check(ids.type == MiniJson::Type::kArray, source, ": frame_ids must be an array");
-  for (const MiniJson& id : ids.array) manifest.frame_ids.push_back(id.AsString(source, "frame_ids"));
+  for (const MiniJson& id : ids.array)
+    manifest.frame_ids.push_back(id.AsString(source, "frame_ids"));
   const int64_t frame_count = json.At("frame_count", source).AsInt(source, "frame_count");
   Check(frame_count == static_cast<int64_t>(manifest.frame_ids.size()), source, ": frame_count ",
         frame_count, " but ", manifest.frame_ids.size(), " frame_ids");

@@ -42,9 +42,12 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const MiniJson config = ParseMiniJson(ReadFileToString(config_path), source);
   const MiniJson& nj = config.At("network", source);
   NetworkOptions network;
-  network.resnet_layers = static_cast<int>(nj.At("resnet_layers", source).AsInt(source, "resnet_layers"));
-  network.base_channels = static_cast<int>(nj.At("base_channels", source).AsInt(source, "base_channels"));
-  network.use_depth_encoder = nj.At("use_depth_encoder", source).AsBool(source, "use_depth_encoder");
+  network.resnet_layers =
+      static_cast<int>(nj.At("resnet_layers", source).AsInt(source, "resnet_layers"));
+  network.base_channels =
+      static_cast<int>(nj.At("base_channels", source).AsInt(source, "base_channels"));
+  network.use_depth_encoder =
+      nj.At("use_depth_encoder", source).AsBool(source, "use_depth_encoder");
   network.min_depth_m = nj.At("min_depth_m", source).AsDouble(source, "min_depth_m");
   network.max_depth_m = nj.At("max_depth_m", source).AsDouble(source, "max_depth_m");
   const std::string kind = config.At("kind", source).AsString(source, "kind");

@@ -6,11 +6,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <functional>
-#include <thread>
 #include <fstream>
+#include <functional>
 #include <numeric>
 #include <random>
+#include <thread>
 
 #include "model/batch.h"
 #include "model/losses.h"
@@ -55,8 +55,8 @@ Resolved Resolve(const TrainOptions& options) {
     r.weights.depth = 0;
   }
   r.gravity = options.nsc_mode == "gravity";
-  r.threshold_deg = options.nsc_threshold_deg >= 0 ? options.nsc_threshold_deg
-                                                   : (r.gravity ? 8.0 : 15.0);
+  r.threshold_deg =
+      options.nsc_threshold_deg >= 0 ? options.nsc_threshold_deg : (r.gravity ? 8.0 : 15.0);
   return r;
 }
 
@@ -223,8 +223,7 @@ void SaveAtomically(const fs::path& path, const std::function<void(const std::st
 
 void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimizer, int epoch,
                     int64_t step) {
-  SaveAtomically(run / "checkpoint_model.pt",
-                 [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(run / "checkpoint_model.pt", [&](const std::string& p) { torch::save(net, p); });
   SaveAtomically(run / "checkpoint_optimizer.pt",
                  [&](const std::string& p) { torch::save(optimizer, p); });
   WriteFileAtomic(run / "checkpoint_state.json",
@@ -232,7 +231,8 @@ void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimi
 }
 
 void SetThreads(int threads) {
-  const int n = threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int n =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   torch::set_num_threads(n);
 }
 
@@ -302,7 +302,8 @@ TrainSummary RunTraining(const TrainOptions& options) {
   const fs::path state_path = run / "checkpoint_state.json";
   if (options.resume && fs::exists(state_path)) {
     const MiniJson state = ParseMiniJson(ReadFileToString(state_path), state_path.string());
-    start_epoch = static_cast<int>(state.At("epoch", state_path.string()).AsInt(state_path.string(), "epoch"));
+    start_epoch = static_cast<int>(
+        state.At("epoch", state_path.string()).AsInt(state_path.string(), "epoch"));
     step = state.At("step", state_path.string()).AsInt(state_path.string(), "step");
     try {
       torch::load(net, (run / "checkpoint_model.pt").string(), device);
@@ -329,7 +330,8 @@ TrainSummary RunTraining(const TrainOptions& options) {
   std::ofstream log(run / "log.csv", append ? std::ios::app : std::ios::trunc);
   Check(static_cast<bool>(log), (run / "log.csv").string(), ": cannot open for writing");
   if (!append) {
-    log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s\n";
+    log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
+           "s\n";
   }
 
   const int64_t batch = std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()));
@@ -346,12 +348,13 @@ TrainSummary RunTraining(const TrainOptions& options) {
   net->train();
   for (int epoch = start_epoch; epoch < options.epochs && !stop; ++epoch) {
     const double lr = epoch >= std::max(1, options.epochs / 2) ? options.learning_rate / 2
-                                                                : options.learning_rate;
+                                                               : options.learning_rate;
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     }
     std::vector<int64_t> order = centres;
-    std::mt19937_64 rng(static_cast<uint64_t>(options.seed) * 1000003u + static_cast<uint64_t>(epoch));
+    std::mt19937_64 rng(static_cast<uint64_t>(options.seed) * 1000003u +
+                        static_cast<uint64_t>(epoch));
     std::shuffle(order.begin(), order.end(), rng);
     std::vector<std::vector<int64_t>> batches;
     for (int64_t s = 0; s < steps_per_epoch; ++s) {
@@ -362,7 +365,8 @@ TrainSummary RunTraining(const TrainOptions& options) {
     while (loader.Next(&cpu_batch)) {
       const Batch b = cpu_batch.To(device);
       optimizer.zero_grad();
-      const StepLosses losses = ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed) + step);
+      const StepLosses losses =
+          ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed) + step);
       losses.total.backward();
       optimizer.step();
       ++step;
@@ -375,9 +379,9 @@ TrainSummary RunTraining(const TrainOptions& options) {
             summary.last_total_loss, "); lower --lr or check the pack");
       char line[512];
       std::snprintf(line, sizeof(line), "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f\n",
-                    static_cast<long long>(step), epoch, lr, summary.last_total_loss,
-                    losses.depth, losses.photometric, losses.smoothness, losses.flow_shape,
-                    losses.normal_scale, seconds > 0 ? images / seconds : 0.0);
+                    static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
+                    losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
+                    seconds > 0 ? images / seconds : 0.0);
       log << line;
       log.flush();
       if ((options.max_steps >= 0 && step >= options.max_steps) ||
@@ -430,7 +434,8 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
   train_step();  // warm-up
   auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < o.steps; ++i) train_step();
-  const double train_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double train_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double images_per_s = o.steps * o.batch / train_s;
 
   net->eval();
@@ -452,9 +457,9 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
   std::printf(
       "speed (C++ LibTorch %s, %s, %d threads, %lld parameters): ResNet%d train %dx%d batch %d: "
       "%.3f images/s (%d steps); inference %dx%d batch 1: %.1f ms/image (%d runs)\n",
-      TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters), o.resnet_layers, o.width,
-      o.height, o.batch, images_per_s, o.steps, o.infer_width, o.infer_height, infer_ms,
-      o.infer_runs);
+      TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters),
+      o.resnet_layers, o.width, o.height, o.batch, images_per_s, o.steps, o.infer_width,
+      o.infer_height, infer_ms, o.infer_runs);
   return {images_per_s, infer_ms};
 }
 

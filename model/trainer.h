@@ -33,11 +33,11 @@ namespace dnd {
 
 // Weights of the loss terms in L_total.
 struct LossWeights {
-  double depth = 0.1;        // lambda_d (the paper, with its reduction: 0.001)
-  double photometric = 1.0;  // lambda_p (paper: 1)
-  double smoothness = 0.001; // lambda_s (paper: 0.3)
-  double flow_shape = 0.1;   // lambda_f (paper: 0.1)
-  double normal_scale = 0.1; // lambda_n (paper: 0.001)
+  double depth = 0.1;         // lambda_d (the paper, with its reduction: 0.001)
+  double photometric = 1.0;   // lambda_p (paper: 1)
+  double smoothness = 0.001;  // lambda_s (paper: 0.3)
+  double flow_shape = 0.1;    // lambda_f (paper: 0.1)
+  double normal_scale = 0.1;  // lambda_n (paper: 0.001)
 };
 
 // Everything `dnd train` takes.

@@ -105,7 +105,8 @@ void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int
       }
       offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
     }
-    NpyArray sparse_points = MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
+    NpyArray sparse_points =
+        MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
     std::copy(points.begin(), points.end(), sparse_points.MutableAs<float>());
     WriteNpy(dir / PackShardFileName("rgb", shard), rgb);
     WriteNpy(dir / PackShardFileName("mask", shard), mask);
@@ -175,7 +176,9 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   std::string header, row;
   std::getline(log, header);
   std::getline(log, row);
-  EXPECT_EQ(header, "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s");
+  EXPECT_EQ(
+      header,
+      "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s");
   // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3.
   o.epochs = 3;
   o.resume = true;
@@ -229,7 +232,8 @@ TEST_F(TrainerTest, PhOnlyPredictsRelativeDepthWithoutADepthEncoder) {
   RunPrediction(p);
   const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
   EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "relative_depth");
-  const MiniJson config = ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
+  const MiniJson config =
+      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
   EXPECT_FALSE(config.At("network", "").At("use_depth_encoder", "").AsBool("", "x"));
   EXPECT_EQ(config.At("weights", "").At("flow_shape", "").AsDouble("", "x"), 0.0);
 }

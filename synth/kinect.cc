@@ -17,8 +17,8 @@ double KinectQuantize(double depth_m, const KinectOptions& options) {
   return quantized > 0 ? bf / quantized : 0.0;
 }
 
-DepthMap KinectDepth(const RenderOutput& truth, const Camera& camera,
-                     const KinectOptions& options, uint64_t seed) {
+DepthMap KinectDepth(const RenderOutput& truth, const Camera& camera, const KinectOptions& options,
+                     uint64_t seed) {
   const int width = truth.depth.width, height = truth.depth.height;
   DepthMap out(width, height, 1, 0.f);
   // Projector shadows, in the render camera's pixels.

@@ -38,8 +38,8 @@ struct KinectOptions {
 
 // Returns the Kinect measurement of a render made with RenderSettings::surface_flags.
 // `seed` seeds the noise and the random holes (per frame). `camera` is the render's camera.
-DepthMap KinectDepth(const RenderOutput& truth, const Camera& camera,
-                     const KinectOptions& options, uint64_t seed);
+DepthMap KinectDepth(const RenderOutput& truth, const Camera& camera, const KinectOptions& options,
+                     uint64_t seed);
 
 // Returns the depth quantised as the Kinect model does, without noise (for tests).
 double KinectQuantize(double depth_m, const KinectOptions& options);

@@ -21,8 +21,7 @@ constexpr size_t kPointBytes = 22;
 
 std::vector<LidarPoint> CastLidarSweep(const SynthScene& scene, const RigLidar& lidar,
                                        const RigTrajectory& trajectory, double start_s,
-                                       uint64_t noise_seed, int num_threads,
-                                       bool include_people) {
+                                       uint64_t noise_seed, int num_threads, bool include_people) {
   const int columns = lidar.NumColumns();
   const int rings = lidar.num_rings;
   const double column_period = 1.0 / (lidar.rotation_hz * columns);
@@ -45,9 +44,9 @@ std::vector<LidarPoint> CastLidarSweep(const SynthScene& scene, const RigLidar& 
       const double t = static_cast<double>(stored[laser]);
       const double azimuth = 2 * kPi * lidar.rotation_hz * t;
       const double elevation = lidar.RingElevationDeg(lidar.RingOfLaser(laser)) * kPi / 180.0;
-      directions_lidar[laser] = Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
-                                                std::cos(elevation) * std::sin(azimuth),
-                                                std::sin(elevation));
+      directions_lidar[laser] =
+          Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                          std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
       times[laser] = start_s + t;
       const Rigid3d world_from_lidar = trajectory.WorldFromRig(times[laser]) * rig_from_lidar;
       origins[laser] = world_from_lidar.translation;
@@ -95,10 +94,14 @@ std::string EncodePcd(const std::vector<LidarPoint>& points) {
       "SIZE 4 4 4 4 2 4\n"
       "TYPE F F F F U F\n"
       "COUNT 1 1 1 1 1 1\n"
-      "WIDTH ", points.size(), "\n"
+      "WIDTH ",
+      points.size(),
+      "\n"
       "HEIGHT 1\n"
       "VIEWPOINT 0 0 0 1 0 0 0\n"
-      "POINTS ", points.size(), "\n"
+      "POINTS ",
+      points.size(),
+      "\n"
       "DATA binary\n");
   const size_t header = out.size();
   out.resize(header + points.size() * kPointBytes);

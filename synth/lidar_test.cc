@@ -25,12 +25,12 @@ SceneLayout Room() {
     box.material.kind = MaterialKind::kNoise;
     layout.boxes.push_back(box);
   };
-  add({10, 0, -0.5}, {42, 26, 1});   // floor
-  add({10, 0, 6.5}, {42, 26, 1});    // ceiling
-  add({30.5, 0, 3}, {1, 26, 8});     // front wall, face at x = 30
-  add({-10.5, 0, 3}, {1, 26, 8});    // back wall
-  add({10, 12.5, 3}, {42, 1, 8});    // left
-  add({10, -12.5, 3}, {42, 1, 8});   // right
+  add({10, 0, -0.5}, {42, 26, 1});  // floor
+  add({10, 0, 6.5}, {42, 26, 1});   // ceiling
+  add({30.5, 0, 3}, {1, 26, 8});    // front wall, face at x = 30
+  add({-10.5, 0, 3}, {1, 26, 8});   // back wall
+  add({10, 12.5, 3}, {42, 1, 8});   // left
+  add({10, -12.5, 3}, {42, 1, 8});  // right
   return layout;
 }
 
@@ -155,7 +155,8 @@ TEST(Lidar, TranslatingRigSkewsTheSweepByItsMotion) {
   double t_min = 1, t_max = 0;
   int count = 0;
   for (const LidarPoint& p : points) {
-    if (std::abs(p.y) > 0.3 * p.x || p.x < 15 || p.z < -0.99f || p.z > 4.99f) continue;  // front wall
+    if (std::abs(p.y) > 0.3 * p.x || p.x < 15 || p.z < -0.99f || p.z > 4.99f)
+      continue;  // front wall
     // In the sensor frame of its firing time, the wall is 30 m minus how far the rig got.
     EXPECT_NEAR(p.x, 30.0 - 3.0 * (start + p.t), 2e-5);
     t_min = std::min(t_min, static_cast<double>(p.t));
@@ -189,9 +190,9 @@ TEST(Lidar, MovingRigSkewsTheSweepAndDeskewingIsExact) {
     const Rigid3d world_from_lidar = trajectory.WorldFromRig(start + p.t) * rig_from_lidar;
     const Eigen::Vector3d world = world_from_lidar * Eigen::Vector3d(p.x, p.y, p.z);
     // Every point lies on one of the room's faces once de-skewed with its own time.
-    const double d = std::min({std::abs(world.x() - 30), std::abs(world.x() + 10),
-                               std::abs(world.y() - 12), std::abs(world.y() + 12),
-                               std::abs(world.z()), std::abs(world.z() - 6)});
+    const double d =
+        std::min({std::abs(world.x() - 30), std::abs(world.x() + 10), std::abs(world.y() - 12),
+                  std::abs(world.y() + 12), std::abs(world.z()), std::abs(world.z() - 6)});
     EXPECT_LT(d, 2e-5);
     if (std::abs(world.x() - 30) < 1e-4) {
       ++on_front_wall;

@@ -32,8 +32,8 @@ void PointOnPolyline(const std::vector<Eigen::Vector2d>& path, double s, Eigen::
     const Eigen::Vector2d segment = path[i + 1] - path[i];
     const double length = segment.norm();
     if (s <= length || i + 2 == path.size()) {
-      const Eigen::Vector2d dir = length > 0 ? Eigen::Vector2d(segment / length)
-                                             : Eigen::Vector2d(1, 0);
+      const Eigen::Vector2d dir =
+          length > 0 ? Eigen::Vector2d(segment / length) : Eigen::Vector2d(1, 0);
       *point = path[i] + dir * std::clamp(s, 0.0, length);
       *direction = dir;
       return;
@@ -79,8 +79,7 @@ PersonState PersonStateAt(const PersonSpec& person, double time_s) {
   return state;
 }
 
-std::array<PartEllipsoid, kNumPersonParts> PersonPartsAt(const PersonSpec& person,
-                                                         double time_s) {
+std::array<PartEllipsoid, kNumPersonParts> PersonPartsAt(const PersonSpec& person, double time_s) {
   const PersonState state = PersonStateAt(person, time_s);
   const double h = person.height_m;
   const double b = person.build;
@@ -142,8 +141,8 @@ std::array<PartEllipsoid, kNumPersonParts> PersonPartsAt(const PersonSpec& perso
     const Eigen::Matrix3d r1 = RollX(sign * 0.09) * Swing(shoulder);
     const Eigen::Matrix3d r2 = RollX(sign * 0.09) * Swing(shoulder + elbow);
     const Eigen::Vector3d elbow_point = joint + r1 * down * upper_arm;
-    set(side == 0 ? kPartUpperArmLeft : kPartUpperArmRight, joint + r1 * down * (upper_arm / 2),
-        r1, Eigen::Vector3d(0.025 * h * b, 0.025 * h * b, upper_arm / 2 + 0.01 * h));
+    set(side == 0 ? kPartUpperArmLeft : kPartUpperArmRight, joint + r1 * down * (upper_arm / 2), r1,
+        Eigen::Vector3d(0.025 * h * b, 0.025 * h * b, upper_arm / 2 + 0.01 * h));
     set(side == 0 ? kPartLowerArmLeft : kPartLowerArmRight,
         elbow_point + r2 * down * (lower_arm / 2), r2,
         Eigen::Vector3d(0.02 * h * b, 0.02 * h * b, lower_arm / 2 + 0.008 * h));
@@ -154,13 +153,14 @@ std::array<PartEllipsoid, kNumPersonParts> PersonPartsAt(const PersonSpec& perso
     const double sign = side == 0 ? 1.0 : -1.0;
     const double hip = side == 0 ? hip_left : hip_right;
     const double knee = side == 0 ? knee_left : knee_right;
-    const Eigen::Vector3d joint = pelvis_center + Eigen::Vector3d(0, sign * 0.06 * h * b, -0.01 * h);
+    const Eigen::Vector3d joint =
+        pelvis_center + Eigen::Vector3d(0, sign * 0.06 * h * b, -0.01 * h);
     const Eigen::Matrix3d r1 = RollX(sign * 0.02) * Swing(hip);
     const Eigen::Matrix3d r2 = RollX(sign * 0.02) * Swing(hip + knee);
     const Eigen::Vector3d knee_point = joint + r1 * down * upper_leg;
     const Eigen::Vector3d ankle = knee_point + r2 * down * lower_leg;
-    set(side == 0 ? kPartUpperLegLeft : kPartUpperLegRight, joint + r1 * down * (upper_leg / 2),
-        r1, Eigen::Vector3d(0.045 * h * b, 0.045 * h * b, upper_leg / 2 + 0.015 * h));
+    set(side == 0 ? kPartUpperLegLeft : kPartUpperLegRight, joint + r1 * down * (upper_leg / 2), r1,
+        Eigen::Vector3d(0.045 * h * b, 0.045 * h * b, upper_leg / 2 + 0.015 * h));
     set(side == 0 ? kPartLowerLegLeft : kPartLowerLegRight,
         knee_point + r2 * down * (lower_leg / 2), r2,
         Eigen::Vector3d(0.032 * h * b, 0.032 * h * b, lower_leg / 2 + 0.01 * h));
@@ -207,8 +207,8 @@ const UnitSphereMesh& GetUnitSphereMesh() {
       }
     }
     for (int lon = 0; lon < kSphereLongitudes; ++lon) {
-      out.triangles.push_back({ring(kSphereLatitudes - 1, lon + 1),
-                               ring(kSphereLatitudes - 1, lon), bottom});
+      out.triangles.push_back(
+          {ring(kSphereLatitudes - 1, lon + 1), ring(kSphereLatitudes - 1, lon), bottom});
     }
     return out;
   }();

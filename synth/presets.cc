@@ -43,8 +43,8 @@ class LayoutBuilder {
   }
 
   // A box resting on the floor, from (x0, y0) to (x1, y1), `height` tall.
-  void FloorBox(double x0, double y0, double x1, double y1, double height,
-                const Material& material, const std::string& kind) {
+  void FloorBox(double x0, double y0, double x1, double y1, double height, const Material& material,
+                const std::string& kind) {
     Box(Eigen::Vector3d((x0 + x1) / 2, (y0 + y1) / 2, height / 2),
         Eigen::Vector3d(std::abs(x1 - x0), std::abs(y1 - y0), height), material, kind);
   }
@@ -86,8 +86,7 @@ class LayoutBuilder {
           if (px + w > x + length - 0.2) break;
           if (rng_.Uniform() < 0.8) {
             Box(Eigen::Vector3d(px + w / 2, y - sign * 0.015, 0.6 + h / 2 + rng_.Uniform(0, 0.4)),
-                Eigen::Vector3d(w, 0.03, h), Make(MaterialKind::kPoster, RandomPastel()),
-                "poster");
+                Eigen::Vector3d(w, 0.03, h), Make(MaterialKind::kPoster, RandomPastel()), "poster");
           }
           px += w + rng_.Uniform(0.4, 1.5);
         }
@@ -153,7 +152,8 @@ void BuildMetro(LayoutBuilder& b, SceneLayout* layout) {
   // Turnstiles across the hall, with gaps for the rig's lanes.
   const double gate_x = 40;
   for (double y = -6.4; y <= 6.4; y += 1.0) {
-    if (std::abs(y + 1.0) < 0.9 || std::abs(y - 1.5) < 0.9 || std::abs(std::abs(y) - 3.5) < 0.6) continue;
+    if (std::abs(y + 1.0) < 0.9 || std::abs(y - 1.5) < 0.9 || std::abs(std::abs(y) - 3.5) < 0.6)
+      continue;
     b.Box(Eigen::Vector3d(gate_x, y, 0.5), Eigen::Vector3d(1.2, 0.22, 1.0),
           b.Make(MaterialKind::kGlossy, Eigen::Vector3f(0.5f, 0.52f, 0.55f)), "turnstile");
     b.Box(Eigen::Vector3d(gate_x - 0.35, y, 1.02), Eigen::Vector3d(0.3, 0.2, 0.04),
@@ -203,8 +203,8 @@ void BuildStore(LayoutBuilder& b, SceneLayout* layout) {
   for (double y : {-7.4, -4.9, -2.4, 2.4, 4.9, 7.4}) {
     for (double x = 5; x + 5 < length; x += 8) {
       const double tall = std::abs(y) > 6 ? 2.2 : 1.7;
-      b.FloorBox(x, y - 0.3, x + 6, y + 0.3, tall,
-                 b.Make(MaterialKind::kShelf, b.RandomPastel()), "shelf");
+      b.FloorBox(x, y - 0.3, x + 6, y + 0.3, tall, b.Make(MaterialKind::kShelf, b.RandomPastel()),
+                 "shelf");
       if (b.rng().Uniform() < 0.5) {
         b.Box(Eigen::Vector3d(x + 0.03, y, tall + 0.25), Eigen::Vector3d(0.06, 0.6, 0.4),
               b.Make(MaterialKind::kSign, Eigen::Vector3f(0.6f, 0.05f, 0.05f)), "aisle_sign");
@@ -213,7 +213,8 @@ void BuildStore(LayoutBuilder& b, SceneLayout* layout) {
   }
   // Displays and counters in the cross aisles.
   for (double x = 12; x + 5 < length; x += 16) {
-    b.FloorBox(x, 3.2, x + 1.2, 4.1, 0.9, b.Make(MaterialKind::kShelf, b.RandomPastel()), "display");
+    b.FloorBox(x, 3.2, x + 1.2, 4.1, 0.9, b.Make(MaterialKind::kShelf, b.RandomPastel()),
+               "display");
     b.FloorBox(x + 6, -4.1, x + 7.6, -3.2, 1.05,
                b.Make(MaterialKind::kGlossy, Eigen::Vector3f(0.35f, 0.3f, 0.28f)), "counter");
   }
@@ -242,9 +243,9 @@ Lane LaneOf(const SceneLayout& layout) {
 
 // Does a disc of `radius` at `p` overlap a box that blocks walking?
 bool Blocks(const SceneBox& box) {
-  if (box.kind == "floor" || box.kind == "ceiling" || box.kind == "poster" ||
-      box.kind == "sign" || box.kind == "banner" || box.kind == "shop_sign" ||
-      box.kind == "aisle_sign" || box.kind == "turnstile_panel") {
+  if (box.kind == "floor" || box.kind == "ceiling" || box.kind == "poster" || box.kind == "sign" ||
+      box.kind == "banner" || box.kind == "shop_sign" || box.kind == "aisle_sign" ||
+      box.kind == "turnstile_panel") {
     return false;
   }
   return box.center.z() - box.size.z() / 2 < 1.8;
@@ -323,9 +324,9 @@ PersonSpec RandomPerson(Rng& rng, int id) {
   person.trousers_rgb = ClothColor(rng, false);
   person.skin_rgb = SkinTone(rng);
   const double hair = rng.Uniform();
-  person.hair_rgb = hair < 0.6 ? Eigen::Vector3f(0.06f, 0.05f, 0.04f)
-                   : hair < 0.85 ? Eigen::Vector3f(0.3f, 0.18f, 0.1f)
-                                 : Eigen::Vector3f(0.7f, 0.65f, 0.55f);
+  person.hair_rgb = hair < 0.6    ? Eigen::Vector3f(0.06f, 0.05f, 0.04f)
+                    : hair < 0.85 ? Eigen::Vector3f(0.3f, 0.18f, 0.1f)
+                                  : Eigen::Vector3f(0.7f, 0.65f, 0.55f);
   person.shirt_pattern = rng.UniformInt(4);
   person.long_sleeves = rng.Uniform() < 0.6;
   person.pattern_seed = static_cast<uint32_t>(rng.Next());
@@ -356,7 +357,8 @@ double PresetDefaultCrowdShare(const std::string& preset) {
 SceneLayout MakePresetStaticLayout(const std::string& preset, uint64_t seed) {
   SceneLayout layout;
   layout.name = preset;
-  LayoutBuilder builder(&layout, HashCombine(seed, preset == "metro" ? 0x6d6574726fULL : 0x73746f7265ULL));
+  LayoutBuilder builder(&layout,
+                        HashCombine(seed, preset == "metro" ? 0x6d6574726fULL : 0x73746f7265ULL));
   if (preset == "metro") {
     BuildMetro(builder, &layout);
   } else if (preset == "store") {
@@ -400,14 +402,15 @@ std::function<Rigid3d(double)> PresetRigPath(const SceneLayout& layout) {
     const double w_rate = wander * 2 * kPi / wander_period * std::cos(2 * kPi * t / wander_period);
     const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
     position += w * left;
-    const double yaw = heading + std::atan2(w_rate, lane.speed) + 0.04 * std::sin(2 * kPi * t / 4.3);
+    const double yaw =
+        heading + std::atan2(w_rate, lane.speed) + 0.04 * std::sin(2 * kPi * t / 4.3);
     const double pitch = 0.006 * std::sin(2 * kPi * t * 1.7);
     const double roll = 0.005 * std::sin(2 * kPi * t * 1.1 + 0.5);
     Rigid3d world_from_rig;
-    world_from_rig.rotation = Eigen::Quaterniond(
-        Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-        Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-        Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()));
+    world_from_rig.rotation =
+        Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+                           Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()));
     world_from_rig.translation = Eigen::Vector3d(position.x(), position.y(), 0.0);
     return world_from_rig;
   };
@@ -491,7 +494,8 @@ std::vector<PersonSpec> MakeCrowdCandidates(const SceneLayout& layout,
     bool ok = true;
     for (const PersonSpec& member : group) {
       if (!member.walking && InsideObstacle(layout, member.stand_xy, 0.3)) ok = false;
-      if (ok && !KeepsClearOfRig(member, trajectory, duration_s, member.walking ? 0.6 : 0.9)) ok = false;
+      if (ok && !KeepsClearOfRig(member, trajectory, duration_s, member.walking ? 0.6 : 0.9))
+        ok = false;
       // Standing people must not stand on another person's spot.
       for (const PersonSpec& other : people) {
         if (ok && !member.walking && !other.walking &&

@@ -86,8 +86,8 @@ SynthRig SynthRig::Default(int num_cameras, int width, int height, double range_
   {
     // Spin axis = rig forward; azimuth 0 = rig up; y = z x x = rig right.
     Rigid3d rig_from_lidar;
-    rig_from_lidar.rotation = FromAxes(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0),
-                                       Eigen::Vector3d(1, 0, 0));
+    rig_from_lidar.rotation =
+        FromAxes(Eigen::Vector3d(0, 0, 1), Eigen::Vector3d(0, -1, 0), Eigen::Vector3d(1, 0, 0));
     rig_from_lidar.translation = Eigen::Vector3d(0.35, 0, 1.0);
     horizontal.lidar_from_rig = rig_from_lidar.Inverse();
   }

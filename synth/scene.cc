@@ -98,8 +98,9 @@ SynthScene::SynthScene(SceneLayout layout) : layout_(std::move(layout)), embree_
             local[u_axis] = (-1.0 + 2.0 * i / nu) * half[u_axis];
             local[v_axis] = (-1.0 + 2.0 * j / nv) * half[v_axis];
             const Eigen::Vector3d world = box.center + rotation * local;
-            vertices.insert(vertices.end(), {static_cast<float>(world.x()), static_cast<float>(world.y()),
-                                             static_cast<float>(world.z()), 0.f});
+            vertices.insert(vertices.end(),
+                            {static_cast<float>(world.x()), static_cast<float>(world.y()),
+                             static_cast<float>(world.z()), 0.f});
           }
         }
         for (int j = 0; j < nv; ++j) {
@@ -116,11 +117,13 @@ SynthScene::SynthScene(SceneLayout layout) : layout_(std::move(layout)), embree_
       }
     }
     RTCGeometry geometry = rtcNewGeometry(embree_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float* vertex_buffer = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 4 * sizeof(float), vertices.size() / 4));
+    float* vertex_buffer = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                4 * sizeof(float), vertices.size() / 4));
     std::copy(vertices.begin(), vertices.end(), vertex_buffer);
-    unsigned* index_buffer = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), indices.size() / 3));
+    unsigned* index_buffer = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), indices.size() / 3));
     std::copy(indices.begin(), indices.end(), index_buffer);
     rtcCommitGeometry(geometry);
     rtcAttachGeometry(embree_->static_scene, geometry);
@@ -184,18 +187,18 @@ void SynthScene::BuildPeople(Window* window, int time_steps) const {
   rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_LOW);
   if (time_steps > 1) rtcSetGeometryTimeStepCount(geometry, static_cast<unsigned>(time_steps));
   for (int step = 0; step < time_steps; ++step) {
-    float* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-        geometry, RTC_BUFFER_TYPE_VERTEX, step, RTC_FORMAT_FLOAT3, 4 * sizeof(float),
-        num_vertices * num_people));
+    float* vertices = static_cast<float*>(
+        rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, step, RTC_FORMAT_FLOAT3,
+                                4 * sizeof(float), num_vertices * num_people));
     const double t = time_steps > 1 ? window->start_s + kWindowSeconds * step / (time_steps - 1)
                                     : window->start_s;
     for (size_t p = 0; p < num_people; ++p) {
       PersonMeshVertices(layout_.people[p], t, vertices + 4 * p * num_vertices);
     }
   }
-  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-      num_triangles * num_people));
+  unsigned* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), num_triangles * num_people));
   for (size_t p = 0; p < num_people; ++p) {
     for (int part = 0; part < kNumPersonParts; ++part) {
       for (int k = 0; k < sphere_triangles; ++k) {
@@ -259,7 +262,8 @@ void SynthScene::TraceMany(const Window* window, const float* ray_times, bool sh
   };
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  context.flags = count > 1 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+  context.flags =
+      count > 1 ? RTC_INTERSECT_CONTEXT_FLAG_COHERENT : RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
   // Static scene first.
   for (int i = 0; i < count; ++i) fill(i, max_t);
   if (count == 1) {
@@ -299,7 +303,8 @@ void SynthScene::TraceMany(const Window* window, const float* ray_times, bool sh
     }
   }
   if (window != nullptr) {
-    for (int i = 0; i < count; ++i) fill(i, static_cast<float>(std::min(best[i], static_cast<double>(max_t))));
+    for (int i = 0; i < count; ++i)
+      fill(i, static_cast<float>(std::min(best[i], static_cast<double>(max_t))));
     if (count == 1) {
       rtcIntersect1(window->scene, &context, &rays[0]);
     } else {
@@ -321,7 +326,8 @@ void SynthScene::TraceMany(const Window* window, const float* ray_times, bool sh
       hit.part = (static_cast<int>(ray_hit.hit.primID) % triangles_per_person) / triangles_per_part;
       hit.normal_world = Eigen::Vector3d(ray_hit.hit.Ng_x, ray_hit.hit.Ng_y, ray_hit.hit.Ng_z);
       const double n = hit.normal_world.norm();
-      hit.normal_world = n > 0 ? Eigen::Vector3d(hit.normal_world / n) : Eigen::Vector3d(-directions[i]);
+      hit.normal_world =
+          n > 0 ? Eigen::Vector3d(hit.normal_world / n) : Eigen::Vector3d(-directions[i]);
     }
   }
   for (int i = 0; i < count; ++i) {
@@ -349,15 +355,15 @@ RayHit SynthScene::CastRay(const Eigen::Vector3d& origin, const Eigen::Vector3d&
   if (!static_only && !layout_.people.empty()) {
     int64_t index = 0;
     window = GetWindow(time_s, &index);
-    ray_time = static_cast<float>(
-        std::clamp((time_s - window->start_s) / kWindowSeconds, 0.0, 1.0));
+    ray_time =
+        static_cast<float>(std::clamp((time_s - window->start_s) / kWindowSeconds, 0.0, 1.0));
   }
   return Trace(window.get(), ray_time, origin, d, max_distance_m);
 }
 
 void SynthScene::CastRays(const Eigen::Vector3d* origins, const Eigen::Vector3d* directions,
-                          const double* times_s, int count, bool static_only,
-                          double max_distance_m, RayHit* hits) const {
+                          const double* times_s, int count, bool static_only, double max_distance_m,
+                          RayHit* hits) const {
   thread_local std::vector<Eigen::Vector3d> unit;
   thread_local std::vector<float> ray_times;
   unit.resize(static_cast<size_t>(count));
@@ -441,13 +447,13 @@ double SynthScene::DepthAtPixel(const Camera& camera, const Rigid3d& cam_from_wo
   const Eigen::Vector2d normalized = camera.CamFromImg(pixel);
   const Eigen::Vector3d ray_cam = Eigen::Vector3d(normalized.x(), normalized.y(), 1).normalized();
   const Rigid3d world_from_cam = cam_from_world.Inverse();
-  const RayHit hit = CastRay(world_from_cam.translation, world_from_cam.rotation * ray_cam,
-                             time_s, static_only);
+  const RayHit hit =
+      CastRay(world_from_cam.translation, world_from_cam.rotation * ray_cam, time_s, static_only);
   return hit.hit ? hit.distance_m * ray_cam.z() : 0.0;
 }
 
-DepthMap SynthScene::RenderDepth(const Camera& camera, const Rigid3d& cam_from_world,
-                                 double time_s, bool include_people, int num_threads) const {
+DepthMap SynthScene::RenderDepth(const Camera& camera, const Rigid3d& cam_from_world, double time_s,
+                                 bool include_people, int num_threads) const {
   RenderSettings settings;
   settings.include_people = include_people;
   settings.rgb = false;
@@ -481,8 +487,8 @@ Eigen::Vector3f SynthScene::Shade(const RayHit& hit, const Eigen::Vector3d& dire
     } else {
       const int u_axis = a == 0 ? 1 : 0;
       // u runs to the right when looking at the face from outside.
-      const double sign = (a == 0 ? (normal_local.x() > 0 ? 1.0 : -1.0)
-                                  : (normal_local.y() > 0 ? -1.0 : 1.0));
+      const double sign =
+          (a == 0 ? (normal_local.x() > 0 ? 1.0 : -1.0) : (normal_local.y() > 0 ? -1.0 : 1.0));
       coords.u = sign * local[u_axis];
       coords.v = local.z();
       coords.u_size = box.size[u_axis];
@@ -515,7 +521,8 @@ Eigen::Vector3f SynthScene::Shade(const RayHit& hit, const Eigen::Vector3d& dire
       const PersonState state = PersonStateAt(*person, time_s);
       const Eigen::Matrix3d world_from_person =
           Eigen::AngleAxisd(state.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-      const Eigen::Vector3d local = world_from_person.transpose() * (hit.point_world - state.position);
+      const Eigen::Vector3d local =
+          world_from_person.transpose() * (hit.point_world - state.position);
       albedo = PersonAlbedo(*person, hit.part, local, footprint_m);
     }
   }
@@ -528,8 +535,7 @@ Eigen::Vector3f SynthScene::Shade(const RayHit& hit, const Eigen::Vector3d& dire
   Eigen::Vector3f color = albedo * static_cast<float>(diffuse * lamps);
   if (glossy) {
     const Eigen::Vector3d r = direction - 2 * direction.dot(hit.normal_world) * hit.normal_world;
-    const float environment =
-        ValueNoise(std::atan2(r.y(), r.x()) * 4.0, r.z() * 5.0, 77u) * 0.35f;
+    const float environment = ValueNoise(std::atan2(r.y(), r.x()) * 4.0, r.z() * 5.0, 77u) * 0.35f;
     const double specular = std::pow(std::max(0.0, r.dot(light)), 40.0) * 0.8;
     color = 0.6f * color + Eigen::Vector3f::Constant(environment + static_cast<float>(specular));
   }
@@ -588,7 +594,8 @@ void SynthScene::Render(const Camera& camera, const Rigid3d& cam_from_world, dou
       bool glossy = false;
       const Eigen::Vector3f color = Shade(hit, d, time_s, footprint, &albedo, &glossy);
       if (settings.surface_flags) {
-        output->albedo_luma.data[i] = 0.2126f * albedo.x() + 0.7152f * albedo.y() + 0.0722f * albedo.z();
+        output->albedo_luma.data[i] =
+            0.2126f * albedo.x() + 0.7152f * albedo.y() + 0.0722f * albedo.z();
         output->glossy.data[i] = glossy ? 1 : 0;
         output->incidence_cos.data[i] = static_cast<float>(cos_incidence);
       }
@@ -600,8 +607,9 @@ void SynthScene::Render(const Camera& camera, const Rigid3d& cam_from_world, dou
           if (settings.rgb_noise_sigma > 0) {
             // Approximately normal: the sum of four uniforms, scaled to unit variance.
             const uint64_t h = SplitMix64(pixel_hash + static_cast<uint64_t>(c));
-            const double sum = static_cast<double>(h & 0xFFFF) + static_cast<double>((h >> 16) & 0xFFFF) +
-                               static_cast<double>((h >> 32) & 0xFFFF) + static_cast<double>(h >> 48);
+            const double sum =
+                static_cast<double>(h & 0xFFFF) + static_cast<double>((h >> 16) & 0xFFFF) +
+                static_cast<double>((h >> 32) & 0xFFFF) + static_cast<double>(h >> 48);
             const double normal = (sum / 65536.0 - 2.0) * 1.7320508075688772;
             value += static_cast<float>(settings.rgb_noise_sigma * normal);
           }
@@ -640,7 +648,8 @@ PixelRays PixelRays::ForCamera(const Camera& camera) {
 }
 
 void ParallelFor(int64_t count, int num_threads, const std::function<void(int64_t)>& body) {
-  if (num_threads <= 0) num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (num_threads <= 0)
+    num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   num_threads = static_cast<int>(std::min<int64_t>(num_threads, std::max<int64_t>(1, count)));
   if (num_threads <= 1) {
     for (int64_t i = 0; i < count; ++i) body(i);

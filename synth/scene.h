@@ -5,19 +5,20 @@
 //   SynthScene scene(PlanCapture(options).layout);   // the exact scene of a `dnd synth` run
 //   SynthScene scene(MakePresetStaticLayout("metro", seed));  // its static part only
 //   SynthScene scene(my_layout);                     // or a hand-made layout (a single wall...)
-//   double z = scene.DepthAtPixel(camera, cam_from_world, {320.25, 240.5}, t, /*static_only=*/true);
-//   DepthMap depth = scene.RenderDepth(camera, cam_from_world, t, /*include_people=*/false);
-//   RayHit hit = scene.CastRay(origin_world, direction_world, t, /*static_only=*/false);
+//   double z = scene.DepthAtPixel(camera, cam_from_world, {320.25, 240.5}, t,
+//   /*static_only=*/true); DepthMap depth = scene.RenderDepth(camera, cam_from_world, t,
+//   /*include_people=*/false); RayHit hit = scene.CastRay(origin_world, direction_world, t,
+//   /*static_only=*/false);
 //
 // Geometry: static boxes (faces split into <= 2 m tiles) in one Embree scene; people as one
 // motion-blurred triangle mesh per 0.1 s window (Embree time steps at the window's ends), so a
 // ray at any time sees every person where it is at that time: vertices move linearly across
 // the window, so a person's path is exact and swinging limbs deviate by < 1 cm from their
 // articulated pose. Render() / RenderDepth() use a snapshot of the people at exactly `time_s`
-// (faster to trace than the motion-blurred windows). Hits on static boxes are refined in double precision against the box's face
-// plane, so depths of the static scene are exact to ~1e-12 relative (a plane at 5 m reads
-// 5 m, not 5 m +- float error). Pixel convention: COLMAP's (pixel centres at +0.5). Depth is
-// z along the optical axis. All methods are const and thread-safe.
+// (faster to trace than the motion-blurred windows). Hits on static boxes are refined in double
+// precision against the box's face plane, so depths of the static scene are exact to ~1e-12
+// relative (a plane at 5 m reads 5 m, not 5 m +- float error). Pixel convention: COLMAP's (pixel
+// centres at +0.5). Depth is z along the optical axis. All methods are const and thread-safe.
 #pragma once
 
 #include <Eigen/Core>

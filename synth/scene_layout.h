@@ -14,15 +14,15 @@ namespace dnd {
 
 // Procedural surface patterns (synth/texture.h evaluates them).
 enum class MaterialKind {
-  kPlain,     // uniform colour: a textureless wall
-  kNoise,     // concrete / stone: value noise at several scales
-  kTiles,     // square tiles with grout and per-tile colour variation
-  kPoster,    // a poster or advert: random shapes, stripes and text-like bars
-  kSign,      // a dark sign with bright text-like blocks
-  kGlossy,    // a dark glossy panel (specular highlight; Kinect holes)
-  kShelf,     // shop shelf: shelf boards with rows of coloured products
-  kCeiling,   // ceiling panels with light strips
-  kStripes,   // wood or metal stripes (stairs, benches)
+  kPlain,    // uniform colour: a textureless wall
+  kNoise,    // concrete / stone: value noise at several scales
+  kTiles,    // square tiles with grout and per-tile colour variation
+  kPoster,   // a poster or advert: random shapes, stripes and text-like bars
+  kSign,     // a dark sign with bright text-like blocks
+  kGlossy,   // a dark glossy panel (specular highlight; Kinect holes)
+  kShelf,    // shop shelf: shelf boards with rows of coloured products
+  kCeiling,  // ceiling panels with light strips
+  kStripes,  // wood or metal stripes (stairs, benches)
 };
 
 // A material: pattern, base colour (linear RGB in [0, 1]), feature scale and seed.

@@ -30,7 +30,8 @@ Rigid3d LookAlongX(double yaw) {
   world_from_cam.col(0) = Eigen::Vector3d(0, -1, 0);
   world_from_cam.col(1) = Eigen::Vector3d(0, 0, -1);
   world_from_cam.col(2) = Eigen::Vector3d(1, 0, 0);
-  world_from_cam = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * world_from_cam;
+  world_from_cam =
+      Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * world_from_cam;
   Rigid3d pose;
   pose.rotation = Eigen::Quaterniond(world_from_cam);
   return pose.Inverse();
@@ -54,8 +55,8 @@ TEST(SynthScene, TiltedPlaneDepthMatchesGeometry) {
   const double yaw = 0.3;
   const Rigid3d cam_from_world = LookAlongX(yaw);
   const Rigid3d world_from_cam = cam_from_world.Inverse();
-  for (const Eigen::Vector2d& pixel : {Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(40.0, 30.0),
-                                      Eigen::Vector2d(79.9, 12.3)}) {
+  for (const Eigen::Vector2d& pixel :
+       {Eigen::Vector2d(0.5, 0.5), Eigen::Vector2d(40.0, 30.0), Eigen::Vector2d(79.9, 12.3)}) {
     const Eigen::Vector2d n = camera.CamFromImg(pixel);
     const Eigen::Vector3d ray_cam(n.x(), n.y(), 1);
     const Eigen::Vector3d d = world_from_cam.rotation * ray_cam;
@@ -81,18 +82,21 @@ TEST(SynthScene, PersonOccludesWallAndCarriesItsId) {
   layout.people.push_back(person);
   const SynthScene scene(layout);
   // A ray at torso height through the person.
-  const RayHit hit = scene.CastRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 0, 0), 0.5, false);
+  const RayHit hit =
+      scene.CastRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 0, 0), 0.5, false);
   ASSERT_TRUE(hit.hit);
   EXPECT_EQ(hit.person_id, 7);
   EXPECT_GT(hit.distance_m, 2.7);
   EXPECT_LT(hit.distance_m, 3.0);
-  const RayHit wall = scene.CastRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 0, 0), 0.5, true);
+  const RayHit wall =
+      scene.CastRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 0, 0), 0.5, true);
   ASSERT_TRUE(wall.hit);
   EXPECT_EQ(wall.person_id, 0);
   EXPECT_NEAR(wall.distance_m, 5.0, 1e-12);
   EXPECT_EQ(scene.PeopleAlongRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 0, 0), 0.5),
             std::vector<int>{0});
-  EXPECT_TRUE(scene.PeopleAlongRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 1, 0), 0.5).empty());
+  EXPECT_TRUE(
+      scene.PeopleAlongRay(Eigen::Vector3d(0, 0, 1.2), Eigen::Vector3d(1, 1, 0), 0.5).empty());
 }
 
 TEST(SynthScene, RenderIsIndependentOfThreadCount) {
@@ -115,7 +119,8 @@ TEST(SynthScene, RenderIsIndependentOfThreadCount) {
   EXPECT_EQ(one.mask.data, two.mask.data);
   // The store is textured: the image is not flat.
   int64_t distinct = 0;
-  for (size_t i = 3; i < one.rgb.data.size(); i += 3) distinct += one.rgb.data[i] != one.rgb.data[i - 3];
+  for (size_t i = 3; i < one.rgb.data.size(); i += 3)
+    distinct += one.rgb.data[i] != one.rgb.data[i - 3];
   EXPECT_GT(distinct, 1000);
 }
 

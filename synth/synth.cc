@@ -76,10 +76,10 @@ std::string EncodeFloatTiff(const DepthMap& depth) {
   const uint32_t height = static_cast<uint32_t>(depth.height);
   const uint32_t data_bytes = width * height * 4;
   const std::vector<Entry> entries = {
-      {256, 4, 1, width},      {257, 4, 1, height},  {258, 3, 1, 32},
-      {259, 3, 1, 1},          {262, 3, 1, 1},       {273, 4, 1, 0 /* strip offset */},
-      {277, 3, 1, 1},          {278, 4, 1, height},  {279, 4, 1, data_bytes},
-      {284, 3, 1, 1},          {339, 3, 1, 3}};
+      {256, 4, 1, width}, {257, 4, 1, height}, {258, 3, 1, 32},
+      {259, 3, 1, 1},     {262, 3, 1, 1},      {273, 4, 1, 0 /* strip offset */},
+      {277, 3, 1, 1},     {278, 4, 1, height}, {279, 4, 1, data_bytes},
+      {284, 3, 1, 1},     {339, 3, 1, 3}};
   const uint32_t ifd_offset = 8;
   const uint32_t data_offset = ifd_offset + 2 + 12 * static_cast<uint32_t>(entries.size()) + 4;
   std::string out;
@@ -163,8 +163,9 @@ std::vector<std::vector<int>> PreviewPeople(const SceneLayout& static_layout,
       const size_t offset = people.size();
       people.resize(offset + rays.directions.size());
       ParallelFor(static_cast<int64_t>(rays.directions.size()), threads, [&](int64_t i) {
-        people[offset + i] = scene.PeopleAlongRay(
-            world_from_cam.translation, world_from_cam.rotation * rays.directions[i].cast<double>(), t);
+        people[offset + i] =
+            scene.PeopleAlongRay(world_from_cam.translation,
+                                 world_from_cam.rotation * rays.directions[i].cast<double>(), t);
       });
     }
   }
@@ -198,21 +199,32 @@ std::vector<int> SelectCrowd(const std::vector<std::vector<int>>& pixels, int nu
   return chosen;
 }
 
-nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json Vec(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
 nlohmann::json PoseJson(const Rigid3d& pose) { return PoseToJson(pose); }
 
 std::string MaterialName(MaterialKind kind) {
   switch (kind) {
-    case MaterialKind::kPlain: return "plain";
-    case MaterialKind::kNoise: return "noise";
-    case MaterialKind::kTiles: return "tiles";
-    case MaterialKind::kPoster: return "poster";
-    case MaterialKind::kSign: return "sign";
-    case MaterialKind::kGlossy: return "glossy";
-    case MaterialKind::kShelf: return "shelf";
-    case MaterialKind::kCeiling: return "ceiling";
-    case MaterialKind::kStripes: return "stripes";
+    case MaterialKind::kPlain:
+      return "plain";
+    case MaterialKind::kNoise:
+      return "noise";
+    case MaterialKind::kTiles:
+      return "tiles";
+    case MaterialKind::kPoster:
+      return "poster";
+    case MaterialKind::kSign:
+      return "sign";
+    case MaterialKind::kGlossy:
+      return "glossy";
+    case MaterialKind::kShelf:
+      return "shelf";
+    case MaterialKind::kCeiling:
+      return "ceiling";
+    case MaterialKind::kStripes:
+      return "stripes";
   }
   return "unknown";
 }
@@ -229,17 +241,20 @@ std::string ScenePly(const SceneLayout& layout) {
     return static_cast<uint8_t>(std::clamp(c[k] * 255.0f, 0.0f, 255.0f));
   };
   for (const SceneBox& box : layout.boxes) {
-    const Eigen::Matrix3d r = Eigen::AngleAxisd(box.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d r =
+        Eigen::AngleAxisd(box.yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     const int32_t base = static_cast<int32_t>(vertices.size());
     for (int k = 0; k < 8; ++k) {
-      const Eigen::Vector3d local((k & 1 ? 0.5 : -0.5) * box.size.x(), (k & 2 ? 0.5 : -0.5) * box.size.y(),
+      const Eigen::Vector3d local((k & 1 ? 0.5 : -0.5) * box.size.x(),
+                                  (k & 2 ? 0.5 : -0.5) * box.size.y(),
                                   (k & 4 ? 0.5 : -0.5) * box.size.z());
       const Eigen::Vector3d p = box.center + r * local;
-      vertices.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()),
-                          color(box.material.base_rgb, 0), color(box.material.base_rgb, 1),
-                          color(box.material.base_rgb, 2)});
+      vertices.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()),
+                          static_cast<float>(p.z()), color(box.material.base_rgb, 0),
+                          color(box.material.base_rgb, 1), color(box.material.base_rgb, 2)});
     }
-    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+    const int quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
     for (const auto& q : quads) {
       faces.push_back({base + q[0], base + q[1], base + q[2]});
       faces.push_back({base + q[0], base + q[2], base + q[3]});
@@ -253,24 +268,27 @@ std::string ScenePly(const SceneLayout& layout) {
     for (int k = 0; k < PersonMeshNumVertices(); ++k) {
       const int part = k / static_cast<int>(sphere.vertices.size());
       const Eigen::Vector3f c = part == kPartHead ? person.skin_rgb
-                                : (part <= kPartLowerArmRight && part != kPartPelvis) ? person.shirt_rgb
-                                                                                      : person.trousers_rgb;
-      vertices.push_back({xyzw[4 * k], xyzw[4 * k + 1], xyzw[4 * k + 2], color(c, 0), color(c, 1), color(c, 2)});
+                                : (part <= kPartLowerArmRight && part != kPartPelvis)
+                                    ? person.shirt_rgb
+                                    : person.trousers_rgb;
+      vertices.push_back(
+          {xyzw[4 * k], xyzw[4 * k + 1], xyzw[4 * k + 2], color(c, 0), color(c, 1), color(c, 2)});
     }
     for (int part = 0; part < kNumPersonParts; ++part) {
       for (const auto& tri : sphere.triangles) {
         const int32_t offset = base + part * static_cast<int32_t>(sphere.vertices.size());
-        faces.push_back({offset + static_cast<int32_t>(tri[0]), offset + static_cast<int32_t>(tri[1]),
+        faces.push_back({offset + static_cast<int32_t>(tri[0]),
+                         offset + static_cast<int32_t>(tri[1]),
                          offset + static_cast<int32_t>(tri[2])});
       }
     }
   }
-  std::string out = StrCat("ply\nformat binary_little_endian 1.0\ncomment dnd synth scene at t = 0\n",
-                           "element vertex ", vertices.size(),
-                           "\nproperty float x\nproperty float y\nproperty float z\n"
-                           "property uchar red\nproperty uchar green\nproperty uchar blue\n",
-                           "element face ", faces.size(), "\nproperty list uchar int vertex_indices\n",
-                           "end_header\n");
+  std::string out = StrCat(
+      "ply\nformat binary_little_endian 1.0\ncomment dnd synth scene at t = 0\n", "element vertex ",
+      vertices.size(),
+      "\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar red\nproperty uchar green\nproperty uchar blue\n",
+      "element face ", faces.size(), "\nproperty list uchar int vertex_indices\n", "end_header\n");
   for (const Vertex& v : vertices) {
     char bytes[15];
     std::memcpy(bytes, &v.x, 4);
@@ -299,9 +317,10 @@ void SynthOptions::Check() const {
              "' (expected kapture, tum or both)");
   dnd::Check(frames >= 1 && frames <= 100000, "--frames: ", frames, " (expected 1..100000)");
   dnd::Check(cameras >= 1 && cameras <= 6, "--cameras: ", cameras, " (expected 1..6)");
-  dnd::Check(width >= 16 && width <= 8192 && height >= 16 && height <= 8192, "--width/--height: ",
-             width, "x", height, " (expected 16..8192)");
-  dnd::Check(std::isfinite(fps) && fps > 0 && fps <= 1000, "--fps: ", fps, " (expected 0 < fps <= 1000)");
+  dnd::Check(width >= 16 && width <= 8192 && height >= 16 && height <= 8192,
+             "--width/--height: ", width, "x", height, " (expected 16..8192)");
+  dnd::Check(std::isfinite(fps) && fps > 0 && fps <= 1000, "--fps: ", fps,
+             " (expected 0 < fps <= 1000)");
   dnd::Check(crowd < 0 || (crowd <= 0.6 && std::isfinite(crowd)), "--crowd: ", crowd,
              " (expected a share in [0, 0.6], or negative for the preset's default)");
   dnd::Check(threads >= 0 && threads <= 1024, "--threads: ", threads, " (expected >= 0)");
@@ -323,7 +342,8 @@ SynthCapturePlan PlanCapture(const SynthOptions& options) {
 
   // Scene, rig and trajectory.
   plan.layout = MakePresetStaticLayout(options.preset, seed);
-  plan.rig = SynthRig::Default(options.cameras, options.width, options.height, options.lidar_noise_m);
+  plan.rig =
+      SynthRig::Default(options.cameras, options.width, options.height, options.lidar_noise_m);
   const std::function<Rigid3d(double)> path = PresetRigPath(plan.layout);
   for (int64_t us = 0; us <= plan.end_us; us += kTrajectoryStepUs) {
     plan.trajectory.AddKnot(TimeOf(us), path(TimeOf(us)));
@@ -422,7 +442,8 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
       const fs::path seq = out_dir / "tum" / TumSequenceName(options.preset, static_cast<int>(k));
       CreateDirectories(seq / "rgb");
       CreateDirectories(seq / "depth");
-      const fs::path oracle_seq = oracle_dir / "tum" / TumSequenceName(options.preset, static_cast<int>(k));
+      const fs::path oracle_seq =
+          oracle_dir / "tum" / TumSequenceName(options.preset, static_cast<int>(k));
       CreateDirectories(oracle_seq / "masks" / "rgb");
       CreateDirectories(oracle_seq / "depth" / "rgb");
     }
@@ -436,9 +457,9 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
   double share_sum = 0.0;
   int64_t visible_sum = 0;
   const KinectOptions kinect;
-  const int total_threads = options.threads > 0
-                                ? options.threads
-                                : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int total_threads =
+      options.threads > 0 ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int camera_threads = std::min<int>(total_threads, static_cast<int>(rig.cameras.size()));
   const int render_threads = std::max(1, total_threads / camera_threads);
 
@@ -470,96 +491,101 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
         bool tum = false;
       };
       std::vector<CameraResult> results(rig.cameras.size());
-      ParallelFor(static_cast<int64_t>(rig.cameras.size()), camera_threads, [&](int64_t camera_index) {
-        const size_t k = static_cast<size_t>(camera_index);
-        CameraResult& result = results[k];
-        const RigCamera& camera = rig.cameras[k];
-        const Rigid3d cam_from_world = camera.cam_from_rig * world_from_rig.Inverse();
-        RenderSettings settings;
-        settings.num_threads = render_threads;
-        settings.noise_seed = Hash3(seed, 0x726762ULL + k, static_cast<uint64_t>(item.index));
-        RenderOutput output;
-        scene.Render(camera.camera, cam_from_world, t, settings, &output);
-        const std::string image_name = StrCat(timestamp_us, ".png");
-        const std::string kapture_image = camera.id + "/" + image_name;
-        if (write_kapture) {
-          WriteRgb(records_dir / kapture_image, output.rgb);
-          WriteInstanceMask(oracle_dir / "kapture" / "masks" / kapture_image, output.mask);
-          WriteFileAtomic(oracle_dir / "kapture" / "depth" / OracleDepthPath(kapture_image),
-                          EncodeFloatTiff(output.depth));
-          result.records_camera = StrCat(timestamp_us, ", ", camera.id, ", ", kapture_image, "\n");
-        }
-        std::string tum_image;
-        const std::string sequence = TumSequenceName(options.preset, static_cast<int>(k));
-        if (write_tum) {
-          const fs::path seq = out_dir / "tum" / sequence;
-          const fs::path oracle_seq = oracle_dir / "tum" / sequence;
-          tum_image = "rgb/" + TumTime(timestamp_us) + ".png";
-          WriteRgb(seq / tum_image, output.rgb);
-          WriteInstanceMask(oracle_seq / "masks" / tum_image, output.mask);
-          WriteFileAtomic(oracle_seq / "depth" / OracleDepthPath(tum_image),
-                          EncodeFloatTiff(output.depth));
-          tum_rgb_lines[k] += TumTime(timestamp_us) + " " + tum_image + "\n";
-          // The depth frame comes 5..20 ms after the colour frame.
-          const int64_t offset_us =
-              5000 + static_cast<int64_t>(Hash3(seed, 0x6b696eULL + k, item.index) % 15001ULL);
-          const double depth_t = TimeOf(item.us + offset_us);
-          const Rigid3d depth_cam_from_world =
-              camera.cam_from_rig * trajectory.WorldFromRig(depth_t).Inverse();
-          RenderSettings depth_settings;
-          depth_settings.rgb = false;
-          depth_settings.surface_flags = true;
-          depth_settings.num_threads = render_threads;
-          RenderOutput depth_truth;
-          scene.Render(camera.camera, depth_cam_from_world, depth_t, depth_settings, &depth_truth);
-          const DepthMap measured = KinectDepth(
-              depth_truth, camera.camera, kinect, Hash3(seed, 0x6465ULL + k, item.index));
-          const std::string depth_name = "depth/" + TumTime(timestamp_us + offset_us) + ".png";
-          DepthEncoding png16;
-          png16.format = "png16";
-          png16.scale = kinect.depth_factor;
-          WriteDepth(seq / depth_name, measured, png16);
-          tum_depth_lines[k] += TumTime(timestamp_us + offset_us) + " " + depth_name + "\n";
-          result.tum = true;
-        }
-        // People statistics.
-        const MaskStats stats = ComputeMaskStats(output.mask);
-        const int64_t num_pixels = static_cast<int64_t>(output.mask.NumPixels());
-        const double share = static_cast<double>(stats.person_pixels) / num_pixels;
-        const int visible = CountVisiblePeople(stats, num_pixels);
-        result.share = share;
-        result.visible = visible;
-        nlohmann::json line;
-        line["timestamp_us"] = timestamp_us;
-        line["sensor_id"] = camera.id;
-        if (write_kapture) line["kapture_image"] = kapture_image;
-        if (write_tum) {
-          line["tum_sequence"] = sequence;
-          line["tum_image"] = tum_image;
-        }
-        line["person_pixel_share"] = share;
-        line["num_people"] = visible;
-        nlohmann::json people = nlohmann::json::array();
-        const Eigen::Vector3d cam_center = ProjectionCenter(cam_from_world);
-        for (const auto& [id, pixels] : stats.pixels) {
-          const PersonSpec& person = layout.people[id - 1];
-          const PersonState state = PersonStateAt(person, t);
-          nlohmann::json entry;
-          entry["id"] = id;
-          entry["pixels"] = pixels;
-          const auto& b = stats.bbox.at(id);
-          entry["bbox"] = {b[0], b[1], b[2], b[3]};
-          entry["position_world"] = Vec(state.position);
-          entry["velocity_world"] = Vec(state.velocity);
-          entry["distance_m"] = (state.position + Eigen::Vector3d(0, 0, 0.55 * person.height_m) - cam_center).norm();
-          entry["height_m"] = person.height_m;
-          entry["walking"] = person.walking;
-          entry["role"] = person.role;
-          people.push_back(entry);
-        }
-        line["people"] = people;
-        result.people_line = line.dump() + "\n";
-      });
+      ParallelFor(
+          static_cast<int64_t>(rig.cameras.size()), camera_threads, [&](int64_t camera_index) {
+            const size_t k = static_cast<size_t>(camera_index);
+            CameraResult& result = results[k];
+            const RigCamera& camera = rig.cameras[k];
+            const Rigid3d cam_from_world = camera.cam_from_rig * world_from_rig.Inverse();
+            RenderSettings settings;
+            settings.num_threads = render_threads;
+            settings.noise_seed = Hash3(seed, 0x726762ULL + k, static_cast<uint64_t>(item.index));
+            RenderOutput output;
+            scene.Render(camera.camera, cam_from_world, t, settings, &output);
+            const std::string image_name = StrCat(timestamp_us, ".png");
+            const std::string kapture_image = camera.id + "/" + image_name;
+            if (write_kapture) {
+              WriteRgb(records_dir / kapture_image, output.rgb);
+              WriteInstanceMask(oracle_dir / "kapture" / "masks" / kapture_image, output.mask);
+              WriteFileAtomic(oracle_dir / "kapture" / "depth" / OracleDepthPath(kapture_image),
+                              EncodeFloatTiff(output.depth));
+              result.records_camera =
+                  StrCat(timestamp_us, ", ", camera.id, ", ", kapture_image, "\n");
+            }
+            std::string tum_image;
+            const std::string sequence = TumSequenceName(options.preset, static_cast<int>(k));
+            if (write_tum) {
+              const fs::path seq = out_dir / "tum" / sequence;
+              const fs::path oracle_seq = oracle_dir / "tum" / sequence;
+              tum_image = "rgb/" + TumTime(timestamp_us) + ".png";
+              WriteRgb(seq / tum_image, output.rgb);
+              WriteInstanceMask(oracle_seq / "masks" / tum_image, output.mask);
+              WriteFileAtomic(oracle_seq / "depth" / OracleDepthPath(tum_image),
+                              EncodeFloatTiff(output.depth));
+              tum_rgb_lines[k] += TumTime(timestamp_us) + " " + tum_image + "\n";
+              // The depth frame comes 5..20 ms after the colour frame.
+              const int64_t offset_us =
+                  5000 + static_cast<int64_t>(Hash3(seed, 0x6b696eULL + k, item.index) % 15001ULL);
+              const double depth_t = TimeOf(item.us + offset_us);
+              const Rigid3d depth_cam_from_world =
+                  camera.cam_from_rig * trajectory.WorldFromRig(depth_t).Inverse();
+              RenderSettings depth_settings;
+              depth_settings.rgb = false;
+              depth_settings.surface_flags = true;
+              depth_settings.num_threads = render_threads;
+              RenderOutput depth_truth;
+              scene.Render(camera.camera, depth_cam_from_world, depth_t, depth_settings,
+                           &depth_truth);
+              const DepthMap measured = KinectDepth(depth_truth, camera.camera, kinect,
+                                                    Hash3(seed, 0x6465ULL + k, item.index));
+              const std::string depth_name = "depth/" + TumTime(timestamp_us + offset_us) + ".png";
+              DepthEncoding png16;
+              png16.format = "png16";
+              png16.scale = kinect.depth_factor;
+              WriteDepth(seq / depth_name, measured, png16);
+              tum_depth_lines[k] += TumTime(timestamp_us + offset_us) + " " + depth_name + "\n";
+              result.tum = true;
+            }
+            // People statistics.
+            const MaskStats stats = ComputeMaskStats(output.mask);
+            const int64_t num_pixels = static_cast<int64_t>(output.mask.NumPixels());
+            const double share = static_cast<double>(stats.person_pixels) / num_pixels;
+            const int visible = CountVisiblePeople(stats, num_pixels);
+            result.share = share;
+            result.visible = visible;
+            nlohmann::json line;
+            line["timestamp_us"] = timestamp_us;
+            line["sensor_id"] = camera.id;
+            if (write_kapture) line["kapture_image"] = kapture_image;
+            if (write_tum) {
+              line["tum_sequence"] = sequence;
+              line["tum_image"] = tum_image;
+            }
+            line["person_pixel_share"] = share;
+            line["num_people"] = visible;
+            nlohmann::json people = nlohmann::json::array();
+            const Eigen::Vector3d cam_center = ProjectionCenter(cam_from_world);
+            for (const auto& [id, pixels] : stats.pixels) {
+              const PersonSpec& person = layout.people[id - 1];
+              const PersonState state = PersonStateAt(person, t);
+              nlohmann::json entry;
+              entry["id"] = id;
+              entry["pixels"] = pixels;
+              const auto& b = stats.bbox.at(id);
+              entry["bbox"] = {b[0], b[1], b[2], b[3]};
+              entry["position_world"] = Vec(state.position);
+              entry["velocity_world"] = Vec(state.velocity);
+              entry["distance_m"] =
+                  (state.position + Eigen::Vector3d(0, 0, 0.55 * person.height_m) - cam_center)
+                      .norm();
+              entry["height_m"] = person.height_m;
+              entry["walking"] = person.walking;
+              entry["role"] = person.role;
+              people.push_back(entry);
+            }
+            line["people"] = people;
+            result.people_line = line.dump() + "\n";
+          });
       for (const CameraResult& result : results) {
         records_camera += result.records_camera;
         people_lines += result.people_line;
@@ -589,13 +615,18 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
 
   const std::string header = "# kapture format: 1.1\n";
   Provenance provenance = Provenance::ForCurrentProcess();
-  provenance.options = {
-      {"preset", options.preset}, {"format", options.format},
-      {"frames", std::to_string(options.frames)}, {"cameras", std::to_string(options.cameras)},
-      {"width", std::to_string(options.width)}, {"height", std::to_string(options.height)},
-      {"fps", Num(options.fps)}, {"crowd", Num(target)}, {"seed", std::to_string(options.seed)},
-      {"threads", std::to_string(options.threads)}, {"lidar", options.lidar ? "true" : "false"},
-      {"lidar_noise_m", Num(options.lidar_noise_m)}};
+  provenance.options = {{"preset", options.preset},
+                        {"format", options.format},
+                        {"frames", std::to_string(options.frames)},
+                        {"cameras", std::to_string(options.cameras)},
+                        {"width", std::to_string(options.width)},
+                        {"height", std::to_string(options.height)},
+                        {"fps", Num(options.fps)},
+                        {"crowd", Num(target)},
+                        {"seed", std::to_string(options.seed)},
+                        {"threads", std::to_string(options.threads)},
+                        {"lidar", options.lidar ? "true" : "false"},
+                        {"lidar_noise_m", Num(options.lidar_noise_m)}};
   provenance.versions["embree"] = "3";
   provenance.notes.push_back(StrCat("crowd calibrated on previews: ", num_people, " of ",
                                     num_candidates, " candidate people, preview share ",
@@ -606,8 +637,9 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
     for (const RigCamera& camera : rig.cameras) {
       std::string params;
       for (double p : camera.camera.params) params += ", " + Num(p);
-      sensors += StrCat(camera.id, ", ", camera.name, ", camera, ", CameraModelName(camera.camera.model),
-                        ", ", camera.camera.width, ", ", camera.camera.height, params, "\n");
+      sensors +=
+          StrCat(camera.id, ", ", camera.name, ", camera, ", CameraModelName(camera.camera.model),
+                 ", ", camera.camera.width, ", ", camera.camera.height, params, "\n");
     }
     std::string rigs = header + "# rig_id, sensor_id, qw, qx, qy, qz, tx, ty, tz\n";
     for (const RigCamera& camera : rig.cameras) {
@@ -655,10 +687,10 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
         const Rigid3d world_from_cam =
             trajectory.WorldFromRig(TimeOf(us)) * camera.cam_from_rig.Inverse();
         const Eigen::Quaterniond& q = world_from_cam.rotation;
-        groundtruth += StrCat(TumTime(kSynthTimeOriginUs + us), " ", Num(world_from_cam.translation.x()),
-                              " ", Num(world_from_cam.translation.y()), " ",
-                              Num(world_from_cam.translation.z()), " ", Num(q.x()), " ", Num(q.y()),
-                              " ", Num(q.z()), " ", Num(q.w()), "\n");
+        groundtruth +=
+            StrCat(TumTime(kSynthTimeOriginUs + us), " ", Num(world_from_cam.translation.x()), " ",
+                   Num(world_from_cam.translation.y()), " ", Num(world_from_cam.translation.z()),
+                   " ", Num(q.x()), " ", Num(q.y()), " ", Num(q.z()), " ", Num(q.w()), "\n");
       }
       WriteFileAtomic(seq / "groundtruth.txt", groundtruth);
       nlohmann::json calibration = CameraToJson(camera.camera);
@@ -683,14 +715,20 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
   scene_json["ceiling_height_m"] = layout.ceiling_height_m;
   nlohmann::json boxes = nlohmann::json::array();
   for (const SceneBox& box : layout.boxes) {
-    boxes.push_back({{"kind", box.kind}, {"center", Vec(box.center)}, {"size", Vec(box.size)},
-                     {"yaw_rad", box.yaw_rad}, {"material", MaterialName(box.material.kind)}});
+    boxes.push_back({{"kind", box.kind},
+                     {"center", Vec(box.center)},
+                     {"size", Vec(box.size)},
+                     {"yaw_rad", box.yaw_rad},
+                     {"material", MaterialName(box.material.kind)}});
   }
   scene_json["boxes"] = boxes;
   nlohmann::json people = nlohmann::json::array();
   for (const PersonSpec& person : layout.people) {
-    nlohmann::json entry = {{"id", person.id}, {"height_m", person.height_m}, {"build", person.build},
-                            {"walking", person.walking}, {"role", person.role}};
+    nlohmann::json entry = {{"id", person.id},
+                            {"height_m", person.height_m},
+                            {"build", person.build},
+                            {"walking", person.walking},
+                            {"role", person.role}};
     if (person.walking) {
       nlohmann::json path_json = nlohmann::json::array();
       for (const Eigen::Vector2d& p : person.path) path_json.push_back({p.x(), p.y()});
@@ -706,12 +744,15 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
   scene_json["people"] = people;
   nlohmann::json rig_json;
   for (const RigCamera& camera : rig.cameras) {
-    rig_json["cameras"].push_back({{"id", camera.id}, {"camera", CameraToJson(camera.camera)},
+    rig_json["cameras"].push_back({{"id", camera.id},
+                                   {"camera", CameraToJson(camera.camera)},
                                    {"cam_from_rig", PoseJson(camera.cam_from_rig)}});
   }
   for (const RigLidar& lidar : rig.lidars) {
-    rig_json["lidars"].push_back({{"id", lidar.id}, {"lidar_from_rig", PoseJson(lidar.lidar_from_rig)},
-                                  {"rings", lidar.num_rings}, {"min_elevation_deg", lidar.min_elevation_deg},
+    rig_json["lidars"].push_back({{"id", lidar.id},
+                                  {"lidar_from_rig", PoseJson(lidar.lidar_from_rig)},
+                                  {"rings", lidar.num_rings},
+                                  {"min_elevation_deg", lidar.min_elevation_deg},
                                   {"max_elevation_deg", lidar.max_elevation_deg},
                                   {"azimuth_step_deg", lidar.azimuth_step_deg},
                                   {"rotation_hz", lidar.rotation_hz},
@@ -727,9 +768,10 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
                          {"person_pixel_share", summary.person_pixel_share},
                          {"people_per_image", summary.people_per_image}};
   if (write_tum) {
-    scene_json["kinect"] = {{"focal_px", kinect.focal_px}, {"baseline_m", kinect.baseline_m},
-                            {"subpixel", kinect.subpixel}, {"min_depth_m", kinect.min_depth_m},
-                            {"max_depth_m", kinect.max_depth_m}, {"depth_factor", kinect.depth_factor}};
+    scene_json["kinect"] = {
+        {"focal_px", kinect.focal_px},       {"baseline_m", kinect.baseline_m},
+        {"subpixel", kinect.subpixel},       {"min_depth_m", kinect.min_depth_m},
+        {"max_depth_m", kinect.max_depth_m}, {"depth_factor", kinect.depth_factor}};
   }
   WriteFileAtomic(oracle_dir / "scene.json", scene_json.dump(2) + "\n");
   provenance.WriteToDirectory(oracle_dir);

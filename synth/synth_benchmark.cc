@@ -48,7 +48,8 @@ void RenderFrames(benchmark::State& state, int width, int height) {
     benchmark::DoNotOptimize(output.rgb.data.data());
     ++frame;
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frame), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(frame), benchmark::Counter::kIsRate);
 }
 
 void BM_Render640x480(benchmark::State& state) { RenderFrames(state, 640, 480); }
@@ -64,14 +65,19 @@ void BM_RenderDepthOnly640x480(benchmark::State& state) {
     const double t = 0.1 * (frame % 100);
     const RigCamera& camera = rig.cameras[frame % 2];
     const DepthMap depth = f.scene.RenderDepth(
-        camera.camera, camera.cam_from_rig * f.trajectory.WorldFromRig(t).Inverse(), t, state.range(1) != 0,
-        static_cast<int>(state.range(0)));
+        camera.camera, camera.cam_from_rig * f.trajectory.WorldFromRig(t).Inverse(), t,
+        state.range(1) != 0, static_cast<int>(state.range(0)));
     benchmark::DoNotOptimize(depth.data.data());
     ++frame;
   }
-  state.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frame), benchmark::Counter::kIsRate);
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(frame), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_RenderDepthOnly640x480)->Args({1, 0})->Args({1, 1})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderDepthOnly640x480)
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_LidarSweep(benchmark::State& state) {
   Fixture& f = GetFixture();
@@ -85,9 +91,15 @@ void BM_LidarSweep(benchmark::State& state) {
     points += static_cast<int64_t>(cloud.size());
     ++sweep;
   }
-  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
+  state.counters["points_per_s"] =
+      benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_LidarSweep)->Args({1, 1})->Args({2, 1})->Args({1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LidarSweep)
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_PeopleWindowBuild(benchmark::State& state) {
   Fixture& f = GetFixture();
@@ -108,8 +120,9 @@ void BM_WriteFrameFiles(benchmark::State& state) {
   RenderSettings settings;
   settings.num_threads = 2;
   RenderOutput output;
-  f.scene.Render(rig.cameras[0].camera, rig.cameras[0].cam_from_rig * f.trajectory.WorldFromRig(1.0).Inverse(),
-                 1.0, settings, &output);
+  f.scene.Render(rig.cameras[0].camera,
+                 rig.cameras[0].cam_from_rig * f.trajectory.WorldFromRig(1.0).Inverse(), 1.0,
+                 settings, &output);
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "dnd_synth_benchmark";
   CreateDirectories(dir);
   for (auto _ : state) {

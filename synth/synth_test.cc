@@ -130,10 +130,9 @@ TEST_F(SynthCaptureTest, KaptureFilesFollowTheSpec) {
   for (const auto& row : KaptureRows(sensors / "rigs.txt")) {
     ASSERT_EQ(row.size(), 9u);
     EXPECT_EQ(row[0], "rig");
-    sensor_from_rig[row[1]] = Rigid3d::FromWxyz(*ParseDouble(row[2]), *ParseDouble(row[3]),
-                                                *ParseDouble(row[4]), *ParseDouble(row[5]),
-                                                *ParseDouble(row[6]), *ParseDouble(row[7]),
-                                                *ParseDouble(row[8]));
+    sensor_from_rig[row[1]] = Rigid3d::FromWxyz(
+        *ParseDouble(row[2]), *ParseDouble(row[3]), *ParseDouble(row[4]), *ParseDouble(row[5]),
+        *ParseDouble(row[6]), *ParseDouble(row[7]), *ParseDouble(row[8]));
   }
   EXPECT_EQ(sensor_from_rig.size(), 4u);
   // Cameras are 1.5 m above the rig origin and look 10 degrees above the horizon.
@@ -142,8 +141,10 @@ TEST_F(SynthCaptureTest, KaptureFilesFollowTheSpec) {
   const Eigen::Vector3d axis = rig_from_cam0.rotation * Eigen::Vector3d::UnitZ();
   EXPECT_NEAR(std::asin(axis.z()) * 180 / 3.14159265358979, 10.0, 1e-9);
   // LiDAR z axes: vertical for lidar0, forward for lidar1.
-  EXPECT_NEAR((sensor_from_rig["lidar0"].Inverse().rotation * Eigen::Vector3d::UnitZ()).z(), 1.0, 1e-12);
-  EXPECT_NEAR((sensor_from_rig["lidar1"].Inverse().rotation * Eigen::Vector3d::UnitZ()).x(), 1.0, 1e-12);
+  EXPECT_NEAR((sensor_from_rig["lidar0"].Inverse().rotation * Eigen::Vector3d::UnitZ()).z(), 1.0,
+              1e-12);
+  EXPECT_NEAR((sensor_from_rig["lidar1"].Inverse().rotation * Eigen::Vector3d::UnitZ()).x(), 1.0,
+              1e-12);
 
   PoseTimeline timeline;
   int64_t previous = -1;
@@ -153,10 +154,10 @@ TEST_F(SynthCaptureTest, KaptureFilesFollowTheSpec) {
     EXPECT_GT(timestamp, previous);
     previous = timestamp;
     EXPECT_EQ(row[1], "rig");
-    timeline.Add(timestamp * 1000, Rigid3d::FromWxyz(*ParseDouble(row[2]), *ParseDouble(row[3]),
-                                                     *ParseDouble(row[4]), *ParseDouble(row[5]),
-                                                     *ParseDouble(row[6]), *ParseDouble(row[7]),
-                                                     *ParseDouble(row[8])));
+    timeline.Add(timestamp * 1000,
+                 Rigid3d::FromWxyz(*ParseDouble(row[2]), *ParseDouble(row[3]), *ParseDouble(row[4]),
+                                   *ParseDouble(row[5]), *ParseDouble(row[6]), *ParseDouble(row[7]),
+                                   *ParseDouble(row[8])));
   }
   // 100 Hz rows over the 0.2 s capture plus the last sweep.
   EXPECT_GE(timeline.size(), 30u);
@@ -171,8 +172,9 @@ TEST_F(SynthCaptureTest, KaptureFilesFollowTheSpec) {
     EXPECT_EQ(row[2], StrCat(row[1], "/", row[0], ".png"));
     // The oracle lives outside the kapture tree at the same relative path.
     const InstanceMask mask = ReadInstanceMask(dir_one_ / "oracle" / "kapture" / "masks" / row[2]);
-    const DepthMap depth = ReadDepth(dir_one_ / "oracle" / "kapture" / "depth" / OracleDepthPath(row[2]),
-                                     DepthEncoding{"auto", 0});
+    const DepthMap depth =
+        ReadDepth(dir_one_ / "oracle" / "kapture" / "depth" / OracleDepthPath(row[2]),
+                  DepthEncoding{"auto", 0});
     EXPECT_EQ(mask.width, 96);
     EXPECT_EQ(CountValidDepth(depth), 96 * 72);
   }
@@ -206,9 +208,9 @@ TEST_F(SynthCaptureTest, DeskewedLidarPointsLieOnTheScene) {
   Rigid3d lidar1_from_rig;
   for (const auto& row : KaptureRows(sensors / "rigs.txt")) {
     if (row[1] == "lidar1") {
-      lidar1_from_rig = Rigid3d::FromWxyz(*ParseDouble(row[2]), *ParseDouble(row[3]), *ParseDouble(row[4]),
-                                          *ParseDouble(row[5]), *ParseDouble(row[6]), *ParseDouble(row[7]),
-                                          *ParseDouble(row[8]));
+      lidar1_from_rig = Rigid3d::FromWxyz(
+          *ParseDouble(row[2]), *ParseDouble(row[3]), *ParseDouble(row[4]), *ParseDouble(row[5]),
+          *ParseDouble(row[6]), *ParseDouble(row[7]), *ParseDouble(row[8]));
     }
   }
   const int64_t record_us = kSynthTimeOriginUs + 100000;
@@ -217,7 +219,8 @@ TEST_F(SynthCaptureTest, DeskewedLidarPointsLieOnTheScene) {
   int near = 0, near_static = 0, total = 0;
   for (size_t i = 0; i < points.size(); i += 37) {
     const LidarPoint& p = points[i];
-    const int64_t t_ns = record_us * 1000 + static_cast<int64_t>(std::llround(static_cast<double>(p.t) * 1e9));
+    const int64_t t_ns =
+        record_us * 1000 + static_cast<int64_t>(std::llround(static_cast<double>(p.t) * 1e9));
     const std::optional<Rigid3d> rig_from_world = timeline.Interpolate(t_ns, 20000000);
     ASSERT_TRUE(rig_from_world.has_value());
     const Rigid3d world_from_lidar = (lidar1_from_rig * *rig_from_world).Inverse();
@@ -240,15 +243,16 @@ TEST_F(SynthCaptureTest, OracleMatchesTheRebuiltScene) {
   const RigCamera& camera = plan.rig.cameras[1];
   const int64_t us = plan.frame_us[2];
   const std::string image = StrCat("cam1/", kSynthTimeOriginUs + us, ".png");
-  const DepthMap depth = ReadDepth(dir_one_ / "oracle" / "kapture" / "depth" / OracleDepthPath(image),
-                                   DepthEncoding{"auto", 0});
+  const DepthMap depth = ReadDepth(
+      dir_one_ / "oracle" / "kapture" / "depth" / OracleDepthPath(image), DepthEncoding{"auto", 0});
   const InstanceMask mask = ReadInstanceMask(dir_one_ / "oracle" / "kapture" / "masks" / image);
   const double t = static_cast<double>(us) / 1e6;
   const Rigid3d cam_from_world = camera.cam_from_rig * plan.trajectory.WorldFromRig(t).Inverse();
   int person_pixels = 0;
   for (int y = 0; y < 72; y += 7) {
     for (int x = 0; x < 96; x += 5) {
-      const double z = scene.DepthAtPixel(camera.camera, cam_from_world, Eigen::Vector2d(x + 0.5, y + 0.5), t, false);
+      const double z = scene.DepthAtPixel(camera.camera, cam_from_world,
+                                          Eigen::Vector2d(x + 0.5, y + 0.5), t, false);
       EXPECT_NEAR(depth.at(x, y), z, 1e-4 * z) << x << "," << y;
       person_pixels += mask.at(x, y) > 0;
     }
@@ -289,22 +293,24 @@ TEST_F(SynthCaptureTest, TumSequencesFollowTheBenchmarkFormat) {
     EXPECT_GT(valid, 96 * 72 / 3);
     EXPECT_LT(valid, 96 * 72);
     EXPECT_TRUE(fs::exists(dir_one_ / "oracle" / "tum" / "metro_cam1" / "masks" / rgb_rows[i][1]));
-    EXPECT_TRUE(fs::exists(dir_one_ / "oracle" / "tum" / "metro_cam1" / "depth" / OracleDepthPath(rgb_rows[i][1])));
+    EXPECT_TRUE(fs::exists(dir_one_ / "oracle" / "tum" / "metro_cam1" / "depth" /
+                           OracleDepthPath(rgb_rows[i][1])));
   }
   int gt_rows = 0;
   for (const auto& line : ReadLines(seq / "groundtruth.txt")) {
     if (line[0] == '#') continue;
     const auto fields = SplitWhitespace(line);
     ASSERT_EQ(fields.size(), 8u);
-    const double qx = *ParseDouble(fields[4]), qy = *ParseDouble(fields[5]), qz = *ParseDouble(fields[6]),
-                 qw = *ParseDouble(fields[7]);
+    const double qx = *ParseDouble(fields[4]), qy = *ParseDouble(fields[5]),
+                 qz = *ParseDouble(fields[6]), qw = *ParseDouble(fields[7]);
     EXPECT_NEAR(QuaternionNormError(qw, qx, qy, qz), 0.0, 1e-12);
     // world_from_cam: the camera centre is 1.5 m above the floor (the rig sways slightly).
     EXPECT_NEAR(*ParseDouble(fields[3]), 1.5, 0.02);
     ++gt_rows;
   }
   EXPECT_GE(gt_rows, 20);
-  const nlohmann::json calibration = nlohmann::json::parse(ReadFileToString(seq / "calibration.json"));
+  const nlohmann::json calibration =
+      nlohmann::json::parse(ReadFileToString(seq / "calibration.json"));
   EXPECT_EQ(calibration["depth_factor"], 5000);
   const Camera camera = CameraFromJson(calibration, "calibration.json");
   EXPECT_EQ(camera.model, CameraModelId::kOpenCv);
@@ -312,21 +318,23 @@ TEST_F(SynthCaptureTest, TumSequencesFollowTheBenchmarkFormat) {
 }
 
 TEST_F(SynthCaptureTest, OracleDescribesSceneAndPeople) {
-  const nlohmann::json scene = nlohmann::json::parse(ReadFileToString(dir_one_ / "oracle" / "scene.json"));
+  const nlohmann::json scene =
+      nlohmann::json::parse(ReadFileToString(dir_one_ / "oracle" / "scene.json"));
   EXPECT_EQ(scene["world_up"], nlohmann::json::array({0.0, 0.0, 1.0}));
   EXPECT_GT(scene["boxes"].size(), 50u);
   const std::vector<std::string> lines = ReadLines(dir_one_ / "oracle" / "people.jsonl");
   ASSERT_EQ(lines.size(), 6u);
   for (const std::string& line : lines) {
     const nlohmann::json frame = nlohmann::json::parse(line);
-    const InstanceMask mask =
-        ReadInstanceMask(dir_one_ / "oracle" / "kapture" / "masks" / frame["kapture_image"].get<std::string>());
+    const InstanceMask mask = ReadInstanceMask(dir_one_ / "oracle" / "kapture" / "masks" /
+                                               frame["kapture_image"].get<std::string>());
     std::map<int, int64_t> pixels;
     for (uint16_t id : mask.data) {
       if (id) ++pixels[id];
     }
     ASSERT_EQ(frame["people"].size(), pixels.size());
-    for (const auto& person : frame["people"]) EXPECT_EQ(person["pixels"], pixels[person["id"].get<int>()]);
+    for (const auto& person : frame["people"])
+      EXPECT_EQ(person["pixels"], pixels[person["id"].get<int>()]);
   }
   EXPECT_GT(fs::file_size(dir_one_ / "scene.ply"), 10000u);
   EXPECT_GT(summary_.num_people, 0);

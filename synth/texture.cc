@@ -11,8 +11,8 @@ namespace dnd {
 namespace {
 
 inline uint32_t Hash2i(int64_t x, int64_t y, uint32_t seed) {
-  uint32_t h = seed ^ (static_cast<uint32_t>(x) * 0x8da6b343u) ^
-               (static_cast<uint32_t>(y) * 0xd8163841u);
+  uint32_t h =
+      seed ^ (static_cast<uint32_t>(x) * 0x8da6b343u) ^ (static_cast<uint32_t>(y) * 0xd8163841u);
   h = (h ^ (h >> 16)) * 0x85ebca6bu;
   h = (h ^ (h >> 13)) * 0xc2b2ae35u;
   return h ^ (h >> 16);
@@ -37,12 +37,18 @@ Eigen::Vector3f HashColor(uint32_t h) {
   const float f = hue - std::floor(hue);
   const float p = val * (1 - sat), q = val * (1 - sat * f), t = val * (1 - sat * (1 - f));
   switch (sector) {
-    case 0: return {val, t, p};
-    case 1: return {q, val, p};
-    case 2: return {p, val, t};
-    case 3: return {p, q, val};
-    case 4: return {t, p, val};
-    default: return {val, p, q};
+    case 0:
+      return {val, t, p};
+    case 1:
+      return {q, val, p};
+    case 2:
+      return {p, val, t};
+    case 3:
+      return {p, q, val};
+    case 4:
+      return {t, p, val};
+    default:
+      return {val, p, q};
   }
 }
 
@@ -93,7 +99,8 @@ Eigen::Vector3f PosterPattern(uint32_t seed, double s, double t, double u, doubl
     const int cell = static_cast<int>(s * 34);
     if (row_t < 0.035 && s > 0.06 && s < 0.94 && (Hash2i(cell, row, seed) & 3u) != 0u &&
         footprint < 0.02) {
-      color = (seed & 1u) ? Eigen::Vector3f(0.05f, 0.05f, 0.08f) : Eigen::Vector3f(0.95f, 0.95f, 0.9f);
+      color =
+          (seed & 1u) ? Eigen::Vector3f(0.05f, 0.05f, 0.08f) : Eigen::Vector3f(0.95f, 0.95f, 0.9f);
     }
   }
   const float grain = FractalNoise(u, v, seed ^ 0x51u, 0.15, 3, footprint);
@@ -146,7 +153,8 @@ Eigen::Vector3f MaterialAlbedo(const Material& material, const SurfaceCoords& c)
       const float fine = FractalNoise(c.u, c.v, seed ^ 0x9u, 0.12, 4, fp);
       const float spots = FractalNoise(c.u, c.v, seed ^ 0x33u, 0.04, 2, fp);
       const float k = 0.45f + 0.7f * coarse * 0.5f + 0.6f * (fine - 0.5f) + 0.35f * (spots - 0.5f);
-      const Eigen::Vector3f tint(1.0f + 0.1f * (coarse - 0.5f), 1.0f, 1.0f - 0.1f * (coarse - 0.5f));
+      const Eigen::Vector3f tint(1.0f + 0.1f * (coarse - 0.5f), 1.0f,
+                                 1.0f - 0.1f * (coarse - 0.5f));
       return Clamp01(base.cwiseProduct(tint) * (k + 0.3f));
     }
     case MaterialKind::kTiles: {
@@ -155,7 +163,8 @@ Eigen::Vector3f MaterialAlbedo(const Material& material, const SurfaceCoords& c)
       const int64_t iy = static_cast<int64_t>(std::floor(c.v / s));
       const uint32_t h = Hash2i(ix, iy, seed);
       Eigen::Vector3f color = base * (0.8f + 0.4f * Unit(h));
-      if ((seed & 1u) && ((ix + iy) & 1)) color = color.cwiseProduct(Eigen::Vector3f(0.55f, 0.6f, 0.7f));
+      if ((seed & 1u) && ((ix + iy) & 1))
+        color = color.cwiseProduct(Eigen::Vector3f(0.55f, 0.6f, 0.7f));
       if ((h & 31u) == 0u) color = HashColor(h) * 0.8f;
       const float grain = FractalNoise(c.u, c.v, seed ^ 0x77u, s / 3, 4, fp);
       const float speckle = FractalNoise(c.u, c.v, seed ^ 0x99u, 0.03, 2, fp);
@@ -181,7 +190,8 @@ Eigen::Vector3f MaterialAlbedo(const Material& material, const SurfaceCoords& c)
       const int row = static_cast<int>(t * 3);
       const double row_t = t * 3 - row;
       if (row_t > 0.2 && row_t < 0.8 && s > 0.12 && (Hash2i(cell, row, seed) % 3u) != 0u) {
-        color = (seed & 2u) ? Eigen::Vector3f(0.95f, 0.85f, 0.2f) : Eigen::Vector3f(0.95f, 0.95f, 0.95f);
+        color = (seed & 2u) ? Eigen::Vector3f(0.95f, 0.85f, 0.2f)
+                            : Eigen::Vector3f(0.95f, 0.95f, 0.95f);
       }
       const double dx = s - 0.06, dy = t - 0.5;
       if (dx * dx * 4 + dy * dy < 0.06) color = HashColor(seed * 31u + 5u);
@@ -209,7 +219,8 @@ Eigen::Vector3f MaterialAlbedo(const Material& material, const SurfaceCoords& c)
       const double label_lo = product_height * 0.35, label_hi = product_height * 0.65;
       if (m > label_lo && m < label_hi) {
         color = HashColor(h ^ 0xabcdu) * 0.5f + Eigen::Vector3f::Constant(0.45f);
-        if (cu > 0.2 && cu < 0.8 && fp < 0.01 && (Hash2i(static_cast<int64_t>(cu * 8), row, h) & 1u)) {
+        if (cu > 0.2 && cu < 0.8 && fp < 0.01 &&
+            (Hash2i(static_cast<int64_t>(cu * 8), row, h) & 1u)) {
           color = Eigen::Vector3f(0.08f, 0.08f, 0.1f);
         }
       }
@@ -254,7 +265,8 @@ Eigen::Vector3f PersonAlbedo(const PersonSpec& person, int part, const Eigen::Ve
       const double rel_z = p.z() - 0.925 * h;
       if (rel_z > 0.02 * h || (p.x() < -0.01 * h && rel_z > -0.04 * h)) return person.hair_rgb;
       // Eyes: two dark dots on the face.
-      if (p.x() > 0.03 * h && std::abs(rel_z) < 0.01 * h && std::abs(std::abs(p.y()) - 0.02 * h) < 0.008 * h) {
+      if (p.x() > 0.03 * h && std::abs(rel_z) < 0.01 * h &&
+          std::abs(std::abs(p.y()) - 0.02 * h) < 0.008 * h) {
         return Eigen::Vector3f(0.1f, 0.08f, 0.07f);
       }
       return person.skin_rgb;
@@ -274,7 +286,8 @@ Eigen::Vector3f PersonAlbedo(const PersonSpec& person, int part, const Eigen::Ve
           break;
         case 2:
           if ((static_cast<int64_t>(std::floor(p.z() / 0.06)) +
-               static_cast<int64_t>(std::floor((p.x() + p.y()) / 0.06))) & 1) {
+               static_cast<int64_t>(std::floor((p.x() + p.y()) / 0.06))) &
+              1) {
             color = 0.5f * (color + second);
           }
           break;
@@ -296,8 +309,8 @@ Eigen::Vector3f PersonAlbedo(const PersonSpec& person, int part, const Eigen::Ve
     case kPartFootRight:
       return Eigen::Vector3f(0.08f, 0.07f, 0.07f);
     default: {
-      const float n = FractalNoise(p.y() + p.x(), p.z(), person.pattern_seed ^ 0x3u, 0.1, 2,
-                                   footprint_m);
+      const float n =
+          FractalNoise(p.y() + p.x(), p.z(), person.pattern_seed ^ 0x3u, 0.1, 2, footprint_m);
       return Clamp01(person.trousers_rgb * (0.85f + 0.3f * n));
     }
   }

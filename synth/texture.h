@@ -38,7 +38,7 @@ Eigen::Vector3f MaterialAlbedo(const Material& material, const SurfaceCoords& co
 
 // Returns the albedo of a body part of `person` at `point_in_person` (the person's own frame:
 // x forward, y left, z up from the floor between the feet).
-Eigen::Vector3f PersonAlbedo(const PersonSpec& person, int part, const Eigen::Vector3d& point_in_person,
-                             double footprint_m);
+Eigen::Vector3f PersonAlbedo(const PersonSpec& person, int part,
+                             const Eigen::Vector3d& point_in_person, double footprint_m);
 
 }  // namespace dnd

@@ -30,7 +30,8 @@ TEST(SynthTexture, SiftFindsAndMatchesKeypoints) {
       settings.num_threads = 2;
       settings.noise_seed = static_cast<uint64_t>(t * 10) + 100 * k;
       RenderOutput output;
-      const Rigid3d cam_from_world = rig.cameras[k].cam_from_rig * trajectory.WorldFromRig(t).Inverse();
+      const Rigid3d cam_from_world =
+          rig.cameras[k].cam_from_rig * trajectory.WorldFromRig(t).Inverse();
       scene.Render(rig.cameras[k].camera, cam_from_world, t, settings, &output);
       cv::Mat gray;
       cv::cvtColor(AsCvMat(output.rgb), gray, cv::COLOR_RGB2GRAY);

@@ -21,7 +21,8 @@ DepthMap JointBilateralFill(const DepthMap& sparse, const RgbImage& rgb,
   DepthMap nearest = NearestNeighbourFill(sparse);
   if (points.empty()) return nearest;
   const double spacing = std::sqrt(static_cast<double>(w) * h / points.size());
-  const int radius = std::clamp(static_cast<int>(std::ceil(options.radius_factor * spacing)), 2, 64);
+  const int radius =
+      std::clamp(static_cast<int>(std::ceil(options.radius_factor * spacing)), 2, 64);
   const double sigma_space = 0.5 * radius;
   const int side = 2 * radius + 1;
   std::vector<float> spatial(static_cast<size_t>(side) * side);

@@ -29,8 +29,8 @@ DepthMap DelaunayLinearFill(const DepthMap& sparse) {
     const double da = sparse.at(static_cast<int>(ax), static_cast<int>(ay));
     const double db = sparse.at(static_cast<int>(bx), static_cast<int>(by));
     const double dc = sparse.at(static_cast<int>(cx), static_cast<int>(cy));
-    const double area = (bx - ax) * static_cast<double>(cy - ay) -
-                        (cx - ax) * static_cast<double>(by - ay);
+    const double area =
+        (bx - ax) * static_cast<double>(cy - ay) - (cx - ax) * static_cast<double>(by - ay);
     if (std::abs(area) < 1e-9) continue;
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({ax, bx, cx}) - 0.5f)));
     const int x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({ax, bx, cx}) - 0.5f)));

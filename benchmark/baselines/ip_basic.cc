@@ -34,9 +34,9 @@ DepthMap IpBasicFill(const DepthMap& sparse, const IpBasicOptions& options) {
 
   // 2. Dilation with a 5x5 diamond.
   const cv::Mat diamond = (cv::Mat_<uint8_t>(5, 5) << 0, 0, 1, 0, 0,  //
-                           0, 1, 1, 1, 0,                              //
-                           1, 1, 1, 1, 1,                              //
-                           0, 1, 1, 1, 0,                              //
+                           0, 1, 1, 1, 0,                             //
+                           1, 1, 1, 1, 1,                             //
+                           0, 1, 1, 1, 0,                             //
                            0, 0, 1, 0, 0);
   cv::dilate(depth, depth, diamond);
 

@@ -41,9 +41,10 @@ BaselineRunSummary RunBaselineOnSplit(const BaselineRunOptions& options) {
   if (auto it = split.info.encodings.find(encoding_key); it != split.info.encodings.end()) {
     sparse_encoding = it->second;
   }
-  if (!options.sparse_variant.empty() && !split.info.sparse_variants.count(options.sparse_variant)) {
-    Fail(options.split_dir.string(), ": split.json has no sparse variant '",
-         options.sparse_variant, "'");
+  if (!options.sparse_variant.empty() &&
+      !split.info.sparse_variants.count(options.sparse_variant)) {
+    Fail(options.split_dir.string(), ": split.json has no sparse variant '", options.sparse_variant,
+         "'");
   }
   std::vector<const FrameRecord*> frames;
   for (const FrameRecord& frame : split.frames) {
@@ -51,8 +52,8 @@ BaselineRunSummary RunBaselineOnSplit(const BaselineRunOptions& options) {
     if (options.partition != "all" && PartitionName(frame.partition) != options.partition) continue;
     frames.push_back(&frame);
   }
-  Check(!frames.empty(), options.split_dir.string(), ": no frame in partition '",
-        options.partition, "'");
+  Check(!frames.empty(), options.split_dir.string(), ": no frame in partition '", options.partition,
+        "'");
   CreateDirectories(options.out_dir);
   const DepthEncoding out_encoding = DefaultDepthEncoding();
   const std::string ext = DepthFormatExtension(out_encoding.format);
@@ -99,8 +100,8 @@ BaselineRunSummary RunBaselineOnSplit(const BaselineRunOptions& options) {
       progress.Advance();
     }
   };
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::thread::hardware_concurrency());
+  int threads =
+      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
   threads = std::max(1, std::min<int>(threads, static_cast<int>(frames.size())));
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
@@ -132,8 +133,7 @@ BaselineRunSummary RunBaselineOnSplit(const BaselineRunOptions& options) {
                                       " with an empty sparse map got no prediction"));
   }
   provenance.WriteToDirectory(options.out_dir);
-  summary.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return summary;
 }
 

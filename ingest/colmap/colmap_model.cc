@@ -124,11 +124,12 @@ ColmapModel ReadColmapModelText(const fs::path& dir) {
         Fail(file.path.string(), ":", number, ": ", error.what());
       }
       std::vector<double> params;
-      for (size_t i = 4; i < f.size(); ++i) params.push_back(ToDouble(f[i], file.path, number, "PARAM"));
+      for (size_t i = 4; i < f.size(); ++i)
+        params.push_back(ToDouble(f[i], file.path, number, "PARAM"));
       try {
-        model.cameras[id] = Camera::Create(
-            camera_model, static_cast<int>(ToInt(f[2], file.path, number, "WIDTH")),
-            static_cast<int>(ToInt(f[3], file.path, number, "HEIGHT")), params);
+        model.cameras[id] =
+            Camera::Create(camera_model, static_cast<int>(ToInt(f[2], file.path, number, "WIDTH")),
+                           static_cast<int>(ToInt(f[3], file.path, number, "HEIGHT")), params);
       } catch (const Error& error) {
         Fail(file.path.string(), ":", number, ": ", error.what());
       }
@@ -142,8 +143,8 @@ ColmapModel ReadColmapModelText(const fs::path& dir) {
       const std::vector<std::string> f = SplitWhitespace(line);
       if (f.size() != 10) {
         Fail(file.path.string(), ":", number,
-             ": expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME (10 fields), got ",
-             f.size(), " (names with spaces are not supported)");
+             ": expected IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME (10 fields), got ", f.size(),
+             " (names with spaces are not supported)");
       }
       ColmapImage image;
       image.image_id = ToInt(f[0], file.path, number, "IMAGE_ID");
@@ -166,8 +167,9 @@ ColmapModel ReadColmapModelText(const fs::path& dir) {
       }
       image.points2d.resize(p.size() / 3);
       for (size_t i = 0; i < image.points2d.size(); ++i) {
-        image.points2d[i].xy = Eigen::Vector2d(ToDouble(p[3 * i], file.path, points_number, "X"),
-                                               ToDouble(p[3 * i + 1], file.path, points_number, "Y"));
+        image.points2d[i].xy =
+            Eigen::Vector2d(ToDouble(p[3 * i], file.path, points_number, "X"),
+                            ToDouble(p[3 * i + 1], file.path, points_number, "Y"));
         image.points2d[i].point3d_id = ToInt(p[3 * i + 2], file.path, points_number, "POINT3D_ID");
       }
       if (model.images.count(image.image_id) != 0) {
@@ -193,7 +195,8 @@ ColmapModel ReadColmapModelText(const fs::path& dir) {
                                   ToDouble(f[3], file.path, number, "Z"));
       for (int c = 0; c < 3; ++c) {
         const int64_t value = ToInt(f[4 + c], file.path, number, "colour");
-        if (value < 0 || value > 255) Fail(file.path.string(), ":", number, ": colour out of 0..255");
+        if (value < 0 || value > 255)
+          Fail(file.path.string(), ":", number, ": colour out of 0..255");
         point.rgb[c] = static_cast<uint8_t>(value);
       }
       point.error = ToDouble(f[7], file.path, number, "ERROR");
@@ -235,14 +238,14 @@ void WriteColmapModelText(const ColmapModel& model, const fs::path& dir) {
     for (const auto& [id, image] : model.images) {
       const Rigid3d& pose = image.cam_from_world;
       out << id << " " << FormatDouble(pose.rotation.w()) << " " << FormatDouble(pose.rotation.x())
-          << " " << FormatDouble(pose.rotation.y()) << " " << FormatDouble(pose.rotation.z())
-          << " " << FormatDouble(pose.translation.x()) << " "
-          << FormatDouble(pose.translation.y()) << " " << FormatDouble(pose.translation.z())
-          << " " << image.camera_id << " " << image.name << "\n";
+          << " " << FormatDouble(pose.rotation.y()) << " " << FormatDouble(pose.rotation.z()) << " "
+          << FormatDouble(pose.translation.x()) << " " << FormatDouble(pose.translation.y()) << " "
+          << FormatDouble(pose.translation.z()) << " " << image.camera_id << " " << image.name
+          << "\n";
       for (size_t i = 0; i < image.points2d.size(); ++i) {
         const ColmapPoint2D& p = image.points2d[i];
-        out << (i == 0 ? "" : " ") << FormatDouble(p.xy.x()) << " " << FormatDouble(p.xy.y())
-            << " " << p.point3d_id;
+        out << (i == 0 ? "" : " ") << FormatDouble(p.xy.x()) << " " << FormatDouble(p.xy.y()) << " "
+            << p.point3d_id;
       }
       out << "\n";
     }
@@ -257,7 +260,8 @@ void WriteColmapModelText(const ColmapModel& model, const fs::path& dir) {
       out << id << " " << FormatDouble(point.xyz.x()) << " " << FormatDouble(point.xyz.y()) << " "
           << FormatDouble(point.xyz.z()) << " " << int(point.rgb[0]) << " " << int(point.rgb[1])
           << " " << int(point.rgb[2]) << " " << FormatDouble(point.error);
-      for (const ColmapTrackElement& e : point.track) out << " " << e.image_id << " " << e.point2d_idx;
+      for (const ColmapTrackElement& e : point.track)
+        out << " " << e.image_id << " " << e.point2d_idx;
       out << "\n";
     }
     WriteFileAtomic(dir / "points3D.txt", out.str());
@@ -343,8 +347,8 @@ ColmapModel ReadColmapModelBinary(const fs::path& dir) {
       if (width == 0 || height == 0 || width > 1000000 || height > 1000000) {
         Fail(in.path().string(), ": camera ", id, ": invalid size ", width, "x", height);
       }
-      model.cameras[id] = Camera::Create(camera_model, static_cast<int>(width),
-                                         static_cast<int>(height), params);
+      model.cameras[id] =
+          Camera::Create(camera_model, static_cast<int>(width), static_cast<int>(height), params);
     }
   }
   {
@@ -504,7 +508,8 @@ double MaxTriangulationAngleDeg(const ColmapModel& model, const ColmapPoint3D& p
   }
   double best_cos = 1.0;
   for (size_t i = 0; i < rays.size(); ++i) {
-    for (size_t j = i + 1; j < rays.size(); ++j) best_cos = std::min(best_cos, rays[i].dot(rays[j]));
+    for (size_t j = i + 1; j < rays.size(); ++j)
+      best_cos = std::min(best_cos, rays[i].dot(rays[j]));
   }
   return std::acos(std::clamp(best_cos, -1.0, 1.0)) * 180.0 / M_PI;
 }

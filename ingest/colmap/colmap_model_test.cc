@@ -69,9 +69,10 @@ TEST(ColmapModel, ReadsMaupertuisAndRecomputesReprojectionError) {
   EXPECT_EQ(model.FindImageByName("03.jpg")->image_id, 4);
   const ReprojectionStats stats = ComputeReprojectionStats(model);
   EXPECT_EQ(stats.num_observations, 3355);
-  std::printf("maupertuis reprojection: per-observation mean %.6f px, ERROR column mean %.6f px, "
-              "recomputed per-point mean %.6f px\n",
-              stats.mean_per_observation_px, stats.mean_error_column_px, stats.mean_per_point_px);
+  std::printf(
+      "maupertuis reprojection: per-observation mean %.6f px, ERROR column mean %.6f px, "
+      "recomputed per-point mean %.6f px\n",
+      stats.mean_per_observation_px, stats.mean_error_column_px, stats.mean_per_point_px);
   // We compare the per-observation mean (about 0.347 px) with our own recomputation, and the
   // mean of COLMAP's ERROR column (about 0.343 px) with its per-point counterpart.
   EXPECT_NEAR(stats.mean_per_observation_px, 0.347, 0.003);

@@ -136,7 +136,8 @@ ColmapInfo ProbeColmap(const std::string& binary) {
   info.binary = binary;
   const fs::path log = TemporarySiblingPath(fs::temp_directory_path() / "dnd_colmap_probe.log");
   const int status = Spawn({binary, "-h"}, log);
-  const std::vector<std::string> lines = fs::exists(log) ? ReadLines(log) : std::vector<std::string>();
+  const std::vector<std::string> lines =
+      fs::exists(log) ? ReadLines(log) : std::vector<std::string>();
   std::error_code ignored;
   fs::remove(log, ignored);
   if (status == 127) {
@@ -168,12 +169,13 @@ void RunColmapStep(const std::string& binary, const std::vector<std::string>& ar
   if (command_lines != nullptr) command_lines->push_back(command_line);
   CreateDirectories(log_path.parent_path());
   const int status = Spawn(argv, log_path);
-  if (verbose) std::fprintf(stderr, "%s\n%s\n", command_line.c_str(), LastLines(log_path, 20).c_str());
+  if (verbose)
+    std::fprintf(stderr, "%s\n%s\n", command_line.c_str(), LastLines(log_path, 20).c_str());
   if (status == 127) Fail("COLMAP not found: cannot run '", binary, "'");
   if (status != 0) {
     Fail("COLMAP step '", args.empty() ? "" : args[0], "' failed with exit status ", status,
-         "\n  command: ", command_line, "\n  log: ", log_path.string(), "\n  last lines:",
-         LastLines(log_path, 12));
+         "\n  command: ", command_line, "\n  log: ", log_path.string(),
+         "\n  last lines:", LastLines(log_path, 12));
   }
 }
 
@@ -205,13 +207,25 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
   const std::string threads = std::to_string(options.num_threads);
   Progress progress("colmap steps", 3);
 
-  std::vector<std::string> extract = {
-      "feature_extractor", "--database_path", database.string(), "--image_path",
-      image_dir.string(), "--image_list_path", (workspace / "image_list.txt").string(),
-      "--ImageReader.camera_model", "PINHOLE", "--ImageReader.single_camera", "0",
-      "--SiftExtraction.use_gpu", "0", "--SiftExtraction.num_threads", threads,
-      "--SiftExtraction.max_num_features", std::to_string(options.max_num_features)};
-  extract.insert(extract.end(), {"--SiftExtraction.first_octave", std::to_string(options.first_octave)});
+  std::vector<std::string> extract = {"feature_extractor",
+                                      "--database_path",
+                                      database.string(),
+                                      "--image_path",
+                                      image_dir.string(),
+                                      "--image_list_path",
+                                      (workspace / "image_list.txt").string(),
+                                      "--ImageReader.camera_model",
+                                      "PINHOLE",
+                                      "--ImageReader.single_camera",
+                                      "0",
+                                      "--SiftExtraction.use_gpu",
+                                      "0",
+                                      "--SiftExtraction.num_threads",
+                                      threads,
+                                      "--SiftExtraction.max_num_features",
+                                      std::to_string(options.max_num_features)};
+  extract.insert(extract.end(),
+                 {"--SiftExtraction.first_octave", std::to_string(options.first_octave)});
   if (options.max_image_size > 0) {
     extract.insert(extract.end(),
                    {"--SiftExtraction.max_image_size", std::to_string(options.max_image_size)});
@@ -255,7 +269,8 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
       const auto id = image_ids.find(image.name);
       if (id == image_ids.end()) {
         Fail("COLMAP feature_extractor did not register image ", image.name, " (see ",
-             (logs / "feature_extractor.log").string(), ")", LastLines(logs / "feature_extractor.log", 8));
+             (logs / "feature_extractor.log").string(), ")",
+             LastLines(logs / "feature_extractor.log", 8));
       }
       const Eigen::Vector3d centre = ProjectionCenter(image.cam_from_world);
       const Eigen::Quaterniond& q = image.cam_from_world.rotation;
@@ -270,24 +285,27 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
     db.Exec("COMMIT");
   }
 
-  std::vector<std::string> match = {"--database_path", database.string(),
-                                    "--SiftMatching.use_gpu", "0", "--SiftMatching.num_threads",
+  std::vector<std::string> match = {"--database_path",
+                                    database.string(),
+                                    "--SiftMatching.use_gpu",
+                                    "0",
+                                    "--SiftMatching.num_threads",
                                     threads};
   std::string matcher_step;
   if (options.matcher == "sequential") {
     matcher_step = "sequential_matcher";
-    match.insert(match.end(), {"--SequentialMatching.overlap",
-                               std::to_string(options.sequential_overlap),
-                               "--SequentialMatching.quadratic_overlap", "0",
-                               "--SequentialMatching.loop_detection", "0"});
+    match.insert(match.end(),
+                 {"--SequentialMatching.overlap", std::to_string(options.sequential_overlap),
+                  "--SequentialMatching.quadratic_overlap", "0",
+                  "--SequentialMatching.loop_detection", "0"});
   } else if (options.matcher == "exhaustive") {
     matcher_step = "exhaustive_matcher";
   } else {
     matcher_step = "spatial_matcher";
-    match.insert(match.end(), {"--SpatialMatching.is_gps", "0", "--SpatialMatching.ignore_z",
-                               options.spatial_ignore_z ? "1" : "0",
-                               "--SpatialMatching.max_num_neighbors",
-                               std::to_string(options.spatial_max_neighbors)});
+    match.insert(match.end(),
+                 {"--SpatialMatching.is_gps", "0", "--SpatialMatching.ignore_z",
+                  options.spatial_ignore_z ? "1" : "0", "--SpatialMatching.max_num_neighbors",
+                  std::to_string(options.spatial_max_neighbors)});
   }
   match.insert(match.begin(), matcher_step);
   RunColmapStep(options.binary, match, logs / (matcher_step + ".log"), options.verbose,
@@ -311,8 +329,8 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
                 {"point_triangulator", "--database_path", database.string(), "--image_path",
                  image_dir.string(), "--input_path", (workspace / "input_model").string(),
                  "--output_path", (workspace / "sparse").string(), "--clear_points", "1",
-                 "--Mapper.ba_refine_focal_length", "0", "--Mapper.ba_refine_principal_point",
-                 "0", "--Mapper.ba_refine_extra_params", "0", "--Mapper.num_threads", threads},
+                 "--Mapper.ba_refine_focal_length", "0", "--Mapper.ba_refine_principal_point", "0",
+                 "--Mapper.ba_refine_extra_params", "0", "--Mapper.num_threads", threads},
                 logs / "point_triangulator.log", options.verbose, &result.command_lines);
   progress.Advance();
   progress.Finish();
@@ -327,8 +345,7 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
     result.notes.push_back("SfM only: the COLMAP found (" + result.info.banner +
                            ") has no CUDA, so dense MVS (patch_match_stereo) was not run");
   }
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

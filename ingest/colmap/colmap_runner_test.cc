@@ -16,7 +16,8 @@ TEST(ColmapRunner, MissingBinaryGivesAClearError) {
     ProbeColmap("/nonexistent/colmap");
     FAIL() << "expected an error";
   } catch (const Error& error) {
-    EXPECT_NE(std::string(error.what()).find("COLMAP not found"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("COLMAP not found"), std::string::npos)
+        << error.what();
   }
   ColmapRunnerOptions options;
   options.matcher = "nearest";
@@ -35,10 +36,11 @@ TEST(ColmapRunner, FailedStepReportsCommandAndLastLogLines) {
   fs::remove_all(dir);
   std::vector<std::string> commands;
   try {
-    RunColmapStep("colmap", {"point_triangulator", "--database_path", (dir / "missing.db").string(),
-                             "--image_path", dir.string(), "--input_path", (dir / "none").string(),
-                             "--output_path", dir.string()},
-                  dir / "logs" / "point_triangulator.log", false, &commands);
+    RunColmapStep(
+        "colmap",
+        {"point_triangulator", "--database_path", (dir / "missing.db").string(), "--image_path",
+         dir.string(), "--input_path", (dir / "none").string(), "--output_path", dir.string()},
+        dir / "logs" / "point_triangulator.log", false, &commands);
     FAIL() << "expected an error";
   } catch (const Error& error) {
     const std::string message = error.what();

@@ -21,26 +21,23 @@ GroundTruthSource::GroundTruthSource(const KaptureCapture& capture, const Kaptur
     : capture_(capture), poses_(poses), unit_(unit), options_(options) {
   options_.Check();
   if (options_.kind == GroundTruthKind::kNone) return;
-  const std::vector<KaptureRecord>& all = options_.kind == GroundTruthKind::kLidar
-                                              ? capture.records_lidar
-                                              : capture.records_depth;
+  const std::vector<KaptureRecord>& all =
+      options_.kind == GroundTruthKind::kLidar ? capture.records_lidar : capture.records_depth;
   for (const std::string& id : options_.sensors) {
     const KaptureSensor& sensor = capture.Sensor(id);
     const std::string expected = options_.kind == GroundTruthKind::kLidar ? "lidar" : "depth";
     Check(sensor.type == expected, "sensor '", id, "' is a ", sensor.type, ", not a ", expected);
   }
   for (const KaptureRecord& record : all) {
-    if (!options_.sensors.empty() &&
-        std::find(options_.sensors.begin(), options_.sensors.end(), record.sensor_id) ==
-            options_.sensors.end()) {
+    if (!options_.sensors.empty() && std::find(options_.sensors.begin(), options_.sensors.end(),
+                                               record.sensor_id) == options_.sensors.end()) {
       continue;
     }
     records_.push_back(&record);
   }
-  std::stable_sort(records_.begin(), records_.end(),
-                   [](const KaptureRecord* a, const KaptureRecord* b) {
-                     return a->timestamp < b->timestamp;
-                   });
+  std::stable_sort(
+      records_.begin(), records_.end(),
+      [](const KaptureRecord* a, const KaptureRecord* b) { return a->timestamp < b->timestamp; });
   for (const KaptureRecord* record : records_) {
     const std::optional<int64_t> ns = TimestampToNanoseconds(record->timestamp, unit_);
     times_.push_back(ns ? *ns : record->timestamp);
@@ -61,7 +58,8 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
     const LidarSweep sweep = ReadPcdSweep(path);
     const std::string& sensor = record.sensor_id;
     if (unit_ == TimestampUnit::kSequence) {
-      const std::optional<Rigid3d> lidar_from_world = poses_.SensorFromWorld(sensor, record.timestamp);
+      const std::optional<Rigid3d> lidar_from_world =
+          poses_.SensorFromWorld(sensor, record.timestamp);
       LidarSweep untimed;
       untimed.points = sweep.points;
       *cloud = DeskewSweepToWorld(
@@ -75,7 +73,8 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
       *cloud = DeskewSweepToWorld(
           sweep, times_[index],
           [&](int64_t t_ns) -> std::optional<Rigid3d> {
-            const std::optional<Rigid3d> lidar_from_world = poses_.SensorFromWorldAtNs(sensor, t_ns);
+            const std::optional<Rigid3d> lidar_from_world =
+                poses_.SensorFromWorldAtNs(sensor, t_ns);
             if (!lidar_from_world) return std::nullopt;
             return lidar_from_world->Inverse();
           },
@@ -91,7 +90,8 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
     DepthEncoding encoding;
     encoding.format = "kapture_depth";
     const DepthMap depth = ReadDepth(path, encoding, sensor.camera->width, sensor.camera->height);
-    const std::optional<Rigid3d> depth_from_world = poses_.SensorFromWorld(sensor.id, record.timestamp);
+    const std::optional<Rigid3d> depth_from_world =
+        poses_.SensorFromWorld(sensor.id, record.timestamp);
     if (depth_from_world) {
       *cloud = DepthMapToWorld(depth, *sensor.camera, *depth_from_world);
     } else {
@@ -136,7 +136,8 @@ GroundTruthSource::Cloud GroundTruthSource::Load(size_t index) {
     const std::string message = error.what();
     std::lock_guard<std::mutex> lock(mutex_);
     failed_.insert(index);
-    if (message.find("missing") != std::string::npos || message.find("empty") != std::string::npos) {
+    if (message.find("missing") != std::string::npos ||
+        message.find("empty") != std::string::npos) {
       stats_.records_missing_or_empty += 1;
     } else {
       stats_.records_unreadable += 1;

@@ -61,8 +61,8 @@ class GroundTruthSource {
   // Returns the ground truth of an image taken at raw timestamp `timestamp` with pose
   // cam_from_world and (undistorted) camera. `num_records` (may be null) receives the number of
   // records that contributed.
-  GroundTruthImage ForImage(int64_t timestamp, const Rigid3d& cam_from_world,
-                            const Camera& camera, bool keep_points, int* num_records);
+  GroundTruthImage ForImage(int64_t timestamp, const Rigid3d& cam_from_world, const Camera& camera,
+                            bool keep_points, int* num_records);
 
   // Returns a copy of the counters.
   GroundTruthSourceStats stats() const;

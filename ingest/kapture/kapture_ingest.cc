@@ -31,9 +31,9 @@ using nlohmann::json;
 void KaptureIngestOptions::Check() const {
   dnd::Check(!input.empty(), "--input is required");
   dnd::Check(!out.empty(), "--out is required");
-  dnd::Check(gt_source == "auto" || gt_source == "lidar" || gt_source == "depth" ||
-                 gt_source == "none",
-             "--gt-source must be auto, lidar, depth or none, got '", gt_source, "'");
+  dnd::Check(
+      gt_source == "auto" || gt_source == "lidar" || gt_source == "depth" || gt_source == "none",
+      "--gt-source must be auto, lidar, depth or none, got '", gt_source, "'");
   dnd::Check(sparse == "colmap" || sparse == "kapture" || sparse == "none",
              "--sparse must be colmap, kapture or none, got '", sparse, "'");
   dnd::Check(sparse_points == "track" || sparse_points == "all",
@@ -42,9 +42,9 @@ void KaptureIngestOptions::Check() const {
              "--splat-radius must be in (0, 32]");
   dnd::Check(scale == "metric" || scale == "relative", "--scale must be metric or relative");
   dnd::Check(map_images == "all" || map_images == "train", "--map-images must be all or train");
-  dnd::Check(matcher.empty() || matcher == "sequential" || matcher == "exhaustive" ||
-                 matcher == "spatial",
-             "--matcher must be sequential, exhaustive or spatial");
+  dnd::Check(
+      matcher.empty() || matcher == "sequential" || matcher == "exhaustive" || matcher == "spatial",
+      "--matcher must be sequential, exhaustive or spatial");
   dnd::Check(max_pose_gap_s > 0, "--max-pose-gap must be > 0");
   dnd::Check(min_track_length >= 2, "--min-track-length must be >= 2");
   dnd::Check(min_triangulation_angle_deg >= 0 && min_triangulation_angle_deg < 90,
@@ -69,7 +69,8 @@ std::string SafeSensorName(const std::string& sensor_id) {
 }
 
 std::optional<Eigen::Vector3d> ReadWorldUpFromScene(const fs::path& input) {
-  for (const fs::path& path : {input / "oracle" / "scene.json", input / ".." / "oracle" / "scene.json"}) {
+  for (const fs::path& path :
+       {input / "oracle" / "scene.json", input / ".." / "oracle" / "scene.json"}) {
     if (!fs::exists(path)) continue;
     json scene;
     try {
@@ -97,11 +98,11 @@ std::string KaptureIngestSummary::ToText() const {
   out += StrCat("masks written / missing / bad: ", masks_written, " / ", masks_missing, " / ",
                 masks_bad, "\n");
   out += StrCat("frames with ground truth:  ", frames_with_gt, " (records loaded ",
-                gt.records_loaded, ", missing/empty ", gt.records_missing_or_empty,
-                ", unreadable ", gt.records_unreadable, ", points ", gt.points_loaded,
-                ", points without pose ", gt.points_without_pose, ")\n");
-  out += StrCat("frames with sparse depth:  ", frames_with_sparse, " (> 100 points: ",
-                frames_over_100_sparse, ")\n");
+                gt.records_loaded, ", missing/empty ", gt.records_missing_or_empty, ", unreadable ",
+                gt.records_unreadable, ", points ", gt.points_loaded, ", points without pose ",
+                gt.points_without_pose, ")\n");
+  out += StrCat("frames with sparse depth:  ", frames_with_sparse,
+                " (> 100 points: ", frames_over_100_sparse, ")\n");
   out += StrCat("model: ", model_kind.empty() ? "none" : model_kind, " (", model_points,
                 " points; dropped: ", dynamic_points_dropped, " observed on people, ",
                 weak_points_dropped, " short track or small triangulation angle)\n");
@@ -202,7 +203,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   std::vector<std::string> sensors = options.sensors;
   if (sensors.empty()) {
     std::set<std::string> with_records;
-    for (const KaptureRecord& record : capture.records_camera) with_records.insert(record.sensor_id);
+    for (const KaptureRecord& record : capture.records_camera)
+      with_records.insert(record.sensor_id);
     for (const std::string& id : with_records) {
       if (capture.Sensor(id).type == "camera") sensors.push_back(id);
     }
@@ -214,12 +216,13 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   for (const std::string& id : sensors) {
     const auto it = capture.sensors.find(id);
     if (it == capture.sensors.end()) {
-      Fail("--sensors: unknown sensor '", id, "' (not in ", (options.input / "sensors/sensors.txt").string(), ")");
+      Fail("--sensors: unknown sensor '", id, "' (not in ",
+           (options.input / "sensors/sensors.txt").string(), ")");
     }
     const KaptureSensor& sensor = it->second;
     Check(sensor.type == "camera", "--sensors: '", id, "' is a ", sensor.type, ", not a camera");
-    Check(sensor.camera.has_value(), "sensor '", id, "' (sensors.txt:", sensor.line, "): ",
-          sensor.camera_problem);
+    Check(sensor.camera.has_value(), "sensor '", id, "' (sensors.txt:", sensor.line,
+          "): ", sensor.camera_problem);
     raw_cameras[id] = *sensor.camera;
     target_cameras[id] = TargetPinholeCamera(*sensor.camera, options.max_width);
     camera_index[id] = static_cast<int>(colmap_cameras.size());
@@ -233,16 +236,19 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
     for (const KaptureRecord& record : capture.records_camera) {
       if (record.sensor_id == id) records.push_back(&record);
     }
-    std::stable_sort(records.begin(), records.end(), [](const KaptureRecord* a, const KaptureRecord* b) {
-      return a->timestamp < b->timestamp;
-    });
+    std::stable_sort(
+        records.begin(), records.end(),
+        [](const KaptureRecord* a, const KaptureRecord* b) { return a->timestamp < b->timestamp; });
     for (size_t i = 0; i < records.size(); ++i) {
-      if (options.max_frames_per_sensor > 0 && static_cast<int64_t>(i) >= options.max_frames_per_sensor) break;
+      if (options.max_frames_per_sensor > 0 &&
+          static_cast<int64_t>(i) >= options.max_frames_per_sensor)
+        break;
       Candidate c;
       c.record = records[i];
       c.sensor_id = id;
       c.index = static_cast<int64_t>(i);
-      c.id = StrCat(SafeSensorName(id), "_", std::string(6 - std::min<size_t>(6, std::to_string(i).size()), '0'), i);
+      c.id = StrCat(SafeSensorName(id), "_",
+                    std::string(6 - std::min<size_t>(6, std::to_string(i).size()), '0'), i);
       candidates.push_back(c);
     }
   }
@@ -259,7 +265,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   std::set<std::string> test_names;
   if (!options.test_list.empty()) test_names = ReadListFile(options.test_list);
   auto partition_of = [&](const Candidate& c) {
-    if (test_names.count(c.id) != 0 || test_names.count(c.record->path) != 0) return Partition::kTest;
+    if (test_names.count(c.id) != 0 || test_names.count(c.record->path) != 0)
+      return Partition::kTest;
     if (std::find(options.test_sequences.begin(), options.test_sequences.end(), c.sensor_id) !=
         options.test_sequences.end()) {
       return Partition::kTest;
@@ -275,19 +282,23 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   GroundTruthSourceOptions gt_options = options.gt;
   std::string gt_source = options.gt_source;
   if (gt_source == "auto") {
-    gt_source = !capture.records_lidar.empty() ? "lidar" : !capture.records_depth.empty() ? "depth" : "none";
+    gt_source = !capture.records_lidar.empty()   ? "lidar"
+                : !capture.records_depth.empty() ? "depth"
+                                                 : "none";
   }
-  gt_options.kind = gt_source == "lidar" ? GroundTruthKind::kLidar
+  gt_options.kind = gt_source == "lidar"   ? GroundTruthKind::kLidar
                     : gt_source == "depth" ? GroundTruthKind::kDepth
                                            : GroundTruthKind::kNone;
   GroundTruthSource ground_truth(capture, poses, unit, gt_options);
   if (!timed && gt_options.kind != GroundTruthKind::kNone) {
-    summary.notes.push_back("--timestamp-unit seq: ground truth uses only records with the image's "
-                            "sequence number, without de-skew");
+    summary.notes.push_back(
+        "--timestamp-unit seq: ground truth uses only records with the image's "
+        "sequence number, without de-skew");
   }
 
   const fs::path out = options.out;
-  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "sparse"}) CreateDirectories(out / sub);
+  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "sparse"})
+    CreateDirectories(out / sub);
   const DepthEncoding encoding = DefaultDepthEncoding();
   const std::string depth_ext = DepthFormatExtension(encoding.format);
   std::map<std::string, std::unique_ptr<Undistorter>> undistorters;
@@ -296,102 +307,110 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   }
   const std::string mask_source =
       !options.mask_source.empty() ? options.mask_source
-      : options.masks.empty()      ? "none"
-      : (options.masks.string().find("oracle") != std::string::npos ? "oracle" : "external");
+      : options.masks.empty()
+          ? "none"
+          : (options.masks.string().find("oracle") != std::string::npos ? "oracle" : "external");
 
   // Stage 1: images, masks, ground truth.
   std::vector<FrameWork> work(candidates.size());
   std::mutex summary_mutex;
   const auto frames_start = std::chrono::steady_clock::now();
-  RunParallel(candidates.size(), options.num_threads, [&](size_t k) {
-    const size_t i = order[k];
-    FrameWork& w = work[i];
-    w.candidate = candidates[i];
-    const Candidate& c = w.candidate;
-    const std::optional<Rigid3d> cam_from_world = poses.SensorFromWorld(c.sensor_id, c.record->timestamp);
-    if (!cam_from_world) {
-      w.status = FrameStatus::kNoPose;
-      return;
-    }
-    const fs::path image_path = capture.RecordPath(c.record->path);
-    if (FileSizeOrMinusOne(image_path) <= 0) {
-      w.status = FrameStatus::kMissingImage;
-      return;
-    }
-    RgbImage raw;
-    try {
-      raw = ReadRgb(image_path);
-      if (raw.width != raw_cameras[c.sensor_id].width || raw.height != raw_cameras[c.sensor_id].height) {
-        Fail(image_path.string(), ": image is ", raw.width, "x", raw.height, " but sensor '",
-             c.sensor_id, "' is ", raw_cameras[c.sensor_id].width, "x", raw_cameras[c.sensor_id].height);
-      }
-    } catch (const Error& error) {
-      std::lock_guard<std::mutex> lock(summary_mutex);
-      if (summary.notes.size() < 20) summary.notes.push_back(StrCat("skipped: ", error.what()));
-      w.status = FrameStatus::kUnreadableImage;
-      return;
-    }
-    const Camera& camera = target_cameras[c.sensor_id];
-    const Undistorter& undistorter = *undistorters[c.sensor_id];
-    FrameRecord& frame = w.frame;
-    frame.id = c.id;
-    frame.sensor_id = c.sensor_id;
-    frame.sequence = c.sensor_id;
-    frame.index = c.index;
-    frame.timestamp_ns = TimestampToNanoseconds(c.record->timestamp, unit);
-    frame.partition = partition_of(c);
-    frame.camera = camera;
-    frame.cam_from_world = *cam_from_world;
-    frame.extra["kapture_image"] = c.record->path;
-    frame.extra["kapture_timestamp"] = c.record->timestamp;
-    frame.rgb = "rgb/" + c.id + ".png";
-    WriteRgb(out / frame.rgb, undistorter.Rgb(raw, image_path.string()));
-    // Mask.
-    if (!options.masks.empty()) {
-      const fs::path mask_path = (options.masks / c.record->path).replace_extension(".png");
-      if (FileSizeOrMinusOne(mask_path) <= 0) {
-        std::lock_guard<std::mutex> lock(summary_mutex);
-        ++summary.masks_missing;
-      } else {
+  RunParallel(
+      candidates.size(), options.num_threads,
+      [&](size_t k) {
+        const size_t i = order[k];
+        FrameWork& w = work[i];
+        w.candidate = candidates[i];
+        const Candidate& c = w.candidate;
+        const std::optional<Rigid3d> cam_from_world =
+            poses.SensorFromWorld(c.sensor_id, c.record->timestamp);
+        if (!cam_from_world) {
+          w.status = FrameStatus::kNoPose;
+          return;
+        }
+        const fs::path image_path = capture.RecordPath(c.record->path);
+        if (FileSizeOrMinusOne(image_path) <= 0) {
+          w.status = FrameStatus::kMissingImage;
+          return;
+        }
+        RgbImage raw;
         try {
-          const InstanceMask raw_mask = ReadPersonMask(mask_path, raw.width, raw.height,
-                                                       options.mask_mode, &w.mask_binary);
-          w.mask = undistorter.Mask(raw_mask, mask_path.string());
-          w.has_mask = true;
-          frame.mask = "mask/" + c.id + ".png";
-          WriteInstanceMask(out / frame.mask, w.mask);
-          const CrowdStats crowd = ComputeCrowdStats(w.mask);
-          frame.stats.crowd_density = crowd.crowd_density;
-          frame.stats.num_people = crowd.num_people;
-          std::lock_guard<std::mutex> lock(summary_mutex);
-          ++summary.masks_written;
+          raw = ReadRgb(image_path);
+          if (raw.width != raw_cameras[c.sensor_id].width ||
+              raw.height != raw_cameras[c.sensor_id].height) {
+            Fail(image_path.string(), ": image is ", raw.width, "x", raw.height, " but sensor '",
+                 c.sensor_id, "' is ", raw_cameras[c.sensor_id].width, "x",
+                 raw_cameras[c.sensor_id].height);
+          }
         } catch (const Error& error) {
           std::lock_guard<std::mutex> lock(summary_mutex);
-          ++summary.masks_bad;
-          if (summary.notes.size() < 20) summary.notes.push_back(StrCat("mask skipped: ", error.what()));
+          if (summary.notes.size() < 20) summary.notes.push_back(StrCat("skipped: ", error.what()));
+          w.status = FrameStatus::kUnreadableImage;
+          return;
         }
-      }
-    }
-    // Ground truth.
-    if (gt_options.kind != GroundTruthKind::kNone) {
-      int num_records = 0;
-      GroundTruthImage gt = ground_truth.ForImage(c.record->timestamp, *cam_from_world, camera,
-                                                  false, &num_records);
-      if (num_records > 0 && gt.num_written > 0) {
-        frame.gt = "gt/" + c.id + depth_ext;
-        frame.gt_confidence = "gt_confidence/" + c.id + depth_ext;
-        WriteDepth(out / frame.gt, gt.depth, encoding);
-        WriteDepth(out / frame.gt_confidence, gt.confidence, encoding);
-        frame.stats.num_gt = gt.num_written;
-        std::lock_guard<std::mutex> lock(summary_mutex);
-        ++summary.frames_with_gt;
-        summary.gt_points_projected += gt.num_input;
-      } else {
-        frame.stats.num_gt = 0;
-      }
-    }
-    w.status = FrameStatus::kWritten;
-  }, "ingest frames");
+        const Camera& camera = target_cameras[c.sensor_id];
+        const Undistorter& undistorter = *undistorters[c.sensor_id];
+        FrameRecord& frame = w.frame;
+        frame.id = c.id;
+        frame.sensor_id = c.sensor_id;
+        frame.sequence = c.sensor_id;
+        frame.index = c.index;
+        frame.timestamp_ns = TimestampToNanoseconds(c.record->timestamp, unit);
+        frame.partition = partition_of(c);
+        frame.camera = camera;
+        frame.cam_from_world = *cam_from_world;
+        frame.extra["kapture_image"] = c.record->path;
+        frame.extra["kapture_timestamp"] = c.record->timestamp;
+        frame.rgb = "rgb/" + c.id + ".png";
+        WriteRgb(out / frame.rgb, undistorter.Rgb(raw, image_path.string()));
+        // Mask.
+        if (!options.masks.empty()) {
+          const fs::path mask_path = (options.masks / c.record->path).replace_extension(".png");
+          if (FileSizeOrMinusOne(mask_path) <= 0) {
+            std::lock_guard<std::mutex> lock(summary_mutex);
+            ++summary.masks_missing;
+          } else {
+            try {
+              const InstanceMask raw_mask = ReadPersonMask(mask_path, raw.width, raw.height,
+                                                           options.mask_mode, &w.mask_binary);
+              w.mask = undistorter.Mask(raw_mask, mask_path.string());
+              w.has_mask = true;
+              frame.mask = "mask/" + c.id + ".png";
+              WriteInstanceMask(out / frame.mask, w.mask);
+              const CrowdStats crowd = ComputeCrowdStats(w.mask);
+              frame.stats.crowd_density = crowd.crowd_density;
+              frame.stats.num_people = crowd.num_people;
+              std::lock_guard<std::mutex> lock(summary_mutex);
+              ++summary.masks_written;
+            } catch (const Error& error) {
+              std::lock_guard<std::mutex> lock(summary_mutex);
+              ++summary.masks_bad;
+              if (summary.notes.size() < 20)
+                summary.notes.push_back(StrCat("mask skipped: ", error.what()));
+            }
+          }
+        }
+        // Ground truth.
+        if (gt_options.kind != GroundTruthKind::kNone) {
+          int num_records = 0;
+          GroundTruthImage gt = ground_truth.ForImage(c.record->timestamp, *cam_from_world, camera,
+                                                      false, &num_records);
+          if (num_records > 0 && gt.num_written > 0) {
+            frame.gt = "gt/" + c.id + depth_ext;
+            frame.gt_confidence = "gt_confidence/" + c.id + depth_ext;
+            WriteDepth(out / frame.gt, gt.depth, encoding);
+            WriteDepth(out / frame.gt_confidence, gt.confidence, encoding);
+            frame.stats.num_gt = gt.num_written;
+            std::lock_guard<std::mutex> lock(summary_mutex);
+            ++summary.frames_with_gt;
+            summary.gt_points_projected += gt.num_input;
+          } else {
+            frame.stats.num_gt = 0;
+          }
+        }
+        w.status = FrameStatus::kWritten;
+      },
+      "ingest frames");
   summary.frames_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - frames_start).count();
   summary.gt = ground_truth.stats();
@@ -400,18 +419,27 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   bool any_binary = false, any_instance = false;
   for (FrameWork& w : work) {
     switch (w.status) {
-      case FrameStatus::kWritten: written.push_back(&w); break;
-      case FrameStatus::kNoPose: ++summary.skipped_no_pose; break;
-      case FrameStatus::kMissingImage: ++summary.skipped_missing_image; break;
-      case FrameStatus::kUnreadableImage: ++summary.skipped_unreadable_image; break;
-      case FrameStatus::kPending: break;
+      case FrameStatus::kWritten:
+        written.push_back(&w);
+        break;
+      case FrameStatus::kNoPose:
+        ++summary.skipped_no_pose;
+        break;
+      case FrameStatus::kMissingImage:
+        ++summary.skipped_missing_image;
+        break;
+      case FrameStatus::kUnreadableImage:
+        ++summary.skipped_unreadable_image;
+        break;
+      case FrameStatus::kPending:
+        break;
     }
     if (w.has_mask) (w.mask_binary ? any_binary : any_instance) = true;
   }
   summary.frames_written = static_cast<int64_t>(written.size());
-  Check(!written.empty(), options.input.string(), ": no frame could be ingested (", summary.skipped_no_pose,
-        " without pose, ", summary.skipped_missing_image, " with missing images, ",
-        summary.skipped_unreadable_image, " unreadable)");
+  Check(!written.empty(), options.input.string(), ": no frame could be ingested (",
+        summary.skipped_no_pose, " without pose, ", summary.skipped_missing_image,
+        " with missing images, ", summary.skipped_unreadable_image, " unreadable)");
 
   // Stage 2: the 3D model.
   SplitInfo info;
@@ -425,7 +453,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
       std::vector<ColmapInputImage> images;
       for (const FrameWork* w : written) {
         if (options.map_images == "train" && w->frame.partition != Partition::kTrain) continue;
-        images.push_back({w->frame.id + ".png", camera_index[w->frame.sensor_id], *w->frame.cam_from_world});
+        images.push_back(
+            {w->frame.id + ".png", camera_index[w->frame.sensor_id], *w->frame.cam_from_world});
       }
       ColmapRunnerOptions colmap = options.colmap;
       if (!options.matcher.empty()) {
@@ -434,10 +463,12 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
         colmap.matcher = timed ? "sequential" : (images.size() <= 60 ? "exhaustive" : "spatial");
       }
       if (colmap.matcher == "spatial") {
-        colmap.spatial_ignore_z = options.world_up && std::abs(std::abs(options.world_up->z()) - 1.0) < 1e-9;
+        colmap.spatial_ignore_z =
+            options.world_up && std::abs(std::abs(options.world_up->z()) - 1.0) < 1e-9;
       }
       colmap.num_threads = options.num_threads;
-      ColmapRunResult result = BuildMetricModel(out / "rgb", colmap_cameras, images, out / "colmap", colmap);
+      ColmapRunResult result =
+          BuildMetricModel(out / "rgb", colmap_cameras, images, out / "colmap", colmap);
       model_dir = result.model_dir;
       summary.colmap_seconds = result.seconds;
       for (const std::string& line : result.command_lines) provenance.commands.push_back(line);
@@ -445,8 +476,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
       provenance.notes.push_back("colmap: " + result.info.banner);
       for (const std::string& note : result.notes) summary.notes.push_back(note);
       summary.notes.push_back(StrCat("COLMAP (", colmap.matcher, " matching, ", images.size(),
-                                     " images): ", result.num_points, " points in ",
-                                     result.seconds, " s"));
+                                     " images): ", result.num_points, " points in ", result.seconds,
+                                     " s"));
     } else {
       summary.notes.push_back("reused COLMAP model " + model_dir.string());
     }
@@ -504,11 +535,13 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
     Check(!capture.points3d.empty(), options.input.string(),
           ": --sparse kapture needs reconstruction/points3d.txt");
     std::map<std::string, std::string> name_of_path;
-    for (const FrameWork* w : written) name_of_path[w->candidate.record->path] = w->frame.id + ".png";
+    for (const FrameWork* w : written)
+      name_of_path[w->candidate.record->path] = w->frame.id + ".png";
     for (const KaptureObservation& observation : capture.observations) {
       for (const auto& [image_path, feature] : observation.features) {
         const auto it = name_of_path.find(image_path);
-        if (it != name_of_path.end()) tracks[it->second].push_back(capture.points3d[observation.point3d_id]);
+        if (it != name_of_path.end())
+          tracks[it->second].push_back(capture.points3d[observation.point3d_id]);
       }
     }
     all_points = capture.points3d;
@@ -519,43 +552,49 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   // Stage 3: sparse depth.
   if (options.sparse != "none") {
     const auto sparse_start = std::chrono::steady_clock::now();
-    RunParallel(written.size(), options.num_threads, [&](size_t i) {
-      FrameWork& w = *written[i];
-      FrameRecord& frame = w.frame;
-      ProjectionOptions projection;
-      projection.drop_on_person = true;
-      const std::vector<Eigen::Vector3d>* points = &all_points;
-      std::vector<Eigen::Vector3d> empty;
-      if (options.sparse_points == "track") {
-        const auto it = tracks.find(frame.id + ".png");
-        points = it == tracks.end() ? &empty : &it->second;
-      } else {
-        projection.splat_radius_px = options.sparse_splat_radius_px;
-      }
-      ProjectionStats stats;
-      const DepthMap sparse = ProjectPointsToDepth(*points, *frame.cam_from_world, frame.camera,
-                                                   w.has_mask ? &w.mask : nullptr, projection, &stats);
-      frame.sparse = "sparse/" + frame.id + depth_ext;
-      WriteDepth(out / frame.sparse, sparse, encoding);
-      frame.stats.num_sparse = stats.num_written;
-      frame.extra["sparse_stats"] = {{"input", stats.num_input},
-                                     {"on_person", stats.num_on_person},
-                                     {"occluded", stats.num_occluded},
-                                     {"out_of_view", stats.num_out_of_view},
-                                     {"density", static_cast<double>(stats.num_written) /
-                                                     static_cast<double>(frame.camera.width * frame.camera.height)}};
-      std::lock_guard<std::mutex> lock(summary_mutex);
-      if (stats.num_written > 0) ++summary.frames_with_sparse;
-      if (stats.num_written > 100) ++summary.frames_over_100_sparse;
-      summary.sparse_points_total += stats.num_written;
-    }, "sparse depth");
+    RunParallel(
+        written.size(), options.num_threads,
+        [&](size_t i) {
+          FrameWork& w = *written[i];
+          FrameRecord& frame = w.frame;
+          ProjectionOptions projection;
+          projection.drop_on_person = true;
+          const std::vector<Eigen::Vector3d>* points = &all_points;
+          std::vector<Eigen::Vector3d> empty;
+          if (options.sparse_points == "track") {
+            const auto it = tracks.find(frame.id + ".png");
+            points = it == tracks.end() ? &empty : &it->second;
+          } else {
+            projection.splat_radius_px = options.sparse_splat_radius_px;
+          }
+          ProjectionStats stats;
+          const DepthMap sparse =
+              ProjectPointsToDepth(*points, *frame.cam_from_world, frame.camera,
+                                   w.has_mask ? &w.mask : nullptr, projection, &stats);
+          frame.sparse = "sparse/" + frame.id + depth_ext;
+          WriteDepth(out / frame.sparse, sparse, encoding);
+          frame.stats.num_sparse = stats.num_written;
+          frame.extra["sparse_stats"] = {
+              {"input", stats.num_input},
+              {"on_person", stats.num_on_person},
+              {"occluded", stats.num_occluded},
+              {"out_of_view", stats.num_out_of_view},
+              {"density", static_cast<double>(stats.num_written) /
+                              static_cast<double>(frame.camera.width * frame.camera.height)}};
+          std::lock_guard<std::mutex> lock(summary_mutex);
+          if (stats.num_written > 0) ++summary.frames_with_sparse;
+          if (stats.num_written > 100) ++summary.frames_over_100_sparse;
+          summary.sparse_points_total += stats.num_written;
+        },
+        "sparse depth");
     summary.sparse_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - sparse_start).count();
   }
 
   // Split.
-  info.dataset = options.dataset.empty() ? fs::absolute(options.input).lexically_normal().filename().string()
-                                         : options.dataset;
+  info.dataset = options.dataset.empty()
+                     ? fs::absolute(options.input).lexically_normal().filename().string()
+                     : options.dataset;
   if (info.dataset.empty() || info.dataset == "kapture") {
     info.dataset = fs::absolute(options.input).lexically_normal().parent_path().filename().string();
   }
@@ -564,7 +603,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   info.sparse_source = sparse_source;
   info.sparse_scale = options.scale;
   info.pose_source = "known";
-  info.mask_kind = !(any_binary || any_instance) ? "none" : (any_instance ? "instance" : "binary_components");
+  info.mask_kind =
+      !(any_binary || any_instance) ? "none" : (any_instance ? "instance" : "binary_components");
   info.mask_source = (any_binary || any_instance) ? mask_source : "none";
   info.gt_valid_range_m = {gt_options.projection.min_depth_m, gt_options.projection.max_depth_m};
   if (sparse_source != "none") info.encodings["sparse"] = encoding;
@@ -588,7 +628,8 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options_in, Prove
   }
   info.extra["timestamp_unit"] = TimestampUnitName(unit);
   info.extra["gt_source"] = gt_source;
-  if (gt_options.kind == GroundTruthKind::kLidar) info.extra["lidar_window_s"] = gt_options.window_s;
+  if (gt_options.kind == GroundTruthKind::kLidar)
+    info.extra["lidar_window_s"] = gt_options.window_s;
   info.extra["sparse_points"] = options.sparse_points;
   info.extra["source_capture"] = fs::absolute(options.input).lexically_normal().string();
   json counts = {{"records", summary.records},

@@ -47,7 +47,8 @@ Rigid3d LidarFromRig() {
 }
 
 // Depth of the analytic scene along the camera ray through `pixel`.
-double RayCastDepth(const Camera& camera, const Rigid3d& cam_from_world, const Eigen::Vector2d& pixel) {
+double RayCastDepth(const Camera& camera, const Rigid3d& cam_from_world,
+                    const Eigen::Vector2d& pixel) {
   const Eigen::Vector2d n = camera.CamFromImg(pixel);
   const Rigid3d world_from_cam = cam_from_world.Inverse();
   const Eigen::Vector3d origin = world_from_cam.translation;
@@ -57,7 +58,9 @@ double RayCastDepth(const Camera& camera, const Rigid3d& cam_from_world, const E
     const double s = (plane - origin.z()) / direction.z();
     if (s <= 0) continue;
     const Eigen::Vector3d hit = origin + s * direction;
-    if (plane == kOccluderZ && (std::abs(hit.x()) > kOccluderHalf || std::abs(hit.y()) > kOccluderHalf)) continue;
+    if (plane == kOccluderZ &&
+        (std::abs(hit.x()) > kOccluderHalf || std::abs(hit.y()) > kOccluderHalf))
+      continue;
     best = std::min(best, s);  // z-depth = s because direction has z = 1 in the camera frame
   }
   return best;
@@ -79,7 +82,8 @@ std::string PoseRow(const Rigid3d& p) {
 struct Fixture {
   fs::path root;
   Camera cam0 = Camera::Pinhole(64, 48, 50, 50, 32, 24);
-  Camera cam1 = Camera::Create(CameraModelId::kOpenCv, 64, 48, {52, 51, 31.5, 24.5, -0.05, 0.01, 0.001, -0.001});
+  Camera cam1 = Camera::Create(CameraModelId::kOpenCv, 64, 48,
+                               {52, 51, 31.5, 24.5, -0.05, 0.01, 0.001, -0.001});
 };
 
 // Writes the capture: 8 frames per camera at 10 Hz from t = 0.1 s, sweeps every 0.1 s.
@@ -95,11 +99,13 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
             "lidar0, , lidar\nphone_ble, , bluetooth\n");
   Rigid3d cam1_from_rig;
   cam1_from_rig.translation = Eigen::Vector3d(-0.1, 0, 0);
-  WriteText(sensors / "rigs.txt", "# kapture format: 1.1\nrig, cam0, 1, 0, 0, 0, 0, 0, 0\nrig, cam1, " +
-                                      PoseRow(cam1_from_rig) + "\nrig, lidar0, " + PoseRow(LidarFromRig()) + "\n");
+  WriteText(sensors / "rigs.txt",
+            "# kapture format: 1.1\nrig, cam0, 1, 0, 0, 0, 0, 0, 0\nrig, cam1, " +
+                PoseRow(cam1_from_rig) + "\nrig, lidar0, " + PoseRow(LidarFromRig()) + "\n");
   std::string trajectory = "# kapture format: 1.1\n";
   for (int k = 0; k <= 100; ++k) {  // 100 Hz for 1 s
-    trajectory += std::to_string(kT0Us + k * 10000) + ", rig, " + PoseRow(WorldFromRig(k * 0.01).Inverse()) + "\n";
+    trajectory += std::to_string(kT0Us + k * 10000) + ", rig, " +
+                  PoseRow(WorldFromRig(k * 0.01).Inverse()) + "\n";
   }
   WriteText(sensors / "trajectories.txt", trajectory);
   std::string records = "# kapture format: 1.1\n";
@@ -112,11 +118,14 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
       RgbImage image(64, 48, 3);
       for (uint8_t& v : image.data) v = static_cast<uint8_t>(rng() % 256);
       fs::create_directories((sensors / "records_data" / path).parent_path());
-      if (!(with_broken_records && cam == 1 && i == 3)) WriteRgb(sensors / "records_data" / path, image);
+      if (!(with_broken_records && cam == 1 && i == 3))
+        WriteRgb(sensors / "records_data" / path, image);
       // Binary masks: a 10x8 block and a separate 4x4 block = 2 people.
       InstanceMask mask(64, 48, 1, 0);
-      for (int y = 5; y < 13; ++y) for (int x = 3; x < 13; ++x) mask.at(x, y) = 255;
-      for (int y = 30; y < 34; ++y) for (int x = 50; x < 54; ++x) mask.at(x, y) = 255;
+      for (int y = 5; y < 13; ++y)
+        for (int x = 3; x < 13; ++x) mask.at(x, y) = 255;
+      for (int y = 30; y < 34; ++y)
+        for (int x = 50; x < 54; ++x) mask.at(x, y) = 255;
       const fs::path mask_path = f.root / "masks" / path;
       fs::create_directories(mask_path.parent_path());
       if (with_broken_records && cam == 0 && i == 5) {
@@ -126,7 +135,8 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
       }
     }
   }
-  if (with_broken_records) records += std::to_string(kT0Us + 5'000'000) + ", cam0, cam0/late.png\n";  // no pose
+  if (with_broken_records)
+    records += std::to_string(kT0Us + 5'000'000) + ", cam0, cam0/late.png\n";  // no pose
   WriteText(sensors / "records_camera.txt", records);
   // LiDAR sweeps: 0.1 s each from t = 0, points on the occluder and the wall.
   std::string lidar_records = "# kapture format: 1.1\n";
@@ -136,7 +146,7 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
     const std::string path = "lidar0/" + std::to_string(start_us) + ".pcd";
     lidar_records += std::to_string(start_us) + ", lidar0, " + path + "\n";
     if (with_broken_records && s == 9) continue;  // record without file
-    if (with_broken_records && s == 8) {  // unreadable file
+    if (with_broken_records && s == 8) {          // unreadable file
       WriteText(sensors / "records_data" / path, "# .PCD v0.7\nVERSION 0.7\nFIELDS x y\ngarbage\n");
       continue;
     }
@@ -149,7 +159,8 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
       const double tau_s = (tau_ns - kT0Us * 1000) * 1e-9;
       Eigen::Vector3d world;
       if (k % 3 == 0) {
-        world = Eigen::Vector3d(-kOccluderHalf + 2 * kOccluderHalf * unit(rng), -kOccluderHalf + 2 * kOccluderHalf * unit(rng), kOccluderZ);
+        world = Eigen::Vector3d(-kOccluderHalf + 2 * kOccluderHalf * unit(rng),
+                                -kOccluderHalf + 2 * kOccluderHalf * unit(rng), kOccluderZ);
       } else {
         world = Eigen::Vector3d(-2.0 + 4.0 * unit(rng), -1.5 + 3.0 * unit(rng), kWallZ);
       }
@@ -161,9 +172,13 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
       body += line;
       ++count;
     }
-    const std::string header = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z t\nSIZE 4 4 4 4\nTYPE F F F F\n"
-                               "COUNT 1 1 1 1\nWIDTH " + std::to_string(count) + "\nHEIGHT 1\n"
-                               "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS " + std::to_string(count) + "\nDATA ascii\n";
+    const std::string header =
+        "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z t\nSIZE 4 4 4 4\nTYPE F F F F\n"
+        "COUNT 1 1 1 1\nWIDTH " +
+        std::to_string(count) +
+        "\nHEIGHT 1\n"
+        "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+        std::to_string(count) + "\nDATA ascii\n";
     WriteText(sensors / "records_data" / path, header + body);
   }
   WriteText(sensors / "records_lidar.txt", lidar_records);
@@ -216,7 +231,8 @@ TEST(KaptureIngest, LidarGroundTruthMatchesRayCastAndDropsOccludedPoints) {
         }
         ++valid;
         EXPECT_GE(gt.confidence.at(x, y), 1.0f);
-        const double centre = RayCastDepth(camera, *cam_from_world, Eigen::Vector2d(x + 0.5, y + 0.5));
+        const double centre =
+            RayCastDepth(camera, *cam_from_world, Eigen::Vector2d(x + 0.5, y + 0.5));
         // Within a pixel the wall and the occluder are planar: 3 % covers the slant.
         if (std::abs(centre - kOccluderZ) < 0.5) {
           EXPECT_NEAR(z, centre, 0.06 * centre);
@@ -353,7 +369,8 @@ TEST(KaptureIngest, KaptureSparsePointsAndMissingSensorError) {
   EXPECT_FALSE(split.frames[0].timestamp_ns.has_value());
   // 00.jpg observes 791 points (some share a pixel).
   EXPECT_EQ(split.frames[0].extra.at("sparse_stats").at("input").get<int64_t>(), 791);
-  const DepthMap sparse = ReadDepth(split.Resolve(split.frames[0].sparse), DepthEncoding{"auto", 0});
+  const DepthMap sparse =
+      ReadDepth(split.Resolve(split.frames[0].sparse), DepthEncoding{"auto", 0});
   EXPECT_EQ(CountValidDepth(sparse), split.frames[0].stats.num_sparse);
   options.sensors = {"cam_99"};
   try {

@@ -22,10 +22,14 @@ TimestampUnit TimestampUnitFromName(const std::string& name) {
 
 std::string TimestampUnitName(TimestampUnit unit) {
   switch (unit) {
-    case TimestampUnit::kMicroseconds: return "us";
-    case TimestampUnit::kNanoseconds: return "ns";
-    case TimestampUnit::kSeconds: return "s";
-    case TimestampUnit::kSequence: return "seq";
+    case TimestampUnit::kMicroseconds:
+      return "us";
+    case TimestampUnit::kNanoseconds:
+      return "ns";
+    case TimestampUnit::kSeconds:
+      return "s";
+    case TimestampUnit::kSequence:
+      return "seq";
   }
   return "";
 }
@@ -33,10 +37,16 @@ std::string TimestampUnitName(TimestampUnit unit) {
 std::optional<int64_t> TimestampToNanoseconds(int64_t raw, TimestampUnit unit) {
   int64_t factor = 1;
   switch (unit) {
-    case TimestampUnit::kSequence: return std::nullopt;
-    case TimestampUnit::kNanoseconds: return raw;
-    case TimestampUnit::kMicroseconds: factor = 1000; break;
-    case TimestampUnit::kSeconds: factor = 1000000000; break;
+    case TimestampUnit::kSequence:
+      return std::nullopt;
+    case TimestampUnit::kNanoseconds:
+      return raw;
+    case TimestampUnit::kMicroseconds:
+      factor = 1000;
+      break;
+    case TimestampUnit::kSeconds:
+      factor = 1000000000;
+      break;
   }
   const int64_t limit = std::numeric_limits<int64_t>::max() / factor;
   if (raw > limit || raw < -limit) {
@@ -277,12 +287,11 @@ Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> ReadKaptur
   const size_t element = it->second.dtype == "float32" ? 4 : 8;
   const size_t row_bytes = element * static_cast<size_t>(it->second.dsize);
   if (bytes.size() % row_bytes != 0) {
-    Fail(path.string(), ": ", bytes.size(), " bytes is not a multiple of ", row_bytes,
-         " (dtype ", it->second.dtype, ", dsize ", it->second.dsize, ")");
+    Fail(path.string(), ": ", bytes.size(), " bytes is not a multiple of ", row_bytes, " (dtype ",
+         it->second.dtype, ", dsize ", it->second.dsize, ")");
   }
   const Eigen::Index rows = static_cast<Eigen::Index>(bytes.size() / row_bytes);
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> out(rows,
-                                                                             it->second.dsize);
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> out(rows, it->second.dsize);
   for (Eigen::Index i = 0; i < out.size(); ++i) {
     if (element == 4) {
       float v;
@@ -298,7 +307,8 @@ Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> ReadKaptur
 }
 
 KapturePoses::KapturePoses(const KaptureCapture& capture, TimestampUnit unit, int64_t max_gap_ns)
-    : unit_(unit), max_gap_ns_(unit == TimestampUnit::kSequence ? 0 : max_gap_ns),
+    : unit_(unit),
+      max_gap_ns_(unit == TimestampUnit::kSequence ? 0 : max_gap_ns),
       rigs_(capture.rigs) {
   for (const auto& [device, rows] : capture.trajectories) {
     PoseTimeline& timeline = timelines_[device];

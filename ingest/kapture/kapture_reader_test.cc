@@ -79,7 +79,8 @@ TEST(KaptureReader, M1xPosesThroughTheRigWithSignFlippedQuaternions) {
   const int64_t t = 1555399760779869LL;
   const std::optional<Rigid3d> cam = poses.SensorFromWorld("22970285", t);
   ASSERT_TRUE(cam.has_value());
-  const Rigid3d expected = capture.rigs.at("rig").at("22970285") * capture.trajectories.at("rig").at(t);
+  const Rigid3d expected =
+      capture.rigs.at("rig").at("22970285") * capture.trajectories.at("rig").at(t);
   EXPECT_LT((cam->translation - expected.translation).norm(), 1e-9);
   // Between rows 1555399760178000 (q) and 1555399760179869 (-q): interpolation must stay
   // between the two nearly equal poses rather than swing through a half turn.
@@ -87,7 +88,8 @@ TEST(KaptureReader, M1xPosesThroughTheRigWithSignFlippedQuaternions) {
   EXPECT_TRUE(poses.SensorFromWorld("rig", 1555399760179000LL).has_value());
   const std::optional<Rigid3d> lidar = poses.SensorFromWorld("lidar0", 1555399760179000LL);
   ASSERT_TRUE(lidar.has_value());
-  const Rigid3d a = capture.rigs.at("rig").at("lidar0") * capture.trajectories.at("rig").at(1555399760178000LL);
+  const Rigid3d a =
+      capture.rigs.at("rig").at("lidar0") * capture.trajectories.at("rig").at(1555399760178000LL);
   EXPECT_LT(RotationDifferenceDeg(*lidar, a), 0.1);
   // Outside the trajectory: no pose.
   EXPECT_FALSE(poses.SensorFromWorld("22970285", 1555399762779869LL).has_value());
@@ -180,8 +182,10 @@ TEST(KaptureReader, MalformedLinesNameFileAndLine) {
   }
   {
     const fs::path root = TempDir("bad_pose");
-    WriteText(root / "sensors/sensors.txt", "# kapture format: 1.1\ncam0, , camera, PINHOLE, 64, 48, 50, 50, 32, 24\n");
-    WriteText(root / "sensors/trajectories.txt", "# kapture format: 1.1\n\n1, cam0, 1, 0, 0, x, 0, 0, 0\n");
+    WriteText(root / "sensors/sensors.txt",
+              "# kapture format: 1.1\ncam0, , camera, PINHOLE, 64, 48, 50, 50, 32, 24\n");
+    WriteText(root / "sensors/trajectories.txt",
+              "# kapture format: 1.1\n\n1, cam0, 1, 0, 0, x, 0, 0, 0\n");
     const std::string error = ErrorOf(root);
     EXPECT_NE(error.find("trajectories.txt:3"), std::string::npos) << error;
     EXPECT_NE(error.find("'x'"), std::string::npos) << error;

@@ -41,11 +41,11 @@ void PrintDistribution(const char* label, const std::vector<double>& values) {
     over_1e5 += v > 1e-5 ? 1 : 0;
     over_1e2 += v > 1e-2 ? 1 : 0;
   }
-  std::printf("%s: n=%zu median=%.6g p90=%.6g p95=%.6g p99=%.6g max=%.6g (> 1e-5: %zu, > 1e-2: "
-              "%zu)\n",
-              label, values.size(), Quantile(values, 0.5), Quantile(values, 0.9),
-              Quantile(values, 0.95), Quantile(values, 0.99), Quantile(values, 1.0), over_1e5,
-              over_1e2);
+  std::printf(
+      "%s: n=%zu median=%.6g p90=%.6g p95=%.6g p99=%.6g max=%.6g (> 1e-5: %zu, > 1e-2: "
+      "%zu)\n",
+      label, values.size(), Quantile(values, 0.5), Quantile(values, 0.9), Quantile(values, 0.95),
+      Quantile(values, 0.99), Quantile(values, 1.0), over_1e5, over_1e2);
 }
 
 fs::path Generate(const std::string& name, int frames, double crowd, double noise_m, int width,
@@ -72,13 +72,15 @@ double SceneTime(int64_t timestamp_us) { return (timestamp_us - kSynthTimeOrigin
 std::vector<double> LidarErrors(const fs::path& dir, const SynthScene& scene, bool absolute) {
   const KaptureCapture capture = ReadKapture(dir / "kapture");
   const KapturePoses poses(capture, TimestampUnit::kMicroseconds, 250'000'000);
-  GroundTruthSource source(capture, poses, TimestampUnit::kMicroseconds, GroundTruthSourceOptions());
+  GroundTruthSource source(capture, poses, TimestampUnit::kMicroseconds,
+                           GroundTruthSourceOptions());
   std::vector<double> errors;
   for (size_t i = 0; i < capture.records_camera.size(); i += 3) {
     const KaptureRecord& record = capture.records_camera[i];
     const Camera camera = TargetPinholeCamera(*capture.Sensor(record.sensor_id).camera, 0);
     const Rigid3d cam_from_world = *poses.SensorFromWorld(record.sensor_id, record.timestamp);
-    const GroundTruthImage gt = source.ForImage(record.timestamp, cam_from_world, camera, true, nullptr);
+    const GroundTruthImage gt =
+        source.ForImage(record.timestamp, cam_from_world, camera, true, nullptr);
     const double t = SceneTime(record.timestamp);
     for (const ProjectedPoint& p : gt.points) {
       if (!p.kept) continue;
@@ -171,7 +173,8 @@ TEST(KaptureSynthQuality, PersonPixelSmearAndColmapSparseDepth) {
     if (image == nullptr) continue;
     const InstanceMask mask = ReadInstanceMask(split.Resolve(frame.mask));
     for (const ColmapPoint2D& p2 : image->points2d) {
-      if (p2.point3d_id >= 0 && mask.at(static_cast<int>(p2.xy.x()), static_cast<int>(p2.xy.y())) > 0) {
+      if (p2.point3d_id >= 0 &&
+          mask.at(static_cast<int>(p2.xy.x()), static_cast<int>(p2.xy.y())) > 0) {
         dynamic.insert(p2.point3d_id);
       }
     }
@@ -195,7 +198,9 @@ TEST(KaptureSynthQuality, PersonPixelSmearAndColmapSparseDepth) {
       ++count;
       const Eigen::Vector3d p = image->cam_from_world * model.points3d.at(p2.point3d_id).xyz;
       const Eigen::Vector2d pixel = frame.camera.ImgFromCam(p);
-      if (!(pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() < frame.camera.width && pixel.y() < frame.camera.height)) continue;
+      if (!(pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() < frame.camera.width &&
+            pixel.y() < frame.camera.height))
+        continue;
       if (mask.at(static_cast<int>(pixel.x()), static_cast<int>(pixel.y())) > 0) continue;
       const double truth = scene.DepthAtPixel(frame.camera, *frame.cam_from_world, pixel, t, true);
       if (!(truth > 0)) continue;
@@ -204,7 +209,8 @@ TEST(KaptureSynthQuality, PersonPixelSmearAndColmapSparseDepth) {
       bool edge = false;
       for (const Eigen::Vector2d& d : {Eigen::Vector2d(1, 0), Eigen::Vector2d(-1, 0),
                                        Eigen::Vector2d(0, 1), Eigen::Vector2d(0, -1)}) {
-        const double around = scene.DepthAtPixel(frame.camera, *frame.cam_from_world, pixel + d, t, true);
+        const double around =
+            scene.DepthAtPixel(frame.camera, *frame.cam_from_world, pixel + d, t, true);
         if (!(around > 0) || std::abs(around - truth) > 0.02 * truth) edge = true;
       }
       if (!edge) sparse_errors_no_edges.push_back(error);

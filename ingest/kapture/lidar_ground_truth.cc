@@ -21,15 +21,48 @@ namespace {
 
 double ReadField(const uint8_t* data, uint8_t datatype) {
   switch (datatype) {
-    case pcl::PCLPointField::INT8: { int8_t v; std::memcpy(&v, data, 1); return v; }
-    case pcl::PCLPointField::UINT8: { uint8_t v; std::memcpy(&v, data, 1); return v; }
-    case pcl::PCLPointField::INT16: { int16_t v; std::memcpy(&v, data, 2); return v; }
-    case pcl::PCLPointField::UINT16: { uint16_t v; std::memcpy(&v, data, 2); return v; }
-    case pcl::PCLPointField::INT32: { int32_t v; std::memcpy(&v, data, 4); return v; }
-    case pcl::PCLPointField::UINT32: { uint32_t v; std::memcpy(&v, data, 4); return v; }
-    case pcl::PCLPointField::FLOAT32: { float v; std::memcpy(&v, data, 4); return v; }
-    case pcl::PCLPointField::FLOAT64: { double v; std::memcpy(&v, data, 8); return v; }
-    default: return std::numeric_limits<double>::quiet_NaN();
+    case pcl::PCLPointField::INT8: {
+      int8_t v;
+      std::memcpy(&v, data, 1);
+      return v;
+    }
+    case pcl::PCLPointField::UINT8: {
+      uint8_t v;
+      std::memcpy(&v, data, 1);
+      return v;
+    }
+    case pcl::PCLPointField::INT16: {
+      int16_t v;
+      std::memcpy(&v, data, 2);
+      return v;
+    }
+    case pcl::PCLPointField::UINT16: {
+      uint16_t v;
+      std::memcpy(&v, data, 2);
+      return v;
+    }
+    case pcl::PCLPointField::INT32: {
+      int32_t v;
+      std::memcpy(&v, data, 4);
+      return v;
+    }
+    case pcl::PCLPointField::UINT32: {
+      uint32_t v;
+      std::memcpy(&v, data, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT32: {
+      float v;
+      std::memcpy(&v, data, 4);
+      return v;
+    }
+    case pcl::PCLPointField::FLOAT64: {
+      double v;
+      std::memcpy(&v, data, 8);
+      return v;
+    }
+    default:
+      return std::numeric_limits<double>::quiet_NaN();
   }
 }
 
@@ -178,8 +211,8 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
         pixel = camera.ImgFromCam(p);
       }
       if (!(pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() < w && pixel.y() < h)) continue;
-      hits.push_back({pixel.x(), pixel.y(), static_cast<float>(p.z()),
-                      static_cast<int>(pixel.x()), static_cast<int>(pixel.y())});
+      hits.push_back({pixel.x(), pixel.y(), static_cast<float>(p.z()), static_cast<int>(pixel.x()),
+                      static_cast<int>(pixel.y())});
     }
   }
   out.num_in_view = static_cast<int64_t>(hits.size());
@@ -274,8 +307,8 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
 
 std::vector<Eigen::Vector3f> DepthMapToWorld(const DepthMap& depth, const Camera& camera,
                                              const Rigid3d& sensor_from_world) {
-  Check(depth.width == camera.width && depth.height == camera.height, "depth map is ",
-        depth.width, "x", depth.height, " but its sensor is ", camera.width, "x", camera.height);
+  Check(depth.width == camera.width && depth.height == camera.height, "depth map is ", depth.width,
+        "x", depth.height, " but its sensor is ", camera.width, "x", camera.height);
   const Rigid3d world_from_sensor = sensor_from_world.Inverse();
   const Eigen::Matrix3d r = world_from_sensor.rotation.toRotationMatrix();
   std::vector<Eigen::Vector3f> out;

@@ -10,7 +10,8 @@
 // De-skew (issue 4): p_cam = cam_from_rig * rig_from_world(t_image) * world_from_rig(tau) *
 // rig_from_lidar * p_lidar, i.e. p_world = world_from_lidar(tau) * p_lidar with tau = record
 // time + t, interpolated from the trajectory (sensor-level rows of the LiDAR when a capture has
-// them, else the rig's rows composed with rigs.txt), then p_cam = cam_from_world(t_image) * p_world.
+// them, else the rig's rows composed with rigs.txt), then p_cam = cam_from_world(t_image) *
+// p_world.
 #pragma once
 
 #include <Eigen/Core>

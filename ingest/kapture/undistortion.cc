@@ -41,8 +41,8 @@ Undistorter::Undistorter(const Camera& raw, const Camera& target) : raw_(raw), t
 }
 
 RgbImage Undistorter::Rgb(const RgbImage& raw, const std::string& source) const {
-  Check(raw.width == raw_.width && raw.height == raw_.height, source, ": image is ", raw.width,
-        "x", raw.height, " but its camera is ", raw_.width, "x", raw_.height);
+  Check(raw.width == raw_.width && raw.height == raw_.height, source, ": image is ", raw.width, "x",
+        raw.height, " but its camera is ", raw_.width, "x", raw_.height);
   if (identity_) return raw;
   RgbImage copy = raw;
   cv::Mat out;
@@ -52,8 +52,8 @@ RgbImage Undistorter::Rgb(const RgbImage& raw, const std::string& source) const 
 }
 
 InstanceMask Undistorter::Mask(const InstanceMask& raw, const std::string& source) const {
-  Check(raw.width == raw_.width && raw.height == raw_.height, source, ": mask is ", raw.width,
-        "x", raw.height, " but its camera is ", raw_.width, "x", raw_.height);
+  Check(raw.width == raw_.width && raw.height == raw_.height, source, ": mask is ", raw.width, "x",
+        raw.height, " but its camera is ", raw_.width, "x", raw_.height);
   if (identity_) return raw;
   InstanceMask copy = raw;
   cv::Mat out;
@@ -69,12 +69,12 @@ MaskMode MaskModeFromName(const std::string& name) {
   Fail("unknown mask kind '", name, "' (expected auto, instance or binary)");
 }
 
-InstanceMask ReadPersonMask(const std::filesystem::path& path, int width, int height,
-                            MaskMode mode, bool* was_binary) {
+InstanceMask ReadPersonMask(const std::filesystem::path& path, int width, int height, MaskMode mode,
+                            bool* was_binary) {
   if (FileSizeOrMinusOne(path) <= 0) Fail(path.string(), ": mask is missing or empty");
   InstanceMask mask = ReadInstanceMask(path);
-  Check(mask.width == width && mask.height == height, path.string(), ": mask is ", mask.width,
-        "x", mask.height, " but the raw image is ", width, "x", height);
+  Check(mask.width == width && mask.height == height, path.string(), ": mask is ", mask.width, "x",
+        mask.height, " but the raw image is ", width, "x", height);
   bool binary = mode == MaskMode::kBinary;
   if (mode == MaskMode::kAuto) {
     uint16_t first = 0;

@@ -49,8 +49,8 @@ MaskMode MaskModeFromName(const std::string& name);
 // mode when every person pixel has the same value, the mask is binary and is split into
 // 8-connected components (1..N); `was_binary` (may be null) says which happened. Throws
 // dnd::Error naming the file when it is missing, unreadable, or not `width` x `height`.
-InstanceMask ReadPersonMask(const std::filesystem::path& path, int width, int height,
-                            MaskMode mode, bool* was_binary);
+InstanceMask ReadPersonMask(const std::filesystem::path& path, int width, int height, MaskMode mode,
+                            bool* was_binary);
 
 // Crowd statistics of a mask: person pixels / all pixels, and the number of distinct instances.
 struct CrowdStats {

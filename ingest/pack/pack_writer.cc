@@ -43,7 +43,8 @@ cv::Mat ResizeRgb(const RgbImage& image, int width, int height) {
   cv::Mat source = AsCvMat(copy);
   cv::Mat out;
   const bool shrink = width <= image.width && height <= image.height;
-  cv::resize(source, out, cv::Size(width, height), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  cv::resize(source, out, cv::Size(width, height), 0, 0,
+             shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
   return out.clone();
 }
 
@@ -55,8 +56,8 @@ void PackOptions::Check() const {
   dnd::Check(width >= 64 && height >= 64 && width % 32 == 0 && height % 32 == 0,
              "--size must be WxH with multiples of 32, at least 64 (e.g. 256x192), got ", width,
              "x", height);
-  dnd::Check(partition == "train" || partition == "test", "--partition must be train or test, got '",
-             partition, "'");
+  dnd::Check(partition == "train" || partition == "test",
+             "--partition must be train or test, got '", partition, "'");
   dnd::Check(frames_per_shard >= 1, "--frames-per-shard must be >= 1");
   dnd::Check(max_frames == -1 || max_frames >= 1, "--max-frames must be >= 1 (or -1 for all)");
 }
@@ -139,7 +140,8 @@ PackSummary WritePack(const PackOptions& options) {
   manifest.mask_source = info.mask_source;
   manifest.flow_method = train && options.flow ? "dis_medium" : "none";
   if (info.world_up) {
-    manifest.world_up = std::array<double, 3>{info.world_up->x(), info.world_up->y(), info.world_up->z()};
+    manifest.world_up =
+        std::array<double, 3>{info.world_up->x(), info.world_up->y(), info.world_up->z()};
   }
   manifest.frames_per_shard = options.frames_per_shard;
   manifest.centre_count = summary.centres;
@@ -168,7 +170,8 @@ PackSummary WritePack(const PackOptions& options) {
       for (int d = 0; d < 4; ++d) pose[5 * d] = 1.0;
       if (p >= summary.centres || centre_neighbours[p][s] < 0) continue;
       const FrameRecord& other = split.frames[static_cast<size_t>(centre_neighbours[p][s])];
-      neighbors.MutableAs<int32_t>()[2 * p + s] = pack_index.at(static_cast<size_t>(centre_neighbours[p][s]));
+      neighbors.MutableAs<int32_t>()[2 * p + s] =
+          pack_index.at(static_cast<size_t>(centre_neighbours[p][s]));
       const Eigen::Matrix<double, 3, 4> m =
           RelativePose(*frame.cam_from_world, *other.cam_from_world).ToMatrix3x4();
       for (int r = 0; r < 3; ++r) {
@@ -205,12 +208,11 @@ PackSummary WritePack(const PackOptions& options) {
           frame.camera.width, "x", frame.camera.height);
     packed.rgb = ResizeRgb(rgb, w, h);
     // Sparse input, validity-aware: nearest valid sample per target pixel.
-    const std::string sparse_path =
-        options.sparse_variant.empty()
-            ? frame.sparse
-            : (frame.sparse_variants.count(options.sparse_variant) > 0
-                   ? frame.sparse_variants.at(options.sparse_variant)
-                   : std::string());
+    const std::string sparse_path = options.sparse_variant.empty()
+                                        ? frame.sparse
+                                        : (frame.sparse_variants.count(options.sparse_variant) > 0
+                                               ? frame.sparse_variants.at(options.sparse_variant)
+                                               : std::string());
     if (sparse_path.empty()) {
       ++summary.frames_without_sparse;
     } else {
@@ -241,7 +243,8 @@ PackSummary WritePack(const PackOptions& options) {
         for (int x = 0; x < w; ++x) {
           const float d = best_depth[static_cast<size_t>(y) * w + x];
           if (d <= 0) continue;
-          packed.points.insert(packed.points.end(), {static_cast<float>(x), static_cast<float>(y), d});
+          packed.points.insert(packed.points.end(),
+                               {static_cast<float>(x), static_cast<float>(y), d});
         }
       }
       summary.sparse_points += static_cast<int64_t>(packed.points.size() / 3);
@@ -288,7 +291,8 @@ PackSummary WritePack(const PackOptions& options) {
         const PackedFrame packed = process(pack_frames[p]);
         std::memcpy(rgb.MutableAs<uint8_t>() + c * h * w * 3, packed.rgb.data,
                     static_cast<size_t>(h) * w * 3);
-        std::memcpy(mask.MutableAs<uint8_t>() + c * h * w, packed.mask.data, static_cast<size_t>(h) * w);
+        std::memcpy(mask.MutableAs<uint8_t>() + c * h * w, packed.mask.data,
+                    static_cast<size_t>(h) * w);
         points.insert(points.end(), packed.points.begin(), packed.points.end());
         offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
         if (manifest.flow_method != "none" && p < summary.centres) {
@@ -313,7 +317,8 @@ PackSummary WritePack(const PackOptions& options) {
         }
         progress.Advance();
       }
-      NpyArray sparse_points = MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
+      NpyArray sparse_points =
+          MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
       std::copy(points.begin(), points.end(), sparse_points.MutableAs<float>());
       WriteNpy(temporary / PackShardFileName("rgb", shard), rgb);
       WriteNpy(temporary / PackShardFileName("mask", shard), mask);
@@ -339,9 +344,9 @@ PackSummary WritePack(const PackOptions& options) {
       provenance.notes.push_back(
           "optical flow: OpenCV DIS (PRESET_MEDIUM) instead of the paper's FlowNet2 (deviation)");
     }
-    provenance.notes.push_back(StrCat("neighbours refused (test-derived): ",
-                                      summary.neighbours_refused_test,
-                                      ", without pose: ", summary.neighbours_without_pose));
+    provenance.notes.push_back(
+        StrCat("neighbours refused (test-derived): ", summary.neighbours_refused_test,
+               ", without pose: ", summary.neighbours_without_pose));
     provenance.WriteToDirectory(temporary);
     WriteFileAtomic(temporary / kPackManifestFileName, PackManifestToJson(manifest));
     if (fs::exists(out)) fs::remove_all(out);

@@ -66,8 +66,8 @@ fs::path MakeSplit(const std::string& name) {
     }
     WriteRgb(dir / f.rgb, rgb);
     DepthMap sparse(80, 60, 1, 0.0f);
-    sparse.at(2, 20) = 2.5f;  // -> pixel (2, 21) of a 64x64 pack, 0.5 px from its centre
-    sparse.at(3, 20) = 3.5f;  // also (2, 21), 0.3 px from its centre: it wins, never averaged
+    sparse.at(2, 20) = 2.5f;   // -> pixel (2, 21) of a 64x64 pack, 0.5 px from its centre
+    sparse.at(3, 20) = 3.5f;   // also (2, 21), 0.3 px from its centre: it wins, never averaged
     sparse.at(79, 59) = 4.0f;  // -> (63, 63)
     sparse.at(40, 30) = 5.0f;  // -> (32, 32)
     WriteDepth(dir / f.sparse, sparse, DefaultDepthEncoding());
@@ -101,8 +101,8 @@ TEST_F(PackWriterTest, WritesATrainingPackInTheDocumentedFormat) {
   const PackSummary s = WritePack(o);
   EXPECT_EQ(s.centres, 3);
   EXPECT_EQ(s.context_frames, 0);
-  EXPECT_EQ(s.neighbours_used, 4);           // f0 ->f1, f1 -> f0 f2, f2 -> f1
-  EXPECT_EQ(s.neighbours_refused_test, 1);   // f2 -> f3 (test)
+  EXPECT_EQ(s.neighbours_used, 4);          // f0 ->f1, f1 -> f0 f2, f2 -> f1
+  EXPECT_EQ(s.neighbours_refused_test, 1);  // f2 -> f3 (test)
   EXPECT_EQ(s.sparse_points_merged, 3);
 
   const fs::path pack(o.out_dir);
@@ -146,7 +146,8 @@ TEST_F(PackWriterTest, WritesATrainingPackInTheDocumentedFormat) {
   const float* p = points.As<float>();
   EXPECT_EQ(std::vector<float>(p, p + 9),
             (std::vector<float>{2, 21, 3.5f, 32, 32, 5.0f, 63, 63, 4.0f}));
-  EXPECT_EQ(ReadNpy(pack / PackShardFileName("rgb", 1)).shape, (std::vector<int64_t>{1, 64, 64, 3}));
+  EXPECT_EQ(ReadNpy(pack / PackShardFileName("rgb", 1)).shape,
+            (std::vector<int64_t>{1, 64, 64, 3}));
   const NpyArray mask = ReadNpy(pack / PackShardFileName("mask", 0));
   EXPECT_EQ(mask.As<uint8_t>()[16 * 64 + 20], 2);  // id 300
   EXPECT_EQ(mask.As<uint8_t>()[16 * 64 + 44], 1);  // id 7

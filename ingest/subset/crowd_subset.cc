@@ -109,11 +109,13 @@ CrowdSubsetSummary MakeCrowdSubset(const fs::path& parent_dir, const fs::path& o
     frames.push_back(std::move(frame));
   }
   SplitInfo info = parent.info;
-  for (auto& [name, variant] : info.sparse_variants) variant.path_pattern = Rebase(variant.path_pattern, prefix);
+  for (auto& [name, variant] : info.sparse_variants)
+    variant.path_pattern = Rebase(variant.path_pattern, prefix);
   if (info.model && !fs::path(info.model->path).is_absolute()) {
     info.model->path = Rebase(info.model->path, prefix);
   }
-  info.extra["parent_split"] = {{"path", prefix.string()}, {"frames_sha256", SplitHash(parent_dir)}};
+  info.extra["parent_split"] = {{"path", prefix.string()},
+                                {"frames_sha256", SplitHash(parent_dir)}};
   json criteria = json::object();
   if (options.min_crowd >= 0) criteria["min_crowd"] = options.min_crowd;
   if (options.max_crowd >= 0) criteria["max_crowd"] = options.max_crowd;

@@ -76,8 +76,9 @@ TEST(CrowdSubset, KeepsCrowdedFramesWithContextAndPointsIntoParent) {
   CrowdSubsetOptions people;
   people.min_people = 3;
   people.context = 2;
-  const CrowdSubsetSummary by_people = MakeCrowdSubset(parent, root / "people", people, Provenance());
-  EXPECT_EQ(by_people.centre_frames, 1);  // frame 9
+  const CrowdSubsetSummary by_people =
+      MakeCrowdSubset(parent, root / "people", people, Provenance());
+  EXPECT_EQ(by_people.centre_frames, 1);   // frame 9
   EXPECT_EQ(by_people.context_frames, 2);  // frames 7 and 8
   const Split people_split = ReadSplit(root / "people");
   ASSERT_EQ(people_split.frames.size(), 3u);
