@@ -130,6 +130,14 @@ int RunDemoCommand(const CommandArgs& args) {
   options.Check();
   const fs::path out = options.out;
   CreateDirectories(out);
+  // The demo owns these sub-folders of --out: a rerun starts them afresh (the generator refuses
+  // to write into an earlier output, and stale predictions must not enter the table).
+  for (const char* stage_dir :
+       {"synth", "split", "pred", "results", "pack_train", "pack_test", "run", "report"}) {
+    if (!options.model.empty() && std::string(stage_dir) == "run") continue;  // --model may be it
+    std::error_code ignored;
+    fs::remove_all(out / stage_dir, ignored);
+  }
   const fs::path synth = out / "synth";
   const fs::path split = out / "split";
   const fs::path preds = out / "pred";
