@@ -38,7 +38,7 @@ dnd_command(TRAIN train_command.cc dnd_model)
 dnd_command(PREDICT predict_command.cc dnd_model)
 dnd_command(BENCH bench_command.cc dnd_benchmark)
 dnd_command(REPORT report_command.cc dnd_reports dnd_metrics)
-dnd_command(DEMO demo_command.cc dnd_reports dnd_metrics)
+dnd_command(DEMO demo_command.cc dnd_reports dnd_metrics dnd_ingest)
 
 add_executable(dnd main.cc)
 target_compile_options(dnd PRIVATE ${DND_WARNING_FLAGS})

@@ -7,13 +7,13 @@
 
 #include "cli/commands.h"
 #include "core/split.h"
+#include "ingest/kapture/kapture_reader.h"
 #include "metrics/evaluate.h"
 #include "reports/eval_report.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/option_parser.h"
 #include "util/provenance.h"
-#include "util/string_util.h"
 
 namespace dnd {
 
@@ -84,22 +84,16 @@ class StageRunner {
   double total_s_ = 0;
 };
 
-// Returns the [first, last] raw timestamps of the last `share` of the distinct image times in
-// kapture's records_camera.txt.
+// Returns the [first, last] raw timestamps of the last `share` of the distinct image times of a
+// kapture capture (read with the project's kapture reader).
 std::pair<int64_t, int64_t> LastShareOfRecordTimes(const fs::path& kapture_dir, double share) {
-  const fs::path records = kapture_dir / "sensors" / "records_camera.txt";
   std::vector<int64_t> times;
-  for (const std::string& line : ReadLines(records)) {
-    const std::string_view trimmed = Trim(line);
-    if (trimmed.empty() || trimmed[0] == '#') continue;
-    const auto fields = SplitAndTrim(trimmed, ',');
-    const auto t = ParseInt64(fields[0]);
-    if (!t) Fail(records.string(), ": bad timestamp '", fields[0], "'");
-    times.push_back(*t);
+  for (const KaptureRecord& record : ReadKapture(kapture_dir).records_camera) {
+    times.push_back(record.timestamp);
   }
   std::sort(times.begin(), times.end());
   times.erase(std::unique(times.begin(), times.end()), times.end());
-  if (times.size() < 2) Fail(records.string(), ": fewer than two image times");
+  if (times.size() < 2) Fail(kapture_dir.string(), ": fewer than two image times");
   const size_t first = std::min(
       times.size() - 1, static_cast<size_t>((1.0 - share) * static_cast<double>(times.size())));
   return {times[first], times.back()};
