@@ -16,9 +16,10 @@ int RunPackCommand(const CommandArgs& args) {
   bool quiet = false;
   OptionParser parser(
       "dnd pack --split SPLIT --size WxH [--sparse VARIANT] [--max-frames N] [--partition "
-      "train|test] --out PACK",
+      "train|test] [--flow-dir DIR] --out PACK",
       "Resize a split once into a training pack (train centres, train-derived neighbours, poses, "
-      "DIS optical flow) or a test pack for `dnd predict`; never reads ground truth.");
+      "DIS optical flow, or flow imported from .flo files) or a test pack for `dnd predict`; never "
+      "reads ground truth.");
   parser.AddString("split", &o.split_dir, "The split folder.");
   parser.AddString("out", &o.out_dir, "The pack folder to write.");
   parser.AddString("size", &size, "Pack resolution WxH, multiples of 32 (256x192, 384x288).");
@@ -27,6 +28,14 @@ int RunPackCommand(const CommandArgs& args) {
   parser.AddString("partition", &o.partition, "train (default) or test.");
   parser.AddInt("frames-per-shard", &o.frames_per_shard, "Frames per .npy shard.");
   parser.AddFlag("no-flow", &no_flow, "Write zero flow instead of computing DIS flow.");
+  parser.AddString(
+      "flow-dir", &o.flow_dir,
+      "Import the flow of another method instead of DIS: Middlebury .flo files "
+      "DIR/<centre id>_to_<neighbour id>.flo (ids as in frames.jsonl), the flow from the centre "
+      "frame t to its neighbour t' (I_t(p) ~ I_t'(p + flow)) in pixels at the file's own "
+      "resolution, resized to --size with u scaled by W_pack / W_flo and v by H_pack / H_flo; "
+      "one file for every centre and neighbour the pack uses, a missing one is an error. "
+      "Manifest flow_method: flo_import.");
   parser.AddFlag("quiet", &quiet, "No progress display.");
   if (!parser.Parse(args)) return 0;
   if (quiet) Progress::SetQuiet(true);
@@ -38,6 +47,11 @@ int RunPackCommand(const CommandArgs& args) {
   o.height = static_cast<int>(*h);
   o.flow = !no_flow;
   const PackSummary s = WritePack(o);
+  if (!o.flow_dir.empty()) {
+    std::printf("imported %lld .flo files from %s (%lld unknown vectors set to 0)\n",
+                static_cast<long long>(s.flo_files), o.flow_dir.c_str(),
+                static_cast<long long>(s.flo_unknown_vectors));
+  }
   std::printf(
       "packed %s: %lld centres, %lld context frames, %lld neighbours (refused test-derived %lld, "
       "without pose %lld), %lld sparse points (%lld merged), frames without sparse %lld, "

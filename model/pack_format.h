@@ -83,7 +83,8 @@ struct PackManifest {
   std::string mask_kind = "none";
   std::string mask_source = "none";
   // "dis_medium" (OpenCV DIS optical flow, PRESET_MEDIUM, on grey images at the pack
-  // resolution) or "none".
+  // resolution), "flo_import" (Middlebury .flo files of another method, `dnd pack --flow-dir`;
+  // the folder is in provenance.json, option flow_dir; see ingest/pack/pack_writer.h) or "none".
   std::string flow_method = "none";
   // split.json's world_up, when known.
   std::optional<std::array<double, 3>> world_up;

@@ -280,5 +280,47 @@ TEST_F(TrainerTest, RejectsBadOptionsAndPacks) {
   }
 }
 
+// --nsc-mode gravity needs the split's world_up: a pack without it (world_up null, cam_up 0) is
+// refused before anything is trained, with an error that says why; paper mode trains on it.
+TEST_F(TrainerTest, GravityModeNeedsWorldUp) {
+  const fs::path dir = TestDir("gravity_null");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  PackManifest m =
+      PackManifestFromJson(ReadFileToString(dir / "pack" / kPackManifestFileName), "manifest.json");
+  m.world_up.reset();
+  WriteFileAtomic(dir / "pack" / kPackManifestFileName, PackManifestToJson(m));
+  WriteNpy(dir / "pack" / "cam_up.npy", MakeNpyArray(NpyDtype::kFloat64, {4, 3}));
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.nsc_mode = "gravity";
+  o.max_steps = 1;
+  try {
+    RunTraining(o);
+    FAIL() << "--nsc-mode gravity must be refused without world_up";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs world_up"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "run" / "model.pt"));
+  o.nsc_mode = "paper";
+  EXPECT_EQ(RunTraining(o).steps, 1);
+}
+
+// With world_up in the pack, gravity mode trains (its NSC term uses cam_up, threshold 8 deg).
+TEST_F(TrainerTest, GravityModeTrainsWithWorldUp) {
+  const fs::path dir = TestDir("gravity");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.nsc_mode = "gravity";
+  o.max_steps = 1;
+  const TrainSummary summary = RunTraining(o);
+  EXPECT_EQ(summary.steps, 1);
+  EXPECT_TRUE(std::isfinite(summary.last_total_loss));
+  EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 2);
+  EXPECT_TRUE(fs::exists(dir / "run" / "model.pt"));
+  const MiniJson config =
+      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
+  EXPECT_EQ(config.At("nsc_mode", "").AsString("", "nsc_mode"), "gravity");
+  EXPECT_EQ(config.At("nsc_threshold_deg", "").AsDouble("", "x"), 8.0);
+}
+
 }  // namespace
 }  // namespace dnd

@@ -13,6 +13,7 @@
 #include "core/split.h"
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "ingest/pack/flo_io.h"
 #include "model/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -48,7 +49,42 @@ cv::Mat ResizeRgb(const RgbImage& image, int width, int height) {
   return out.clone();
 }
 
+// Reads a .flo file and returns its flow resized to width x height (CV_32FC2) with the vectors
+// scaled per axis; unknown vectors become 0 first and are added to `unknown`. Throws dnd::Error
+// naming the file for a bad file or a vector beyond float16 (65504 pixels).
+cv::Mat ImportFlo(const fs::path& path, int width, int height, int64_t* unknown) {
+  FlowField flo = ReadFlo(path);
+  for (float& value : flo.uv) {
+    if (!std::isfinite(value) || std::abs(value) > kFloUnknownThreshold) {
+      value = 0.0f;
+      ++*unknown;
+    }
+  }
+  const cv::Mat source(flo.height, flo.width, CV_32FC2, flo.uv.data());
+  cv::Mat out;
+  const bool shrink = width <= flo.width && height <= flo.height;
+  cv::resize(source, out, cv::Size(width, height), 0, 0,
+             shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+  const float sx = static_cast<float>(width) / static_cast<float>(flo.width);
+  const float sy = static_cast<float>(height) / static_cast<float>(flo.height);
+  for (int y = 0; y < height; ++y) {
+    cv::Vec2f* row = out.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < width; ++x) {
+      row[x][0] *= sx;
+      row[x][1] *= sy;
+      Check(std::abs(row[x][0]) <= 65504.0f && std::abs(row[x][1]) <= 65504.0f, path.string(),
+            ": flow (", row[x][0], ", ", row[x][1], ") at pack pixel (", x, ", ", y,
+            ") exceeds the float16 range of a pack");
+    }
+  }
+  return out;
+}
+
 }  // namespace
+
+std::string PackFloFileName(const std::string& centre_id, const std::string& neighbour_id) {
+  return centre_id + "_to_" + neighbour_id + ".flo";
+}
 
 void PackOptions::Check() const {
   dnd::Check(!split_dir.empty(), "--split is required");
@@ -60,6 +96,11 @@ void PackOptions::Check() const {
              "--partition must be train or test, got '", partition, "'");
   dnd::Check(frames_per_shard >= 1, "--frames-per-shard must be >= 1");
   dnd::Check(max_frames == -1 || max_frames >= 1, "--max-frames must be >= 1 (or -1 for all)");
+  if (!flow_dir.empty()) {
+    dnd::Check(flow, "--flow-dir and --no-flow exclude each other");
+    dnd::Check(partition == "train",
+               "--flow-dir applies to training packs only (a test pack holds no flow)");
+  }
 }
 
 PackSummary WritePack(const PackOptions& options) {
@@ -138,7 +179,29 @@ PackSummary WritePack(const PackOptions& options) {
                               : info.sparse_variants.at(options.sparse_variant).scale;
   manifest.mask_kind = info.mask_kind;
   manifest.mask_source = info.mask_source;
-  manifest.flow_method = train && options.flow ? "dis_medium" : "none";
+  const bool import_flow = !options.flow_dir.empty();
+  manifest.flow_method =
+      !train || !options.flow ? "none" : (import_flow ? "flo_import" : "dis_medium");
+  if (import_flow) {
+    // Every .flo file the pack needs, checked before anything is read or written.
+    Check(fs::is_directory(options.flow_dir), "--flow-dir ", options.flow_dir, ": no such folder");
+    int64_t missing = 0;
+    std::string first_missing;
+    for (size_t k = 0; k < centres.size(); ++k) {
+      for (int s = 0; s < 2; ++s) {
+        if (centre_neighbours[k][s] < 0) continue;
+        const fs::path path =
+            fs::path(options.flow_dir) /
+            PackFloFileName(split.frames[centres[k]].id,
+                            split.frames[static_cast<size_t>(centre_neighbours[k][s])].id);
+        if (fs::is_regular_file(path)) continue;
+        if (missing++ == 0) first_missing = path.string();
+      }
+    }
+    Check(missing == 0, first_missing, ": no such .flo file (--flow-dir needs ",
+          "<centre id>_to_<neighbour id>.flo for every centre and neighbour used; ", missing,
+          " of ", summary.neighbours_used, " missing)");
+  }
   if (info.world_up) {
     manifest.world_up =
         std::array<double, 3>{info.world_up->x(), info.world_up->y(), info.world_up->z()};
@@ -297,14 +360,22 @@ PackSummary WritePack(const PackOptions& options) {
         offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
         if (manifest.flow_method != "none" && p < summary.centres) {
           cv::Mat grey_t;
-          cv::cvtColor(packed.rgb, grey_t, cv::COLOR_RGB2GRAY);
+          if (!import_flow) cv::cvtColor(packed.rgb, grey_t, cv::COLOR_RGB2GRAY);
           for (int s = 0; s < 2; ++s) {
             if (centre_neighbours[p][s] < 0) continue;
             const FrameRecord& other = split.frames[static_cast<size_t>(centre_neighbours[p][s])];
-            const cv::Mat other_rgb = ResizeRgb(ReadRgb(split.Resolve(other.rgb)), w, h);
-            cv::Mat grey_tp, field;
-            cv::cvtColor(other_rgb, grey_tp, cv::COLOR_RGB2GRAY);
-            dis->calc(grey_t, grey_tp, field);  // I_t(p) ~ I_t'(p + flow)
+            cv::Mat field;
+            if (import_flow) {
+              field = ImportFlo(fs::path(options.flow_dir) /
+                                    PackFloFileName(split.frames[pack_frames[p]].id, other.id),
+                                w, h, &summary.flo_unknown_vectors);
+              ++summary.flo_files;
+            } else {
+              const cv::Mat other_rgb = ResizeRgb(ReadRgb(split.Resolve(other.rgb)), w, h);
+              cv::Mat grey_tp;
+              cv::cvtColor(other_rgb, grey_tp, cv::COLOR_RGB2GRAY);
+              dis->calc(grey_t, grey_tp, field);  // I_t(p) ~ I_t'(p + flow)
+            }
             uint16_t* dst = flow.MutableAs<uint16_t>() + (c * 2 + s) * h * w * 2;
             for (int y = 0; y < h; ++y) {
               const cv::Vec2f* row = field.ptr<cv::Vec2f>(y);
@@ -340,6 +411,12 @@ PackSummary WritePack(const PackOptions& options) {
     provenance.options["partition"] = options.partition;
     provenance.options["sparse_variant"] = options.sparse_variant;
     provenance.options["max_frames"] = std::to_string(options.max_frames);
+    if (import_flow) {
+      provenance.options["flow_dir"] = options.flow_dir;
+      provenance.notes.push_back(StrCat("optical flow: imported from ", summary.flo_files,
+                                        " Middlebury .flo files in ", options.flow_dir, " (",
+                                        summary.flo_unknown_vectors, " unknown vectors set to 0)"));
+    }
     if (manifest.flow_method == "dis_medium") {
       provenance.notes.push_back(
           "optical flow: OpenCV DIS (PRESET_MEDIUM) instead of the paper's FlowNet2 (deviation)");

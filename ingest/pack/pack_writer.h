@@ -1,5 +1,19 @@
 // `dnd pack`: resizes a split's frames once into a training or test pack (the format is defined
 // and documented in model/pack_format.h; this writer needs OpenCV, the reader does not).
+//
+// Optical flow of a training pack: by default OpenCV DIS (PRESET_MEDIUM) on grey images at the
+// pack resolution (manifest flow_method "dis_medium"). With PackOptions::flow_dir it is imported
+// from Middlebury .flo files instead (ingest/pack/flo_io.h; flow_method "flo_import", the folder
+// recorded in provenance.json as option flow_dir), one file per centre frame t and neighbour t'
+// that the pack uses:
+//   FLOW_DIR/<t id>_to_<t' id>.flo   (PackFloFileName; ids as in frames.jsonl)
+// holding the flow from t to t' (I_t(p) ~ I_t'(p + flow)) in pixels at the .flo's own
+// resolution (any size; usually the split's image size). It is resized to the pack resolution
+// (area averaging when shrinking both axes, else bilinear, like the images) and its vectors are
+// scaled per axis: u * W_pack / W_flo, v * H_pack / H_flo. Unknown vectors (not finite or above
+// 1e9, the Middlebury convention) become 0 before resizing and are counted in the summary. A
+// missing file is an error naming it (all files are checked before anything is written), and so
+// is a bad tag, a bad size or a truncated file. Centres without a neighbour need no file.
 #pragma once
 
 #include <cstdint>
@@ -24,6 +38,8 @@ struct PackOptions {
   int64_t frames_per_shard = 256;
   // Compute DIS optical flow to the neighbours (training packs); false writes zero flow.
   bool flow = true;
+  // Import the flow from .flo files in this folder instead of DIS (see above; "" for DIS).
+  std::string flow_dir;
 
   // Throws dnd::Error naming the option for a bad value.
   void Check() const;
@@ -43,7 +59,14 @@ struct PackSummary {
   int64_t sparse_points = 0;
   // Source samples that fell into an already-taken pixel and were farther from its centre.
   int64_t sparse_points_merged = 0;
+  // .flo files imported (flow_dir) and their unknown vectors (set to 0).
+  int64_t flo_files = 0;
+  int64_t flo_unknown_vectors = 0;
 };
+
+// Returns the .flo file name of the flow from centre frame `centre_id` to its neighbour
+// `neighbour_id`: "<centre_id>_to_<neighbour_id>.flo".
+std::string PackFloFileName(const std::string& centre_id, const std::string& neighbour_id);
 
 // Writes the pack into options.out_dir (via a temporary sibling folder renamed at the end, so
 // a failed run leaves no half-written pack). Never opens ground-truth files.

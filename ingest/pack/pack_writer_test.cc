@@ -10,6 +10,7 @@
 #include "core/split.h"
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "ingest/pack/flo_io.h"
 #include "model/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -221,6 +222,152 @@ TEST_F(PackWriterTest, BadInputLeavesNoPack) {
     EXPECT_EQ(entry.path().filename().string().find("bad_pack"), std::string::npos) << entry.path();
   }
   o.width = 100;
+  EXPECT_THROW(WritePack(o), Error);
+}
+
+// An affine flow field u = a + b x + c y, v = d + e x + f y (pixel indices of the .flo).
+struct AffineFlow {
+  double a, b, c, d, e, f;
+
+  FlowField Field(int width, int height) const {
+    FlowField flow;
+    flow.width = width;
+    flow.height = height;
+    for (int y = 0; y < height; ++y) {
+      for (int x = 0; x < width; ++x) {
+        flow.uv.push_back(static_cast<float>(a + b * x + c * y));
+        flow.uv.push_back(static_cast<float>(d + e * x + f * y));
+      }
+    }
+    return flow;
+  }
+};
+
+// The flow of pack frame `frame`, side `side` (0: t-1, 1: t+1) at pack pixel (x, y), axis k.
+float PackFlow(const NpyArray& flow, int frame, int side, int x, int y, int k) {
+  const int64_t w = flow.shape[3];
+  const int64_t h = flow.shape[2];
+  return HalfToFloat(flow.As<uint16_t>()[(((frame * 2 + side) * h + y) * w + x) * 2 + k]);
+}
+
+TEST_F(PackWriterTest, ImportsFloFlowResizedAndScaledPerAxis) {
+  const fs::path split = MakeSplit("flo");
+  const fs::path flow_dir = split.parent_path() / "flo_flow";
+  fs::remove_all(flow_dir);
+  fs::create_directories(flow_dir);
+  // f1 -> f2: affine at 128x192, shrunk 2x along x and 3x along y to the 64x64 pack.
+  const AffineFlow affine{1.0, 0.05, -0.02, -2.0, 0.01, 0.03};
+  WriteFlo(flow_dir / PackFloFileName("f1", "f2"), affine.Field(128, 192));
+  // f1 -> f0 and f2 -> f1: constant at 40x30, enlarged to 64x64.
+  WriteFlo(flow_dir / "f1_to_f0.flo", AffineFlow{3.0, 0, 0, -1.5, 0, 0}.Field(40, 30));
+  WriteFlo(flow_dir / "f2_to_f1.flo", AffineFlow{-2.5, 0, 0, 0.75, 0, 0}.Field(40, 30));
+  // f0 -> f1: constant at the pack size with one unknown (Middlebury 1e10) vector.
+  FlowField with_unknown = AffineFlow{0.5, 0, 0, 0.25, 0, 0}.Field(64, 64);
+  with_unknown.uv[2 * (10 * 64 + 20)] = 1e10f;
+  WriteFlo(flow_dir / "f0_to_f1.flo", with_unknown);
+
+  PackOptions o;
+  o.split_dir = split.string();
+  o.out_dir = (split.parent_path() / "flo_pack").string();
+  o.width = 64;
+  o.height = 64;
+  o.flow_dir = flow_dir.string();
+  const PackSummary s = WritePack(o);
+  EXPECT_EQ(s.flo_files, 4);
+  EXPECT_EQ(s.flo_unknown_vectors, 1);
+  const fs::path pack(o.out_dir);
+  const nlohmann::json m = nlohmann::json::parse(ReadFileToString(pack / kPackManifestFileName));
+  EXPECT_EQ(m["flow_method"], "flo_import");
+  const nlohmann::json provenance =
+      nlohmann::json::parse(ReadFileToString(pack / "provenance.json"));
+  EXPECT_NE(provenance.dump().find(flow_dir.string()), std::string::npos) << provenance.dump();
+
+  const NpyArray flow = ReadNpy(pack / PackShardFileName("flow", 0));
+  ASSERT_EQ(flow.shape, (std::vector<int64_t>{3, 2, 64, 64, 2}));
+  // Area averaging over 2 x 3 blocks of an affine field is the field at the block centre
+  // ((x + 0.5) * 2 - 0.5, (y + 0.5) * 3 - 0.5), and the vectors scale by 64/128 and 64/192.
+  double max_error = 0;
+  for (int y = 0; y < 64; ++y) {
+    for (int x = 0; x < 64; ++x) {
+      const double xs = (x + 0.5) * 2 - 0.5;
+      const double ys = (y + 0.5) * 3 - 0.5;
+      const double u = (affine.a + affine.b * xs + affine.c * ys) * 64.0 / 128.0;
+      const double v = (affine.d + affine.e * xs + affine.f * ys) * 64.0 / 192.0;
+      max_error = std::max(max_error, std::abs(PackFlow(flow, 1, 1, x, y, 0) - u));
+      max_error = std::max(max_error, std::abs(PackFlow(flow, 1, 1, x, y, 1) - v));
+    }
+  }
+  EXPECT_LT(max_error, 4e-3);  // float16 steps are 2^-9 between 1 and 2
+  // Constants scale per axis: 3 * 64/40 = 4.8, -1.5 * 64/30 = -3.2; -2.5 * 1.6, 0.75 * 64/30.
+  for (const auto& [x, y] : std::vector<std::pair<int, int>>{{0, 0}, {63, 63}, {31, 17}}) {
+    EXPECT_NEAR(PackFlow(flow, 1, 0, x, y, 0), 4.8, 4e-3);
+    EXPECT_NEAR(PackFlow(flow, 1, 0, x, y, 1), -3.2, 4e-3);
+    EXPECT_NEAR(PackFlow(flow, 2, 0, x, y, 0), -4.0, 4e-3);
+    EXPECT_NEAR(PackFlow(flow, 2, 0, x, y, 1), 1.6, 4e-3);
+    EXPECT_EQ(PackFlow(flow, 2, 1, x, y, 0), 0.0f);  // f2's next frame is a test frame
+    EXPECT_EQ(PackFlow(flow, 0, 0, x, y, 0), 0.0f);  // f0 has no previous frame
+  }
+  // At the pack size nothing is resampled; the unknown vector became 0.
+  EXPECT_EQ(PackFlow(flow, 0, 1, 5, 5, 0), 0.5f);
+  EXPECT_EQ(PackFlow(flow, 0, 1, 5, 5, 1), 0.25f);
+  EXPECT_EQ(PackFlow(flow, 0, 1, 20, 10, 0), 0.0f);
+  EXPECT_EQ(PackFlow(flow, 0, 1, 20, 10, 1), 0.25f);
+}
+
+TEST_F(PackWriterTest, FloImportFailsNamingAMissingOrBadFile) {
+  const fs::path split = MakeSplit("flo_missing");
+  const fs::path flow_dir = split.parent_path() / "flo_missing_flow";
+  fs::remove_all(flow_dir);
+  fs::create_directories(flow_dir);
+  const FlowField zero = AffineFlow{0, 0, 0, 0, 0, 0}.Field(80, 60);
+  for (const char* name : {"f0_to_f1.flo", "f1_to_f0.flo", "f1_to_f2.flo"}) {
+    WriteFlo(flow_dir / name, zero);
+  }
+  PackOptions o;
+  o.split_dir = split.string();
+  o.out_dir = (split.parent_path() / "flo_missing_pack").string();
+  o.width = 64;
+  o.height = 64;
+  o.flow_dir = flow_dir.string();
+  auto message = [&] {
+    try {
+      WritePack(o);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "WritePack must fail";
+    return std::string();
+  };
+  std::string text = message();
+  EXPECT_NE(text.find((flow_dir / "f2_to_f1.flo").string()), std::string::npos) << text;
+  EXPECT_NE(text.find("1 of 4 missing"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(o.out_dir));
+  // A truncated file is named too, and leaves no pack behind.
+  const std::string bytes = ReadFileToString(flow_dir / "f1_to_f2.flo");
+  WriteFileAtomic(flow_dir / "f1_to_f2.flo", bytes.substr(0, bytes.size() / 2));
+  WriteFlo(flow_dir / "f2_to_f1.flo", zero);
+  text = message();
+  EXPECT_NE(text.find("f1_to_f2.flo"), std::string::npos) << text;
+  EXPECT_NE(text.find("truncated"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(o.out_dir));
+  for (const auto& entry : fs::directory_iterator(split.parent_path())) {
+    EXPECT_EQ(entry.path().filename().string().find("flo_missing_pack"), std::string::npos)
+        << entry.path();
+  }
+  // So is a vector beyond the float16 range of the pack (1e6 px is not Middlebury's unknown).
+  WriteFlo(flow_dir / "f1_to_f2.flo", AffineFlow{1e6, 0, 0, 0, 0, 0}.Field(80, 60));
+  text = message();
+  EXPECT_NE(text.find("f1_to_f2.flo"), std::string::npos) << text;
+  EXPECT_NE(text.find("float16"), std::string::npos) << text;
+  EXPECT_FALSE(fs::exists(o.out_dir));
+  // --flow-dir needs flow and a training pack.
+  o.flow = false;
+  EXPECT_THROW(WritePack(o), Error);
+  o.flow = true;
+  o.partition = "test";
+  EXPECT_THROW(WritePack(o), Error);
+  o.partition = "train";
+  o.flow_dir = (flow_dir / "nowhere").string();
   EXPECT_THROW(WritePack(o), Error);
 }
 

@@ -8,6 +8,7 @@ at --infer-size with batch 1 in ms/image. Run with Debian's python3 + python3-to
   /usr/bin/python3 model/bench/speed.py --size 256x192 --batch 4 --steps 10 --threads 2
 """
 import argparse
+import statistics
 import time
 
 import torch
@@ -157,41 +158,57 @@ def main():
     sparse = (torch.rand(a.batch, 1, h, w) * 10 * (torch.rand(a.batch, 1, h, w) < 0.01).float()).to(dev)
     valid = (sparse > 0).float()
 
+    def sync():
+        if dev.type == "cuda":
+            torch.cuda.synchronize()
+
     def step():
+        """One step; returns the seconds of forward + loss, backward and the Adam update."""
+        t = time.perf_counter()
         adam.zero_grad()
         loss = 0
         for inv in net(rgb, sparse):
             depth = 1.0 / F.interpolate(inv, size=(h, w), mode="bilinear", align_corners=False) \
                 if inv.shape[-1] != w else 1.0 / inv
             loss = loss + ((depth - sparse).abs() * valid).sum() / valid.sum().clamp_min(1e-12)
+        sync()
+        forward_s = time.perf_counter() - t
+        t = time.perf_counter()
         loss.backward()
+        sync()
+        backward_s = time.perf_counter() - t
+        t = time.perf_counter()
         adam.step()
-        if dev.type == "cuda":
-            torch.cuda.synchronize()
+        sync()
+        return forward_s, backward_s, time.perf_counter() - t
 
+    # The median step time (not the mean), as `dnd train --speed-test` measures it.
     net.train()
     step()
-    t = time.perf_counter()
-    for _ in range(a.steps):
-        step()
-    ips = a.steps * a.batch / (time.perf_counter() - t)
+    phases = [step() for _ in range(a.steps)]
+    seconds = [sum(p) for p in phases]
+    ips = a.batch / statistics.median(seconds)
     iw, ih = parse_size(a.infer_size)
     net.eval()
     with torch.no_grad():
         x = torch.rand(1, 3, ih, iw, device=dev)
         s = torch.zeros(1, 1, ih, iw, device=dev)
         net(x, s)
-        t = time.perf_counter()
+        seconds = []
         for _ in range(a.infer_runs):
+            t = time.perf_counter()
             _ = 1.0 / net(x, s)[0]
             if dev.type == "cuda":
                 torch.cuda.synchronize()
-        ms = 1000 * (time.perf_counter() - t) / a.infer_runs
+            seconds.append(time.perf_counter() - t)
+        ms = 1000 * statistics.median(seconds)
     params = sum(p.numel() for p in net.parameters())
     print(f"speed (Python PyTorch {torch.__version__}, {a.device}, {torch.get_num_threads()} threads, "
           f"{params} parameters): "
-          f"ResNet{a.resnet} train {w}x{h} batch {a.batch}: {ips:.3f} images/s ({a.steps} steps); "
-          f"inference {iw}x{ih} batch 1: {ms:.1f} ms/image ({a.infer_runs} runs)")
+          f"ResNet{a.resnet} train {w}x{h} batch {a.batch}: {ips:.3f} images/s (median of {a.steps} steps); "
+          f"inference {iw}x{ih} batch 1: {ms:.1f} ms/image (median of {a.infer_runs} runs)")
+    med = [1000 * statistics.median(p[k] for p in phases) for k in range(3)]
+    print(f"  median ms per train step: forward+loss {med[0]:.1f}, backward {med[1]:.1f}, adam {med[2]:.1f}")
 
 
 if __name__ == "__main__":
