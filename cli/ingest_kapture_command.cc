@@ -17,7 +17,7 @@ struct IngestKaptureFlags {
   std::string gt_source = "auto", lidar_sensors, mask_kind = "auto", mask_source;
   std::string sparse = "colmap", sparse_points = "track", scale = "metric", colmap_model;
   std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
-  std::string test_time_range;
+  std::string test_time_range, stage = "all", shard;
   double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
   double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0,
          splat_radius_px = 2.0;
@@ -85,6 +85,8 @@ struct IngestKaptureFlags {
     }
     o.num_threads = threads;
     o.max_frames_per_sensor = max_frames;
+    o.stage = stage;
+    o.shard = shard;
     o.Check();
     return o;
   }
@@ -96,10 +98,18 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   IngestKaptureFlags f;
   OptionParser parser(
       "dnd ingest kapture --input DIR --out SPLIT [--masks DIR] [--sensors ID,...] "
-      "[--timestamp-unit us|ns|s|seq] [--world-up X,Y,Z] ...",
+      "[--timestamp-unit us|ns|s|seq] [--world-up X,Y,Z] [--stage all|model|frames|merge "
+      "[--shard I/N]] ...",
       "Turn a kapture capture into a split: undistorted PINHOLE images, person masks, LiDAR "
       "ground truth (de-skewed, z-buffered, with confidence) and sparse depth from a metric "
-      "COLMAP model built with the known poses.");
+      "COLMAP model built with the known poses.\n"
+      "Sharded (job arrays, e.g. Slurm): run `--stage model` once (selects the frames, writes "
+      "the images COLMAP needs, builds or reuses the model, writes SPLIT/shards/plan.json), then "
+      "`--stage frames --shard I/N` for I = 0..N-1 (e.g. --shard $SLURM_ARRAY_TASK_ID/N; shard I "
+      "takes the I-th contiguous block of the full time-ordered frame list; a rerun skips the "
+      "frames whose done marker SPLIT/shards/frames/<id>.json and files are complete), then "
+      "`--stage merge` once (fails naming missing shards; writes split.json last). Every stage "
+      "needs the same other options.");
   parser.AddString("input", &f.input, "The kapture folder (holds sensors/).", true);
   parser.AddString("out", &f.out, "The split folder to write.", true);
   parser.AddString("masks", &f.masks,
@@ -164,6 +174,12 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "START,END raw timestamps (inclusive) that are test.");
   parser.AddInt("threads", &f.threads, "Worker threads (2).");
   parser.AddInt("max-frames", &f.max_frames, "Only the first N frames of each camera (0 = all).");
+  parser.AddString("stage", &f.stage,
+                   "all (default: everything in one process) | model | frames | merge: the part "
+                   "of a sharded run.");
+  parser.AddString("shard", &f.shard,
+                   "I/N for --stage frames: this job's shard, 0 <= I < N (contiguous blocks of "
+                   "the full frame list).");
   parser.AddFlag("quiet", &f.quiet, "No progress output.");
   if (!parser.Parse(args)) return 0;
   if (f.quiet) Progress::SetQuiet(true);
@@ -171,7 +187,10 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.options = parser.Values();
   const KaptureIngestSummary summary = IngestKapture(options, provenance);
-  std::printf("%s: split written\n%s", options.out.string().c_str(), summary.ToText().c_str());
+  const char* what = options.stage == "model"    ? "plan written (shards/plan.json)"
+                     : options.stage == "frames" ? "shard written (shards/)"
+                                                 : "split written";
+  std::printf("%s: %s\n%s", options.out.string().c_str(), what, summary.ToText().c_str());
   return 0;
 }
 

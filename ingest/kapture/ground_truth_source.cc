@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "core_io/depth_io.h"
 #include "util/error.h"
@@ -10,10 +11,109 @@
 
 namespace dnd {
 
+namespace {
+
+// CPU time of the calling thread in seconds (immune to other processes on a shared machine).
+double ThreadCpuSeconds() {
+  timespec now{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
+}  // namespace
+
 void GroundTruthSourceOptions::Check() const {
   dnd::Check(window_s >= 0 && window_s <= 10, "--lidar-window must be in [0, 10] s");
   dnd::Check(cache_records >= 1, "ground truth cache must hold at least one record");
   projection.Check();
+}
+
+std::unique_ptr<const WorldFromSensorTable> WorldFromSensorTable::Create(
+    const KaptureCapture& capture, const KapturePoses& poses, TimestampUnit unit,
+    const std::string& sensor_id) {
+  if (unit == TimestampUnit::kSequence) return nullptr;
+  // The source KapturePoses uses: the sensor's own rows, else the first rig holding it.
+  std::string device;
+  Rigid3d sensor_from_device;
+  if (capture.trajectories.count(sensor_id) != 0) {
+    device = sensor_id;
+  } else {
+    for (const auto& [rig_id, members] : capture.rigs) {
+      const auto member = members.find(sensor_id);
+      if (member == members.end()) continue;
+      if (capture.trajectories.count(rig_id) != 0) {
+        device = rig_id;
+        sensor_from_device = member->second;
+        break;
+      }
+    }
+  }
+  if (device.empty()) return nullptr;
+  auto table = std::unique_ptr<WorldFromSensorTable>(new WorldFromSensorTable());
+  table->sensor_from_device_ = sensor_from_device;
+  table->max_gap_ns_ = poses.max_gap_ns();
+  for (const auto& [timestamp, pose] : capture.trajectories.at(device)) {
+    const int64_t ns = *TimestampToNanoseconds(timestamp, unit);
+    if (!table->times_ns_.empty() && ns <= table->times_ns_.back()) return nullptr;
+    table->times_ns_.push_back(ns);
+    table->device_from_world_.push_back(pose);
+    table->world_from_device_.push_back(pose.Inverse());
+  }
+  // The slerp of SlerpShortestArc (core/pose_interpolation.cc), its per-segment part.
+  for (size_t i = 0; i + 1 < table->times_ns_.size(); ++i) {
+    Segment segment;
+    segment.qa = table->world_from_device_[i].rotation.coeffs();
+    segment.qb = table->world_from_device_[i + 1].rotation.coeffs();
+    double dot = segment.qa.dot(segment.qb);
+    if (dot < 0) {
+      segment.qb = -segment.qb;
+      dot = -dot;
+    }
+    segment.linear = dot > 1.0 - 1e-12;
+    segment.difference = segment.qb - segment.qa;
+    if (!segment.linear) {
+      segment.theta = std::acos(std::min(1.0, dot));
+      segment.sin_theta = std::sin(segment.theta);
+    }
+    table->segments_.push_back(segment);
+  }
+  return table;
+}
+
+std::optional<Rigid3d> WorldFromSensorTable::At(int64_t t, size_t* cursor) const {
+  const size_t n = times_ns_.size();
+  if (n == 0) return std::nullopt;
+  // upper: the first row at or after t (std::lower_bound), tried at the cursor first.
+  size_t upper = *cursor;
+  if (!(upper < n && times_ns_[upper] >= t && (upper == 0 || times_ns_[upper - 1] < t))) {
+    upper = static_cast<size_t>(std::lower_bound(times_ns_.begin(), times_ns_.end(), t) -
+                                times_ns_.begin());
+    *cursor = upper;
+  }
+  Rigid3d device_from_world;
+  if (upper < n && times_ns_[upper] == t) {
+    device_from_world = device_from_world_[upper];
+  } else {
+    if (upper == 0 || upper == n) return std::nullopt;
+    const int64_t gap = times_ns_[upper] - times_ns_[upper - 1];
+    if (gap > max_gap_ns_) return std::nullopt;
+    const double alpha = static_cast<double>(t - times_ns_[upper - 1]) / gap;
+    const Segment& s = segments_[upper - 1];
+    Eigen::Vector4d out;
+    if (s.linear) {
+      out = s.qa + alpha * s.difference;
+    } else {
+      out = (std::sin((1 - alpha) * s.theta) / s.sin_theta) * s.qa +
+            (std::sin(alpha * s.theta) / s.sin_theta) * s.qb;
+    }
+    out.normalize();
+    Rigid3d world_from_device;
+    world_from_device.rotation.coeffs() = out;
+    world_from_device.translation = (1 - alpha) * world_from_device_[upper - 1].translation +
+                                    alpha * world_from_device_[upper].translation;
+    device_from_world = world_from_device.Inverse();
+  }
+  return (sensor_from_device_ * device_from_world).Inverse();
 }
 
 GroundTruthSource::GroundTruthSource(const KaptureCapture& capture, const KapturePoses& poses,
@@ -41,6 +141,11 @@ GroundTruthSource::GroundTruthSource(const KaptureCapture& capture, const Kaptur
   for (const KaptureRecord* record : records_) {
     const std::optional<int64_t> ns = TimestampToNanoseconds(record->timestamp, unit_);
     times_.push_back(ns ? *ns : record->timestamp);
+    if (options_.kind == GroundTruthKind::kLidar && unit_ != TimestampUnit::kSequence &&
+        pose_tables_.count(record->sensor_id) == 0) {
+      pose_tables_[record->sensor_id] =
+          WorldFromSensorTable::Create(capture, poses, unit_, record->sensor_id);
+    }
   }
 }
 
@@ -68,6 +173,11 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
             if (!lidar_from_world) return std::nullopt;
             return lidar_from_world->Inverse();
           },
+          &without_pose);
+    } else if (const WorldFromSensorTable* table = pose_tables_.at(sensor).get()) {
+      size_t cursor = 0;
+      *cloud = DeskewSweepToWorldWith(
+          sweep, times_[index], [&](int64_t t_ns) { return table->At(t_ns, &cursor); },
           &without_pose);
     } else {
       *cloud = DeskewSweepToWorld(
@@ -102,6 +212,10 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
   stats_.records_loaded += 1;
   stats_.points_loaded += static_cast<int64_t>(cloud->size());
   stats_.points_without_pose += without_pose;
+  GroundTruthRecordOutcome& outcome = outcomes_[index];
+  outcome.status = GroundTruthRecordOutcome::Status::kLoaded;
+  outcome.points = static_cast<int64_t>(cloud->size());
+  outcome.points_without_pose = without_pose;
   return cloud;
 }
 
@@ -128,7 +242,7 @@ GroundTruthSource::Cloud GroundTruthSource::Load(size_t index) {
   // Another thread loads (or loaded) this record: wait outside the lock.
   if (pending.valid()) return pending.get();
 
-  const auto start = std::chrono::steady_clock::now();
+  const double start = ThreadCpuSeconds();
   Cloud cloud;
   try {
     cloud = LoadUncached(index);
@@ -136,23 +250,26 @@ GroundTruthSource::Cloud GroundTruthSource::Load(size_t index) {
     const std::string message = error.what();
     std::lock_guard<std::mutex> lock(mutex_);
     failed_.insert(index);
+    GroundTruthRecordOutcome& outcome = outcomes_[index];
     if (message.find("missing") != std::string::npos ||
         message.find("empty") != std::string::npos) {
       stats_.records_missing_or_empty += 1;
+      outcome.status = GroundTruthRecordOutcome::Status::kMissingOrEmpty;
     } else {
       stats_.records_unreadable += 1;
+      outcome.status = GroundTruthRecordOutcome::Status::kUnreadable;
     }
   }
   promise.set_value(cloud);
   std::lock_guard<std::mutex> lock(mutex_);
-  stats_.load_seconds +=
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats_.load_seconds += ThreadCpuSeconds() - start;
   return cloud;
 }
 
 GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& cam_from_world,
                                              const Camera& camera, bool keep_points,
-                                             int* num_records) {
+                                             int* num_records,
+                                             std::vector<size_t>* record_indices) {
   std::vector<size_t> selected;
   if (options_.kind != GroundTruthKind::kNone && !records_.empty()) {
     int64_t lo, hi;
@@ -178,7 +295,21 @@ GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& c
     pointers.push_back(cloud.get());
   }
   if (num_records != nullptr) *num_records = static_cast<int>(pointers.size());
-  return ProjectGroundTruth(pointers, cam_from_world, camera, options_.projection, keep_points);
+  if (record_indices != nullptr) *record_indices = selected;
+  const double start = ThreadCpuSeconds();
+  GroundTruthImage image =
+      ProjectGroundTruth(pointers, cam_from_world, camera, options_.projection, keep_points);
+  const double seconds = ThreadCpuSeconds() - start;
+  std::lock_guard<std::mutex> lock(mutex_);
+  stats_.project_seconds += seconds;
+  return image;
+}
+
+std::optional<GroundTruthRecordOutcome> GroundTruthSource::Outcome(size_t index) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = outcomes_.find(index);
+  if (it == outcomes_.end()) return std::nullopt;
+  return it->second;
 }
 
 }  // namespace dnd

@@ -14,6 +14,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <vector>
@@ -48,7 +49,49 @@ struct GroundTruthSourceStats {
   int64_t records_unreadable = 0;
   int64_t points_loaded = 0;
   int64_t points_without_pose = 0;
+  // CPU seconds (of the worker threads, CLOCK_THREAD_CPUTIME_ID) spent reading + de-skewing
+  // records, and projecting clouds into images.
   double load_seconds = 0;
+  double project_seconds = 0;
+};
+
+// What loading one record gave (for sharded runs, whose record counters are the union over the
+// records that the frames of all shards used).
+struct GroundTruthRecordOutcome {
+  enum class Status { kLoaded = 0, kMissingOrEmpty = 1, kUnreadable = 2 };
+  Status status = Status::kLoaded;
+  int64_t points = 0;
+  int64_t points_without_pose = 0;
+};
+
+// world_from_sensor at any time, bit-identical to KapturePoses::SensorFromWorldAtNs(sensor, t)
+// followed by Inverse(), with the per-row inverses and the per-segment slerp angle computed once
+// instead of per LiDAR point (de-skew asks for one pose per firing time).
+class WorldFromSensorTable {
+ public:
+  // Returns the table of `sensor_id`, or null when the capture has no trajectory for it or
+  // rows whose times coincide after conversion (then callers use KapturePoses directly).
+  static std::unique_ptr<const WorldFromSensorTable> Create(const KaptureCapture& capture,
+                                                            const KapturePoses& poses,
+                                                            TimestampUnit unit,
+                                                            const std::string& sensor_id);
+
+  // Returns world_from_sensor at `timestamp_ns`, or nullopt where the trajectory does not cover
+  // it. `cursor` (one per caller, initially 0) speeds up queries in time order.
+  std::optional<Rigid3d> At(int64_t timestamp_ns, size_t* cursor) const;
+
+ private:
+  struct Segment {
+    Eigen::Vector4d qa, qb, difference;  // world_from_device rotations, qb on qa's hemisphere
+    double theta = 0, sin_theta = 0;
+    bool linear = false;
+  };
+  std::vector<int64_t> times_ns_;
+  std::vector<Rigid3d> device_from_world_;
+  std::vector<Rigid3d> world_from_device_;
+  std::vector<Segment> segments_;
+  Rigid3d sensor_from_device_;
+  int64_t max_gap_ns_ = 0;
 };
 
 // Builds per-image ground truth from the records of a capture (thread-safe).
@@ -60,9 +103,14 @@ class GroundTruthSource {
 
   // Returns the ground truth of an image taken at raw timestamp `timestamp` with pose
   // cam_from_world and (undistorted) camera. `num_records` (may be null) receives the number of
-  // records that contributed.
+  // records that contributed; `record_indices` (may be null) the indices of every record in the
+  // window, loaded or not (see Outcome()).
   GroundTruthImage ForImage(int64_t timestamp, const Rigid3d& cam_from_world, const Camera& camera,
-                            bool keep_points, int* num_records);
+                            bool keep_points, int* num_records,
+                            std::vector<size_t>* record_indices = nullptr);
+
+  // Returns what loading record `index` gave, or nullopt when it was not loaded yet.
+  std::optional<GroundTruthRecordOutcome> Outcome(size_t index) const;
 
   // Returns a copy of the counters.
   GroundTruthSourceStats stats() const;
@@ -85,6 +133,9 @@ class GroundTruthSource {
   std::map<size_t, std::shared_future<Cloud>> cache_;
   std::list<size_t> lru_;
   std::set<size_t> failed_;
+  std::map<size_t, GroundTruthRecordOutcome> outcomes_;
+  // LiDAR sensor id -> pose table (timed captures).
+  std::map<std::string, std::unique_ptr<const WorldFromSensorTable>> pose_tables_;
   GroundTruthSourceStats stats_;
 };
 

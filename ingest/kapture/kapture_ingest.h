@@ -9,6 +9,57 @@
 // reused with --colmap-model) or from the capture's own points3d/observations.
 // Frame ids are <sensor>_<index> with the record's index in its sensor's time-ordered stream.
 // Frames without a pose or with missing/empty/unreadable images are counted and skipped.
+//
+// Sharded runs (job arrays, e.g. Slurm): --stage all (default) does everything in one process.
+// Otherwise:
+//   --stage model         once: reads the capture, selects the frames, and for --sparse colmap
+//                         writes rgb/<id>.png of every frame (COLMAP's input: the model is built
+//                         on the undistorted images), builds or reuses the COLMAP model, finds
+//                         the points to drop (seen on a person mask, short track, small
+//                         triangulation angle) and writes the remaining ones as the binary model
+//                         shards/static_model/. Writes the plan shards/plan.json last.
+//   --stage frames --shard I/N   on many machines: the frames are the full candidate list in
+//                         processing order (time order across cameras, the order of
+//                         --stage all), which is independent of N; shard I takes the
+//                         contiguous block of positions [I*M/N, (I+1)*M/N) of the M candidates
+//                         (blocks, not index % N, so that the LiDAR sweeps shared by neighbouring
+//                         frames are read once per shard). Writes each frame's rgb, mask, gt,
+//                         gt_confidence and sparse files, then its done marker
+//                         shards/frames/<id>.json, then the shard record
+//                         shards/shard_I_of_N.json. A rerun reuses a frame whose marker belongs
+//                         to the same plan and whose files all exist with the recorded sizes;
+//                         anything else (no marker: a killed run; a deleted or truncated file) is
+//                         redone. Skipped frames (no pose, missing or unreadable image) have no
+//                         marker and are checked again.
+//   --stage merge         once: reads every shard record of the plan (fails naming the missing
+//                         ones), sums the counters (LiDAR/depth record counters are the union
+//                         over records, as in --stage all) and writes frames.jsonl, then
+//                         split.json last.
+// The options of all stages must be equal (except --stage, --shard, --threads); the plan
+// records them and frames/merge fail naming the options that differ.
+//
+// File formats (JSON, written atomically):
+//   shards/plan.json      {"format": "dnd-kapture-plan-1", "plan_id": sha256 of options +
+//                         candidate ids + model hashes, "options": {...} (every option but
+//                         --stage, --shard, --threads), "num_candidates": M,
+//                         "candidate_ids_sha256", "sparse_source", "model": {path, sha256,
+//                         kind} or null, "static_model_sha256" (colmap), "model_kind",
+//                         "model_points", "dynamic_points_dropped",
+//                         "weak_points_dropped", "colmap_seconds", "notes": [...],
+//                         "provenance": {...} of the model stage}
+//   shards/frames/<id>.json  {"plan_id", "entry": ENTRY}
+//   shards/shard_I_of_N.json {"format": "dnd-kapture-shard-1", "plan_id", "shard": I,
+//                         "num_shards": N, "begin", "end" (positions), "frames_reused",
+//                         "frames_seconds", "gt_load_seconds", "gt_project_seconds",
+//                         "entries": [ENTRY...], "provenance": {...}}
+//   ENTRY                 {"position", "candidate" (index in the candidate list), "status"
+//                         (written | no_pose | missing_image | unreadable_image), "notes", and
+//                         for written frames "frame" (the frames.jsonl record), "files"
+//                         {relative path: size in bytes}, "has_mask", "mask_binary", "counters"
+//                         {masks_written, masks_missing, masks_bad, with_gt,
+//                         gt_points_projected, with_sparse, over_100_sparse, sparse_points},
+//                         "gt_records" [[record index, status 0 loaded | 1 missing/empty |
+//                         2 unreadable, points, points without pose]...]}
 #pragma once
 
 #include <Eigen/Core>
@@ -77,10 +128,21 @@ struct KaptureIngestOptions {
   int num_threads = 2;
   // Keep only the first N frames of each sensor (0 = all), for quick runs.
   int64_t max_frames_per_sensor = 0;
+  // all | model | frames | merge (see the file comment).
+  std::string stage = "all";
+  // "I/N" for --stage frames (shard I of N, 0 <= I < N); empty otherwise.
+  std::string shard;
 
   // Throws dnd::Error when an option is out of range or inconsistent.
   void Check() const;
 };
+
+// Parses a shard "I/N" (0 <= I < N, N >= 1); throws dnd::Error naming the text otherwise.
+std::pair<int64_t, int64_t> ParseShardSpec(const std::string& text);
+
+// Returns the first position and one past the last of shard `index` of `num_shards` over
+// `count` candidates: [index * count / num_shards, (index + 1) * count / num_shards).
+std::pair<int64_t, int64_t> ShardRange(int64_t count, int64_t index, int64_t num_shards);
 
 // What IngestKapture() did; printed by the command and stored in split.json ("ingest_summary").
 struct KaptureIngestSummary {
@@ -101,18 +163,24 @@ struct KaptureIngestSummary {
   int64_t model_points = 0;
   int64_t dynamic_points_dropped = 0;
   int64_t weak_points_dropped = 0;
+  // --stage frames: frames whose finished outputs were reused (not redone).
+  int64_t frames_reused = 0;
   double frames_seconds = 0;
   double colmap_seconds = 0;
   double sparse_seconds = 0;
   std::string model_kind;
+  // The stage that ran (all, model, frames I/N, merge).
+  std::string stage = "all";
+  int num_threads = 1;
   std::vector<std::string> notes;
 
   // Returns the summary as human-readable lines.
   std::string ToText() const;
 };
 
-// Runs the whole ingest; writes the split via WriteSplit and provenance.json into options.out.
-// `provenance` is filled further (commands, versions, notes) and written.
+// Runs the ingest stage options.stage (the whole ingest for "all"); the split (all, merge) is
+// written via WriteSplit with provenance.json into options.out. `provenance` is filled further
+// (commands, versions, notes) and written (into the stage records for model and frames).
 KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options, Provenance provenance);
 
 // Returns world_up from <input>/oracle/scene.json or <input>/../oracle/scene.json (key

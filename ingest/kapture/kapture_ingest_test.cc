@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -244,6 +245,107 @@ TEST(KaptureIngest, LidarGroundTruthMatchesRayCastAndDropsOccludedPoints) {
   }
 }
 
+TEST(KaptureIngest, PoseTableReplaysKapturePosesBitForBit) {
+  const Fixture f = WriteCapture("pose_table", false);
+  const KaptureCapture capture = ReadKapture(f.root / "kapture");
+  const KapturePoses poses(capture, TimestampUnit::kMicroseconds, 50'000'000);
+  const std::unique_ptr<const WorldFromSensorTable> table =
+      WorldFromSensorTable::Create(capture, poses, TimestampUnit::kMicroseconds, "lidar0");
+  ASSERT_NE(table, nullptr);
+  std::mt19937_64 rng(3);
+  size_t cursor = 0;
+  int64_t compared = 0, outside = 0;
+  std::vector<int64_t> times;
+  for (int k = 0; k < 20000; ++k) times.push_back(kT0Us * 1000 - 50'000'000 + k * 55'001);
+  for (int k = 0; k <= 100; ++k) times.push_back((kT0Us + k * 10000) * 1000);  // exact rows
+  for (int k = 0; k < 2000; ++k) times.push_back(static_cast<int64_t>(rng() % 1'200'000'000));
+  for (int64_t t : times) {
+    const std::optional<Rigid3d> expected = poses.SensorFromWorldAtNs("lidar0", t);
+    const std::optional<Rigid3d> actual = table->At(t, &cursor);
+    ASSERT_EQ(expected.has_value(), actual.has_value()) << t;
+    if (!expected) {
+      ++outside;
+      continue;
+    }
+    const Rigid3d world_from_lidar = expected->Inverse();
+    for (int i = 0; i < 4; ++i)
+      ASSERT_EQ(world_from_lidar.rotation.coeffs()[i], actual->rotation.coeffs()[i]) << t;
+    for (int i = 0; i < 3; ++i)
+      ASSERT_EQ(world_from_lidar.translation[i], actual->translation[i]) << t;
+    ++compared;
+  }
+  EXPECT_GT(compared, 10000);
+  EXPECT_GT(outside, 100);
+}
+
+TEST(KaptureIngest, BinaryPcdReaderEqualsPcl) {
+  // The same points as ascii (read by PCL) and binary (read directly), with a padding field,
+  // an unsigned ring and a non-finite point.
+  const fs::path dir = fs::path(DND_BINARY_DIR) / "test_tmp" / "kapture_pcd_fast";
+  fs::create_directories(dir);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> unit(-20.0f, 20.0f);
+  const int count = 500;
+  std::string ascii, binary;
+  for (int i = 0; i < count; ++i) {
+    float x = unit(rng), y = unit(rng), z = unit(rng), intensity = 0.5f;
+    if (i == 17) x = std::numeric_limits<float>::quiet_NaN();
+    const uint16_t ring = static_cast<uint16_t>(i % 32);
+    const float t = static_cast<float>(i) * 3.3e-5f;
+    char line[200];
+    std::snprintf(line, sizeof(line), "%.9g %.9g %.9g %.9g %u %.9g\n", x, y, z, intensity,
+                  static_cast<unsigned>(ring), t);
+    ascii += (i == 17) ? std::string("nan ") + (line + std::string(line).find(' ') + 1) : line;
+    char bytes[22];
+    std::memcpy(bytes + 0, &x, 4);
+    std::memcpy(bytes + 4, &y, 4);
+    std::memcpy(bytes + 8, &z, 4);
+    std::memcpy(bytes + 12, &intensity, 4);
+    std::memcpy(bytes + 16, &ring, 2);
+    std::memcpy(bytes + 18, &t, 4);
+    binary.append(bytes, 22);
+  }
+  const std::string header =
+      "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z intensity ring t\nSIZE 4 4 4 4 2 4\n"
+      "TYPE F F F F U F\nCOUNT 1 1 1 1 1 1\nWIDTH " +
+      std::to_string(count) + "\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " +
+      std::to_string(count) + "\n";
+  WriteText(dir / "a.pcd", header + "DATA ascii\n" + ascii);
+  WriteText(dir / "b.pcd", header + "DATA binary\n" + binary);
+  const LidarSweep a = ReadPcdSweep(dir / "a.pcd");
+  const LidarSweep b = ReadPcdSweep(dir / "b.pcd");
+  ASSERT_EQ(a.points.size(), static_cast<size_t>(count - 1));
+  ASSERT_EQ(a.points.size(), b.points.size());
+  ASSERT_EQ(a.time_offset_ns.size(), b.time_offset_ns.size());
+  for (size_t i = 0; i < a.points.size(); ++i) {
+    ASSERT_EQ(a.points[i], b.points[i]) << i;
+    ASSERT_EQ(a.time_offset_ns[i], b.time_offset_ns[i]) << i;
+  }
+  EXPECT_EQ(b.time_offset_ns[99], std::llround(static_cast<double>(100 * 3.3e-5f) * 1e9));
+  // The real sweeps of the shared fixtures (binary x y z intensity) read the same both ways.
+  for (const char* name : {"251370668.pcd", "251371071.pcd"}) {
+    const fs::path real = fs::path(DND_SHARED_DATA_DIR) / "lidar" / name;
+    if (!fs::exists(real)) continue;
+    const LidarSweep fast = ReadPcdSweep(real);
+    const LidarSweep pcl = ReadPcdSweepWithPcl(real);
+    ASSERT_GT(fast.points.size(), 1000u);
+    ASSERT_EQ(fast.points, pcl.points) << real;
+    EXPECT_TRUE(fast.time_offset_ns.empty());
+  }
+  const LidarSweep b_pcl = ReadPcdSweepWithPcl(dir / "b.pcd");
+  ASSERT_EQ(b_pcl.points, b.points);
+  ASSERT_EQ(b_pcl.time_offset_ns, b.time_offset_ns);
+  // (index 99 is input point 100: point 17 was dropped.)
+  // Truncated binary data falls back to PCL, which reports the file.
+  WriteText(dir / "c.pcd", header + "DATA binary\n" + binary.substr(0, binary.size() / 2));
+  try {
+    ReadPcdSweep(dir / "c.pcd");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("c.pcd"), std::string::npos) << error.what();
+  }
+}
+
 TEST(KaptureIngest, WritesAValidSplitAndCountsBrokenRecords) {
   Progress::SetQuiet(true);
   const Fixture f = WriteCapture("split", true);
@@ -381,6 +483,224 @@ TEST(KaptureIngest, KaptureSparsePointsAndMissingSensorError) {
   }
   options.sensors = {"gps_00001"};
   EXPECT_THROW(IngestKapture(options, Provenance::ForCurrentProcess()), Error);
+}
+
+// Adds points3d.txt (points on the wall) and observations.txt (every image observes every
+// point) so that --sparse kapture gives sparse depth without COLMAP.
+void WriteKaptureReconstruction(const Fixture& f) {
+  std::string points = "# kapture format: 1.1\n", observations = "# kapture format: 1.1\n";
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int k = 0; k < 60; ++k) {
+    char line[128];
+    std::snprintf(line, sizeof(line), "%.9g, %.9g, %.9g\n", -1.5 + 3.0 * unit(rng),
+                  -1.0 + 2.0 * unit(rng), kWallZ);
+    points += line;
+    observations += std::to_string(k) + ", SIFT";
+    for (int cam = 0; cam < 2; ++cam) {
+      for (int i = 0; i < 8; ++i) {
+        const int64_t t = kT0Us + 100000 + i * 100000;
+        observations +=
+            ", cam" + std::to_string(cam) + "/" + std::to_string(t) + ".png, " + std::to_string(k);
+      }
+    }
+    observations += "\n";
+  }
+  WriteText(f.root / "kapture" / "reconstruction" / "points3d.txt", points);
+  WriteText(f.root / "kapture" / "reconstruction" / "observations.txt", observations);
+}
+
+std::string FileBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+KaptureIngestOptions ShardTestOptions(const Fixture& f, const std::string& out) {
+  KaptureIngestOptions options;
+  options.input = f.root / "kapture";
+  options.out = f.root / out;
+  options.masks = f.root / "masks";
+  options.sparse = "kapture";
+  options.test_sequences = {"cam1"};
+  return options;
+}
+
+KaptureIngestSummary RunStage(KaptureIngestOptions options, const std::string& stage,
+                              const std::string& shard = "") {
+  options.stage = stage;
+  options.shard = shard;
+  return IngestKapture(options, Provenance::ForCurrentProcess());
+}
+
+TEST(KaptureIngestShards, ShardedRunAndMergeEqualStageAll) {
+  Progress::SetQuiet(true);
+  const Fixture f = WriteCapture("shards", true);
+  WriteKaptureReconstruction(f);
+  const KaptureIngestOptions all_options = ShardTestOptions(f, "split_all");
+  const KaptureIngestSummary all = IngestKapture(all_options, Provenance::ForCurrentProcess());
+  ASSERT_EQ(all.frames_written, 15);
+  ASSERT_EQ(all.frames_with_sparse, 15);
+
+  const KaptureIngestOptions options = ShardTestOptions(f, "split_sharded");
+  RunStage(options, "model");
+  EXPECT_TRUE(fs::exists(options.out / "shards" / "plan.json"));
+  EXPECT_FALSE(fs::exists(options.out / "split.json"));
+  int64_t frames_written = 0, records = 0;
+  for (int i = 0; i < 3; ++i) {
+    const KaptureIngestSummary shard = RunStage(options, "frames", std::to_string(i) + "/3");
+    EXPECT_EQ(shard.frames_reused, 0);
+    frames_written += shard.frames_written;
+    records += shard.records;
+    EXPECT_FALSE(fs::exists(options.out / "split.json"));
+  }
+  EXPECT_EQ(records, 17);  // 17 candidates, each in exactly one shard
+  EXPECT_EQ(frames_written, 15);
+  const KaptureIngestSummary merged = RunStage(options, "merge");
+  EXPECT_EQ(merged.frames_written, all.frames_written);
+  EXPECT_EQ(merged.skipped_no_pose, all.skipped_no_pose);
+  EXPECT_EQ(merged.skipped_missing_image, all.skipped_missing_image);
+  EXPECT_EQ(merged.masks_written, all.masks_written);
+  EXPECT_EQ(merged.masks_bad, all.masks_bad);
+  EXPECT_EQ(merged.frames_with_gt, all.frames_with_gt);
+  EXPECT_EQ(merged.gt_points_projected, all.gt_points_projected);
+  EXPECT_EQ(merged.frames_with_sparse, all.frames_with_sparse);
+  EXPECT_EQ(merged.sparse_points_total, all.sparse_points_total);
+  // Record counters are the union over records, not a per-shard sum.
+  EXPECT_EQ(merged.gt.records_loaded, all.gt.records_loaded);
+  EXPECT_EQ(merged.gt.records_missing_or_empty, 1);
+  EXPECT_EQ(merged.gt.records_unreadable, 1);
+  EXPECT_EQ(merged.gt.points_loaded, all.gt.points_loaded);
+
+  // Same frames (ids, poses, stats, paths) and byte-identical files.
+  EXPECT_EQ(FileBytes(options.out / "frames.jsonl"), FileBytes(all_options.out / "frames.jsonl"));
+  const Split a = ReadSplit(all_options.out);
+  const Split b = ReadSplit(options.out);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  int64_t compared = 0;
+  for (size_t i = 0; i < a.frames.size(); ++i) {
+    EXPECT_EQ(a.frames[i].id, b.frames[i].id);
+    for (const auto& [pa, pb] :
+         {std::make_pair(a.frames[i].rgb, b.frames[i].rgb),
+          std::make_pair(a.frames[i].gt, b.frames[i].gt),
+          std::make_pair(a.frames[i].gt_confidence, b.frames[i].gt_confidence),
+          std::make_pair(a.frames[i].mask, b.frames[i].mask),
+          std::make_pair(a.frames[i].sparse, b.frames[i].sparse)}) {
+      ASSERT_EQ(pa, pb);
+      if (pa.empty()) continue;
+      const std::string bytes = FileBytes(a.Resolve(pa));
+      EXPECT_FALSE(bytes.empty()) << pa;
+      EXPECT_EQ(bytes, FileBytes(b.Resolve(pb))) << pa;
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 15 * 4);
+  EXPECT_EQ(a.info.mask_kind, b.info.mask_kind);
+  EXPECT_EQ(a.info.sparse_source, b.info.sparse_source);
+  EXPECT_EQ(a.info.max_neighbor_dt_ns, b.info.max_neighbor_dt_ns);
+  EXPECT_EQ(a.info.extra.at("ingest_summary"), b.info.extra.at("ingest_summary"));
+  const std::vector<ValidationProblem> problems = ValidateSplit(options.out, ValidationOptions());
+  for (const ValidationProblem& p : problems) ADD_FAILURE() << p.where << ": " << p.message;
+}
+
+TEST(KaptureIngestShards, RerunSkipsFinishedFramesAndRedoesBrokenOnes) {
+  Progress::SetQuiet(true);
+  const Fixture f = WriteCapture("shard_rerun", false);
+  KaptureIngestOptions options = ShardTestOptions(f, "split");
+  options.sparse = "none";
+  RunStage(options, "model");
+  const KaptureIngestSummary first = RunStage(options, "frames", "1/2");
+  ASSERT_EQ(first.frames_written, 8);
+  EXPECT_EQ(first.frames_reused, 0);
+  const KaptureIngestSummary again = RunStage(options, "frames", "1/2");
+  EXPECT_EQ(again.frames_written, 8);
+  EXPECT_EQ(again.frames_reused, 8);
+  EXPECT_EQ(again.frames_with_gt, first.frames_with_gt);
+  EXPECT_EQ(again.masks_written, first.masks_written);
+  EXPECT_EQ(again.gt.records_loaded, first.gt.records_loaded);
+
+  // Shard 1 of 2 holds the last 8 candidates in time order: cam0/cam1 frames 4..7.
+  const fs::path gt = options.out / "gt" / "cam1_000006.tiff";
+  ASSERT_TRUE(fs::exists(gt)) << gt;
+  const std::string gt_bytes = FileBytes(gt);
+  fs::remove(gt);  // a deleted output
+  const fs::path marker = options.out / "shards" / "frames" / "cam0_000005.json";
+  ASSERT_TRUE(fs::exists(marker));
+  fs::remove(marker);  // a frame of a killed run: files written, no marker
+  // A truncated file with its marker in place.
+  const fs::path rgb = options.out / "rgb" / "cam0_000007.png";
+  const std::string rgb_bytes = FileBytes(rgb);
+  std::ofstream(rgb, std::ios::binary | std::ios::trunc) << "x";
+  const KaptureIngestSummary redo = RunStage(options, "frames", "1/2");
+  EXPECT_EQ(redo.frames_written, 8);
+  EXPECT_EQ(redo.frames_reused, 5);
+  EXPECT_EQ(FileBytes(gt), gt_bytes);
+  EXPECT_EQ(FileBytes(rgb), rgb_bytes);
+  EXPECT_TRUE(fs::exists(marker));
+
+  // Merge without shard 0 fails naming it.
+  try {
+    RunStage(options, "merge");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("shard_0_of_2.json"), std::string::npos)
+        << error.what();
+  }
+  EXPECT_FALSE(fs::exists(options.out / "split.json"));
+  RunStage(options, "frames", "0/2");
+  const KaptureIngestSummary merged = RunStage(options, "merge");
+  EXPECT_EQ(merged.frames_written, 16);
+  EXPECT_EQ(ReadSplit(options.out).frames.size(), 16u);
+  // A merge after an output was deleted fails naming the frame.
+  fs::remove(gt);
+  EXPECT_THROW(RunStage(options, "merge"), Error);
+  // Other options than the model stage's are refused.
+  KaptureIngestOptions changed = options;
+  changed.gt.window_s = 0.2;
+  try {
+    RunStage(changed, "frames", "0/2");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("lidar_window_s"), std::string::npos) << error.what();
+  }
+}
+
+TEST(KaptureIngestShards, OptionsCheckStagesAndShards) {
+  KaptureIngestOptions options;
+  options.input = "in";
+  options.out = "out";
+  options.Check();
+  for (const char* bad : {"3/3", "x/2", "1/0", "-1/2", "1", "1/2/3", "", " /2"}) {
+    options.stage = "frames";
+    options.shard = bad;
+    EXPECT_THROW(options.Check(), Error) << "'" << bad << "'";
+  }
+  options.shard = "2/3";
+  options.Check();
+  EXPECT_EQ(ParseShardSpec("2/3"), std::make_pair(int64_t{2}, int64_t{3}));
+  options.stage = "all";
+  EXPECT_THROW(options.Check(), Error);  // --shard without --stage frames
+  options.shard.clear();
+  options.stage = "bogus";
+  EXPECT_THROW(options.Check(), Error);
+  // Blocks cover every position exactly once.
+  int64_t covered = 0, last_end = 0;
+  for (int64_t i = 0; i < 7; ++i) {
+    const auto [begin, end] = ShardRange(100, i, 7);
+    EXPECT_EQ(begin, last_end);
+    covered += end - begin;
+    last_end = end;
+  }
+  EXPECT_EQ(covered, 100);
+  // --stage frames without a model stage names what to run.
+  const Fixture f = WriteCapture("shard_noplan", false);
+  KaptureIngestOptions frames = ShardTestOptions(f, "split");
+  frames.sparse = "none";
+  try {
+    RunStage(frames, "frames", "0/2");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("--stage model"), std::string::npos) << error.what();
+  }
 }
 
 }  // namespace

@@ -139,6 +139,9 @@ class KapturePoses {
   // Returns true when `sensor_id` has poses (its own rows or a rig's).
   bool HasTrajectory(const std::string& sensor_id) const;
 
+  // Returns the largest gap between trajectory rows that is interpolated, ns (0 for seq).
+  int64_t max_gap_ns() const { return max_gap_ns_; }
+
  private:
   struct Source {
     const PoseTimeline* timeline = nullptr;

@@ -2,7 +2,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
+#include <optional>
+#include <sstream>
+#include <string>
 
 #ifdef DND_HAVE_PCL
 #include <pcl/PCLPointCloud2.h>
@@ -11,6 +15,7 @@
 
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/string_util.h"
 
 namespace dnd {
 
@@ -69,7 +74,150 @@ double ReadField(const uint8_t* data, uint8_t datatype) {
 }  // namespace
 #endif
 
+namespace {
+
+// One field of a PCD header.
+struct PcdField {
+  std::string name;
+  int size = 0;
+  char type = 0;
+  int count = 1;
+  size_t offset = 0;
+};
+
+// Reads a field value of type `type` ('F', 'U', 'I') and `size` bytes as double.
+double ReadPcdValue(const char* data, char type, int size) {
+  if (type == 'F' && size == 4) {
+    float v;
+    std::memcpy(&v, data, 4);
+    return v;
+  }
+  if (type == 'F' && size == 8) {
+    double v;
+    std::memcpy(&v, data, 8);
+    return v;
+  }
+  if (type == 'U' || type == 'I') {
+    uint64_t bits = 0;
+    std::memcpy(&bits, data, static_cast<size_t>(size));
+    if (type == 'U') return static_cast<double>(bits);
+    const int shift = 64 - 8 * size;
+    return static_cast<double>(static_cast<int64_t>(bits << shift) >> shift);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// The common layout read without PCL: "DATA binary", x y z as 4-byte floats with count 1, an
+// optional `t` of any scalar type, POINTS = WIDTH * HEIGHT, complete data. Returns nullopt for
+// anything else (PCL then reads the file and reports problems). Same values as the PCL path.
+std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::vector<PcdField> fields;
+  std::vector<std::string> sizes, types, counts;
+  int64_t width = -1, height = -1, points = -1;
+  bool binary = false;
+  std::string line;
+  for (int line_number = 0; line_number < 64 && std::getline(in, line); ++line_number) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream words(line);
+    std::string key;
+    words >> key;
+    std::vector<std::string> values;
+    for (std::string value; words >> value;) values.push_back(value);
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "FIELDS") {
+      for (const std::string& name : values) fields.push_back({name, 0, 0, 1, 0});
+    } else if (key == "SIZE") {
+      sizes = values;
+    } else if (key == "TYPE") {
+      types = values;
+    } else if (key == "COUNT") {
+      counts = values;
+    } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
+      if (values.size() != 1) return std::nullopt;
+      const std::optional<int64_t> v = ParseInt64(values[0]);
+      if (!v || *v < 0) return std::nullopt;
+      (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = *v;
+    } else if (key == "DATA") {
+      binary = values.size() == 1 && values[0] == "binary";
+      break;
+    } else {
+      return std::nullopt;
+    }
+  }
+  if (!binary || fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
+      (!counts.empty() && counts.size() != fields.size()) || width <= 0 || height <= 0 ||
+      points != width * height) {
+    return std::nullopt;
+  }
+  size_t step = 0;
+  const PcdField* fx = nullptr;
+  const PcdField* fy = nullptr;
+  const PcdField* fz = nullptr;
+  const PcdField* ft = nullptr;
+  for (size_t i = 0; i < fields.size(); ++i) {
+    PcdField& field = fields[i];
+    const std::optional<int64_t> size = ParseInt64(sizes[i]);
+    const std::optional<int64_t> count = counts.empty() ? 1 : ParseInt64(counts[i]);
+    if (!size || !count || *count < 1 || *count > 4096 || types[i].size() != 1) return std::nullopt;
+    field.size = static_cast<int>(*size);
+    field.type = types[i][0];
+    field.count = static_cast<int>(*count);
+    const bool known = (field.type == 'F' && (field.size == 4 || field.size == 8)) ||
+                       ((field.type == 'U' || field.type == 'I') &&
+                        (field.size == 1 || field.size == 2 || field.size == 4 || field.size == 8));
+    if (!known) return std::nullopt;
+    field.offset = step;
+    step += static_cast<size_t>(field.size) * static_cast<size_t>(field.count);
+  }
+  for (const PcdField& field : fields) {
+    if (field.name == "x") fx = &field;
+    if (field.name == "y") fy = &field;
+    if (field.name == "z") fz = &field;
+    if (field.name == "t") ft = &field;
+  }
+  for (const PcdField* f : {fx, fy, fz}) {
+    if (f == nullptr || f->type != 'F' || f->size != 4 || f->count != 1) return std::nullopt;
+  }
+  if (ft != nullptr && ft->count != 1) return std::nullopt;
+  const size_t count = static_cast<size_t>(points);
+  std::string data(count * step, '\0');
+  in.read(data.data(), static_cast<std::streamsize>(data.size()));
+  if (static_cast<size_t>(in.gcount()) != data.size()) return std::nullopt;
+  const bool time_is_float = ft != nullptr && ft->type == 'F';
+  LidarSweep sweep;
+  sweep.points.reserve(count);
+  if (ft != nullptr) sweep.time_offset_ns.reserve(count);
+  for (size_t i = 0; i < count; ++i) {
+    const char* base = data.data() + i * step;
+    Eigen::Vector3f p;
+    std::memcpy(&p.x(), base + fx->offset, 4);
+    std::memcpy(&p.y(), base + fy->offset, 4);
+    std::memcpy(&p.z(), base + fz->offset, 4);
+    if (!p.allFinite()) continue;
+    sweep.points.push_back(p);
+    if (ft != nullptr) {
+      const double t = ReadPcdValue(base + ft->offset, ft->type, ft->size);
+      sweep.time_offset_ns.push_back(
+          std::isfinite(t) ? static_cast<int64_t>(std::llround(time_is_float ? t * 1e9 : t)) : 0);
+    }
+  }
+  return sweep;
+}
+
+}  // namespace
+
 LidarSweep ReadPcdSweep(const fs::path& path) {
+  const int64_t size = FileSizeOrMinusOne(path);
+  if (size < 0) Fail(path.string(), ": point cloud file is missing");
+  if (size == 0) Fail(path.string(), ": point cloud file is empty (0 bytes)");
+  if (std::optional<LidarSweep> sweep = ReadBinaryPcdFast(path)) return std::move(*sweep);
+  return ReadPcdSweepWithPcl(path);
+}
+
+LidarSweep ReadPcdSweepWithPcl(const fs::path& path) {
   const int64_t size = FileSizeOrMinusOne(path);
   if (size < 0) Fail(path.string(), ": point cloud file is missing");
   if (size == 0) Fail(path.string(), ": point cloud file is empty (0 bytes)");
@@ -137,33 +285,7 @@ std::vector<Eigen::Vector3f> DeskewSweepToWorld(
     const LidarSweep& sweep, int64_t record_timestamp_ns,
     const std::function<std::optional<Rigid3d>(int64_t)>& world_from_lidar_at,
     int64_t* num_without_pose) {
-  std::vector<Eigen::Vector3f> out;
-  out.reserve(sweep.points.size());
-  int64_t missing = 0;
-  const bool timed = sweep.time_offset_ns.size() == sweep.points.size();
-  // Points come in firing order, many with equal times: reuse the last pose.
-  int64_t last_time = std::numeric_limits<int64_t>::min();
-  std::optional<Rigid3d> pose;
-  Eigen::Matrix3f rotation = Eigen::Matrix3f::Identity();
-  Eigen::Vector3f translation = Eigen::Vector3f::Zero();
-  for (size_t i = 0; i < sweep.points.size(); ++i) {
-    const int64_t t = record_timestamp_ns + (timed ? sweep.time_offset_ns[i] : 0);
-    if (t != last_time) {
-      pose = world_from_lidar_at(t);
-      last_time = t;
-      if (pose) {
-        rotation = pose->rotation.toRotationMatrix().cast<float>();
-        translation = pose->translation.cast<float>();
-      }
-    }
-    if (!pose) {
-      ++missing;
-      continue;
-    }
-    out.push_back(rotation * sweep.points[i] + translation);
-  }
-  if (num_without_pose != nullptr) *num_without_pose += missing;
-  return out;
+  return DeskewSweepToWorldWith(sweep, record_timestamp_ns, world_from_lidar_at, num_without_pose);
 }
 
 void GroundTruthProjectionOptions::Check() const {
@@ -198,10 +320,31 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
   const bool pinhole = camera.IsPinhole();
   const double fx = camera.FocalX(), fy = camera.FocalY();
   const double cx = camera.PrincipalX(), cy = camera.PrincipalY();
+  size_t total = 0;
+  for (const std::vector<Eigen::Vector3f>* cloud : clouds) total += cloud->size();
+  hits.reserve(total / 4);
+  // Depth row of cam_from_world, for an early rejection of points behind the camera (with a
+  // margin, so that the exact test below decides every point near the limit).
+  // For pinhole cameras also of points far outside the image sides (margin 0.5 px).
+  const double r20 = r(2, 0), r21 = r(2, 1), r22 = r(2, 2), tz = t.z();
+  const double r00 = r(0, 0), r01 = r(0, 1), r02 = r(0, 2), tx = t.x();
+  const double r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2), ty = t.y();
+  const double reject_below = options.min_depth_m - 1e-6 * (1.0 + std::abs(options.min_depth_m));
+  const double margin_px = 0.5;
   for (const std::vector<Eigen::Vector3f>* cloud : clouds) {
     out.num_input += static_cast<int64_t>(cloud->size());
-    hits.reserve(hits.size() + cloud->size() / 4);
     for (const Eigen::Vector3f& pw : *cloud) {
+      const double x = pw.x(), y = pw.y(), zw = pw.z();
+      const double z_estimate = r20 * x + r21 * y + r22 * zw + tz;
+      if (z_estimate < reject_below) continue;
+      if (pinhole && z_estimate > 0) {
+        const double u_times_z = fx * (r00 * x + r01 * y + r02 * zw + tx) + cx * z_estimate;
+        if (u_times_z < -margin_px * z_estimate || u_times_z > (w + margin_px) * z_estimate)
+          continue;
+        const double v_times_z = fy * (r10 * x + r11 * y + r12 * zw + ty) + cy * z_estimate;
+        if (v_times_z < -margin_px * z_estimate || v_times_z > (h + margin_px) * z_estimate)
+          continue;
+      }
       const Eigen::Vector3d p = r * pw.cast<double>() + t;
       if (!(p.z() >= options.min_depth_m) || p.z() > options.max_depth_m) continue;
       Eigen::Vector2d pixel;
@@ -216,31 +359,42 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
     }
   }
   out.num_in_view = static_cast<int64_t>(hits.size());
-  // Nearest point per pixel, then the nearest within the disc radius.
-  DepthMap nearest(w, h, 1, std::numeric_limits<float>::infinity());
-  for (const Hit& hit : hits) {
-    float& z = nearest.at(hit.x, hit.y);
-    if (hit.z < z) z = hit.z;
+  // Row order (a stable counting sort by y) makes the per-pixel passes below walk the maps
+  // sequentially; every result is independent of the order of the hits (minima, counts, per-hit
+  // tests), and `points` keeps the projection order.
+  if (!keep_points && hits.size() > 1024) {
+    std::vector<uint32_t> row_start(static_cast<size_t>(h) + 1, 0);
+    for (const Hit& hit : hits) ++row_start[static_cast<size_t>(hit.y) + 1];
+    for (int y = 0; y < h; ++y) row_start[y + 1] += row_start[y];
+    std::vector<Hit> sorted(hits.size());
+    for (const Hit& hit : hits) sorted[row_start[hit.y]++] = hit;
+    hits.swap(sorted);
   }
-  DepthMap zbuffer = nearest;
+  // z-buffer: the nearest point within the disc radius of each pixel (spread from the points
+  // themselves; min is exact, so this equals spreading each pixel's nearest point).
+  DepthMap zbuffer(w, h, 1, std::numeric_limits<float>::infinity());
   const int radius = static_cast<int>(std::floor(options.zbuffer_radius_px));
-  if (radius > 0) {
-    const double r2 = options.zbuffer_radius_px * options.zbuffer_radius_px;
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const float z = nearest.at(x, y);
-        if (!std::isfinite(z)) continue;
-        for (int dy = -radius; dy <= radius; ++dy) {
-          const int yy = y + dy;
-          if (yy < 0 || yy >= h) continue;
-          for (int dx = -radius; dx <= radius; ++dx) {
-            const int xx = x + dx;
-            if (xx < 0 || xx >= w || dx * dx + dy * dy > r2) continue;
-            float& target = zbuffer.at(xx, yy);
-            if (z < target) target = z;
-          }
-        }
+  std::vector<std::pair<int, int>> disc;
+  const double r2 = options.zbuffer_radius_px * options.zbuffer_radius_px;
+  for (int dy = -radius; dy <= radius; ++dy) {
+    for (int dx = -radius; dx <= radius; ++dx) {
+      if (dx * dx + dy * dy <= r2) disc.emplace_back(dx, dy);
+    }
+  }
+  for (const Hit& hit : hits) {
+    if (hit.x >= radius && hit.y >= radius && hit.x < w - radius && hit.y < h - radius) {
+      float* centre = &zbuffer.at(hit.x, hit.y);
+      for (const auto& [dx, dy] : disc) {
+        float& target = centre[static_cast<ptrdiff_t>(dy) * w + dx];
+        if (hit.z < target) target = hit.z;
       }
+      continue;
+    }
+    for (const auto& [dx, dy] : disc) {
+      const int xx = hit.x + dx, yy = hit.y + dy;
+      if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+      float& target = zbuffer.at(xx, yy);
+      if (hit.z < target) target = hit.z;
     }
   }
   const float tolerance = static_cast<float>(1.0 + options.occlusion_tolerance);
@@ -277,6 +431,10 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
         if (dx > 0 && dy < 0) side[6] = true;
         if (dx < 0 && dy > 0) side[7] = true;
       }
+      if ((side[0] && side[1]) || (side[2] && side[3]) || (side[4] && side[5]) ||
+          (side[6] && side[7])) {
+        return true;
+      }
     }
     return (side[0] && side[1]) || (side[2] && side[3]) || (side[4] && side[5]) ||
            (side[6] && side[7]);
@@ -291,6 +449,7 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
     if (keep_points) out.points.push_back({Eigen::Vector2d(hit.u, hit.v), hit.z, kept});
     if (!kept) continue;
     float& z = out.depth.at(hit.x, hit.y);
+    if (z == 0.0f) ++out.num_written;
     if (z == 0.0f || hit.z < z) z = hit.z;
   }
   // Confidence: kept points of the pixel within the tolerance of the pixel's depth.
@@ -301,7 +460,6 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
       out.confidence.at(hit.x, hit.y) += 1.0f;
     }
   }
-  out.num_written = CountValidDepth(out.depth);
   return out;
 }
 

@@ -1,7 +1,9 @@
 // LiDAR (and depth-sensor) ground truth for one image: accumulation of sweeps in a time window,
 // per-point de-skew by firing time, z-buffered projection with an occlusion test, confidence.
 //
-// PCD files are read through PCL (any PCD encoding: ascii, binary, binary_compressed). Fields
+// PCD files are read through PCL (any PCD encoding: ascii, binary, binary_compressed), except
+// the common layout (DATA binary, x y z 4-byte floats, optional scalar t), which is read directly
+// with the same values (about 2x faster than PCL on the synthetic sweeps). Fields
 // x, y, z (metres, in the LiDAR frame) are required. An optional per-point firing time field
 // `t` gives the time after the record's timestamp: a floating-point `t` is in seconds, an
 // integer `t` in nanoseconds (the Ouster convention). Without `t` every point of a sweep is taken
@@ -19,6 +21,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -39,6 +42,9 @@ struct LidarSweep {
 // lacks x, y, z. Non-finite points are dropped.
 LidarSweep ReadPcdSweep(const std::filesystem::path& path);
 
+// As ReadPcdSweep() but always through PCL (the reference of the direct reader).
+LidarSweep ReadPcdSweepWithPcl(const std::filesystem::path& path);
+
 // Transforms a sweep to world coordinates with per-point de-skew. `world_from_lidar_at(t_ns)`
 // returns the LiDAR's pose at absolute time t_ns, or nullopt when the trajectory does not cover
 // it. Points without a pose are dropped and counted in `num_without_pose` (may be null).
@@ -46,6 +52,41 @@ std::vector<Eigen::Vector3f> DeskewSweepToWorld(
     const LidarSweep& sweep, int64_t record_timestamp_ns,
     const std::function<std::optional<Rigid3d>(int64_t)>& world_from_lidar_at,
     int64_t* num_without_pose);
+
+// As DeskewSweepToWorld() with any callable (inlined; the same result).
+template <typename WorldFromLidarAt>
+std::vector<Eigen::Vector3f> DeskewSweepToWorldWith(const LidarSweep& sweep,
+                                                    int64_t record_timestamp_ns,
+                                                    WorldFromLidarAt&& world_from_lidar_at,
+                                                    int64_t* num_without_pose) {
+  std::vector<Eigen::Vector3f> out;
+  out.reserve(sweep.points.size());
+  int64_t missing = 0;
+  const bool timed = sweep.time_offset_ns.size() == sweep.points.size();
+  // Points come in firing order, many with equal times: reuse the last pose.
+  int64_t last_time = std::numeric_limits<int64_t>::min();
+  std::optional<Rigid3d> pose;
+  Eigen::Matrix3f rotation = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f translation = Eigen::Vector3f::Zero();
+  for (size_t i = 0; i < sweep.points.size(); ++i) {
+    const int64_t t = record_timestamp_ns + (timed ? sweep.time_offset_ns[i] : 0);
+    if (t != last_time) {
+      pose = world_from_lidar_at(t);
+      last_time = t;
+      if (pose) {
+        rotation = pose->rotation.toRotationMatrix().template cast<float>();
+        translation = pose->translation.template cast<float>();
+      }
+    }
+    if (!pose) {
+      ++missing;
+      continue;
+    }
+    out.push_back(rotation * sweep.points[i] + translation);
+  }
+  if (num_without_pose != nullptr) *num_without_pose += missing;
+  return out;
+}
 
 // Options of ProjectGroundTruth().
 struct GroundTruthProjectionOptions {
