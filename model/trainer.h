@@ -31,9 +31,12 @@
 
 namespace dnd {
 
-// Weights of the loss terms in L_total.
+// Weights of the loss terms in L_total, for the default mean reduction. Chosen by the
+// coordinate grid search of model/bench/grid_search.sh on a synthetic validation split
+// (README, "The DnD reference method"): lambda_d 1 beat 0.1 and 0.01; the other terms kept
+// their starting values, which beat x0.1 and x10.
 struct LossWeights {
-  double depth = 0.1;         // lambda_d (the paper, with its reduction: 0.001)
+  double depth = 1.0;         // lambda_d (the paper, with its reduction: 0.001)
   double photometric = 1.0;   // lambda_p (paper: 1)
   double smoothness = 0.001;  // lambda_s (paper: 0.3)
   double flow_shape = 0.1;    // lambda_f (paper: 0.1)
