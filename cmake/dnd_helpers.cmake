@@ -44,7 +44,9 @@ function(dnd_folder_tests)
     # that parallel executables cannot collide either.
     set(test_tmp ${CMAKE_BINARY_DIR}/test_tmp/${target})
     file(MAKE_DIRECTORY ${test_tmp})
-    gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST
+    # Listing the tests of a freshly linked executable loads its shared libraries cold (OpenCV,
+    # OpenImageIO, PCL, VTK): that once took more than the default 5 s under parallel ctest.
+    gtest_discover_tests(${target} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}
       PROPERTIES LABELS ${labels} RESOURCE_LOCK ${target} ENVIRONMENT "TMPDIR=${test_tmp}")
   endforeach()
