@@ -884,6 +884,21 @@ void AddNotes(const std::vector<std::string>& notes, KaptureIngestSummary* summa
   }
 }
 
+// Stage 1 (IngestFrame) of every candidate in time order on the worker threads; the result
+// is indexed like ctx.candidates.
+std::vector<FrameWork> IngestAllFrames(IngestContext& ctx, bool rgb_only, const char* label) {
+  std::vector<FrameWork> work(ctx.candidates.size());
+  RunParallel(
+      ctx.candidates.size(), ctx.options.num_threads,
+      [&](size_t k) {
+        FrameWork& w = work[ctx.order[k]];
+        w.candidate = ctx.candidates[ctx.order[k]];
+        IngestFrame(ctx, w, rgb_only);
+      },
+      label);
+  return work;
+}
+
 // --stage all: everything in one process (images, masks, ground truth; the model; sparse depth).
 KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
   const KaptureIngestOptions& options = ctx.options;
@@ -894,16 +909,8 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
   CreateFrameFolders(options.out);
 
   // Stage 1: images, masks, ground truth.
-  std::vector<FrameWork> work(ctx.candidates.size());
   const auto frames_start = std::chrono::steady_clock::now();
-  RunParallel(
-      ctx.candidates.size(), options.num_threads,
-      [&](size_t k) {
-        FrameWork& w = work[ctx.order[k]];
-        w.candidate = ctx.candidates[ctx.order[k]];
-        IngestFrame(ctx, w, false);
-      },
-      "ingest frames");
+  std::vector<FrameWork> work = IngestAllFrames(ctx, false, "ingest frames");
   summary.frames_seconds = SecondsSince(frames_start);
   summary.gt = ctx.ground_truth->stats();
 
@@ -1064,16 +1071,8 @@ KaptureIngestSummary IngestModelStage(IngestContext& ctx, Provenance provenance)
       // COLMAP needs the undistorted images: write rgb/<id>.png of every frame (the frames
       // stage writes the same bytes again).
       CreateFrameFolders(options.out);
-      std::vector<FrameWork> work(ctx.candidates.size());
       const auto start = std::chrono::steady_clock::now();
-      RunParallel(
-          ctx.candidates.size(), options.num_threads,
-          [&](size_t k) {
-            FrameWork& w = work[ctx.order[k]];
-            w.candidate = ctx.candidates[ctx.order[k]];
-            IngestFrame(ctx, w, true);
-          },
-          "images for COLMAP");
+      std::vector<FrameWork> work = IngestAllFrames(ctx, true, "images for COLMAP");
       summary.frames_seconds = SecondsSince(start);
       std::vector<const FrameRecord*> frames;
       for (const FrameWork& w : work) {
