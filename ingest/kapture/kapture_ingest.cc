@@ -884,6 +884,14 @@ void AddNotes(const std::vector<std::string>& notes, KaptureIngestSummary* summa
   }
 }
 
+// Copies the model's kind and point counts of `inputs` into `summary`.
+void CopyModelCounts(const SparseInputs& inputs, KaptureIngestSummary* summary) {
+  summary->model_points = inputs.model_points;
+  summary->dynamic_points_dropped = inputs.dynamic_points_dropped;
+  summary->weak_points_dropped = inputs.weak_points_dropped;
+  summary->model_kind = inputs.model_kind;
+}
+
 // Stage 1 (IngestFrame) of every candidate in time order on the worker threads; the result
 // is indexed like ctx.candidates.
 std::vector<FrameWork> IngestAllFrames(IngestContext& ctx, bool rgb_only, const char* label) {
@@ -958,10 +966,7 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
       name_of_path[w->candidate.record->path] = w->frame.id + ".png";
     TracksFromKapture(ctx, name_of_path, &inputs);
   }
-  summary.model_points = inputs.model_points;
-  summary.dynamic_points_dropped = inputs.dynamic_points_dropped;
-  summary.weak_points_dropped = inputs.weak_points_dropped;
-  summary.model_kind = inputs.model_kind;
+  CopyModelCounts(inputs, &summary);
   facts.sparse_source = inputs.sparse_source;
   facts.reference = inputs.reference;
 
@@ -1140,10 +1145,7 @@ KaptureIngestSummary IngestModelStage(IngestContext& ctx, Provenance provenance)
     }
     plan["model"] = nullptr;
   }
-  summary.model_points = inputs.model_points;
-  summary.dynamic_points_dropped = inputs.dynamic_points_dropped;
-  summary.weak_points_dropped = inputs.weak_points_dropped;
-  summary.model_kind = inputs.model_kind;
+  CopyModelCounts(inputs, &summary);
   plan["sparse_source"] = inputs.sparse_source;
   plan["model_kind"] = inputs.model_kind;
   plan["model_points"] = inputs.model_points;
