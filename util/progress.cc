@@ -27,24 +27,29 @@ std::string FormatSeconds(double seconds) {
 
 void Progress::SetQuiet(bool quiet) { g_quiet = quiet; }
 
-Progress::Progress(std::string label, int64_t total)
+Progress::Progress(std::string label, int64_t total, std::chrono::nanoseconds redraw_interval)
     : label_(std::move(label)),
       total_(total),
       is_tty_(::isatty(2) != 0),
+      // A bar redraws ten times a second; plain lines appear every five seconds.
+      redraw_interval_(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+          redraw_interval.count() > 0
+              ? redraw_interval
+              : std::chrono::nanoseconds(is_tty_ ? 100'000'000 : 5'000'000'000))),
       start_(std::chrono::steady_clock::now()),
-      last_draw_(start_) {}
+      last_draw_ticks_(start_.time_since_epoch().count()) {}
 
 Progress::~Progress() { Finish(); }
 
 void Progress::Advance(int64_t count) {
   done_.fetch_add(count);
-  const auto now = std::chrono::steady_clock::now();
-  const double since_draw = std::chrono::duration<double>(now - last_draw_).count();
-  // A bar redraws ten times a second; plain lines appear every five seconds.
-  if (since_draw < (is_tty_ ? 0.1 : 5.0)) return;
+  const auto now = std::chrono::steady_clock::now().time_since_epoch().count();
+  const auto interval = redraw_interval_.count();
+  if (now - last_draw_ticks_.load() < interval) return;
   std::lock_guard<std::mutex> lock(mutex_);
-  if (finished_) return;
-  last_draw_ = now;
+  // Another thread may have drawn while this one waited for the lock.
+  if (finished_ || now - last_draw_ticks_.load() < interval) return;
+  last_draw_ticks_.store(now);
   Draw(false);
 }
 

@@ -16,8 +16,10 @@ namespace dnd {
 // Shows the state of a loop of known length on stderr with rate and ETA.
 class Progress {
  public:
-  // Starts a display labelled `label` for `total` items (0 when unknown).
-  Progress(std::string label, int64_t total);
+  // Starts a display labelled `label` for `total` items (0 when unknown) that redraws at most
+  // once per `redraw_interval`; zero means ten times a second on a TTY, every five seconds else.
+  Progress(std::string label, int64_t total,
+           std::chrono::nanoseconds redraw_interval = std::chrono::nanoseconds::zero());
   // Finishes the display if Finish() was not called.
   ~Progress();
   Progress(const Progress&) = delete;
@@ -40,9 +42,12 @@ class Progress {
   int64_t total_;
   std::atomic<int64_t> done_{0};
   bool is_tty_;
+  std::chrono::steady_clock::duration redraw_interval_;
   bool finished_ = false;
   std::chrono::steady_clock::time_point start_;
-  std::chrono::steady_clock::time_point last_draw_;
+  // Time of the last redraw in steady-clock ticks: read by every Advance() without the lock,
+  // written under `mutex_`.
+  std::atomic<std::chrono::steady_clock::rep> last_draw_ticks_;
   std::mutex mutex_;
 };
 

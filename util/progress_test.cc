@@ -32,6 +32,25 @@ TEST(Progress, CountsFromManyThreadsAndPrintsAFinalLine) {
       << "final line printed twice: " << output;
 }
 
+TEST(Progress, RedrawsFromManyThreadsWithoutARace) {
+  // A tiny redraw interval makes every thread read and write the time of the last draw; the
+  // TSan build (see README.md) checks that this is race-free.
+  ::testing::internal::CaptureStderr();
+  {
+    Progress progress("redraw", 4000, std::chrono::microseconds(1));
+    std::vector<std::thread> threads;
+    for (int t = 0; t < 4; ++t) {
+      threads.emplace_back([&] {
+        for (int i = 0; i < 1000; ++i) progress.Advance();
+      });
+    }
+    for (auto& thread : threads) thread.join();
+  }
+  const std::string output = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(output.find("ETA"), std::string::npos) << "no intermediate line: " << output;
+  EXPECT_NE(output.find("redraw: 4000/4000"), std::string::npos) << output;
+}
+
 TEST(Progress, QuietPrintsNothing) {
   Progress::SetQuiet(true);
   ::testing::internal::CaptureStderr();
