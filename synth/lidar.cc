@@ -8,6 +8,7 @@
 #include "synth/random.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/parallel_for.h"
 #include "util/string_util.h"
 
 namespace dnd {
@@ -27,7 +28,8 @@ std::vector<LidarPoint> CastLidarSweep(const SynthScene& scene, const RigLidar& 
   const double column_period = 1.0 / (lidar.rotation_hz * columns);
   const Rigid3d rig_from_lidar = lidar.lidar_from_rig.Inverse();
   std::vector<std::optional<LidarPoint>> slots(static_cast<size_t>(columns) * rings);
-  ParallelFor(columns, num_threads, [&](int64_t column) {
+  ParallelFor(static_cast<size_t>(columns), num_threads, [&](size_t column_index) {
+    const int64_t column = static_cast<int64_t>(column_index);
     thread_local std::vector<Eigen::Vector3d> origins, directions, directions_lidar;
     thread_local std::vector<double> times;
     thread_local std::vector<float> stored;

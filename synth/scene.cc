@@ -4,16 +4,14 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <limits>
-#include <thread>
 
 #include "synth/people.h"
 #include "synth/random.h"
 #include "synth/texture.h"
 #include "util/error.h"
+#include "util/parallel_for.h"
 
 namespace dnd {
 
@@ -568,7 +566,7 @@ void SynthScene::Render(const Camera& camera, const Rigid3d& cam_from_world, dou
   const Eigen::Matrix3d rotation = world_from_cam.rotation.toRotationMatrix();
   const Eigen::Vector3d origin = world_from_cam.translation;
   const double pixel_angle = 1.0 / std::max(camera.FocalX(), camera.FocalY());
-  ParallelFor(height, settings.num_threads, [&](int64_t row) {
+  ParallelFor(static_cast<size_t>(height), settings.num_threads, [&](size_t row) {
     const int y = static_cast<int>(row);
     thread_local std::vector<Eigen::Vector3d> directions;
     thread_local std::vector<RayHit> hits;
@@ -645,33 +643,6 @@ PixelRays PixelRays::ForCamera(const Camera& camera) {
     }
   }
   return rays;
-}
-
-void ParallelFor(int64_t count, int num_threads, const std::function<void(int64_t)>& body) {
-  if (num_threads <= 0)
-    num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  num_threads = static_cast<int>(std::min<int64_t>(num_threads, std::max<int64_t>(1, count)));
-  if (num_threads <= 1) {
-    for (int64_t i = 0; i < count; ++i) body(i);
-    return;
-  }
-  std::atomic<int64_t> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto worker = [&] {
-    try {
-      for (int64_t i = next.fetch_add(1); i < count; i = next.fetch_add(1)) body(i);
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      next.store(count);
-    }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 1; t < num_threads; ++t) threads.emplace_back(worker);
-  worker();
-  for (std::thread& thread : threads) thread.join();
-  if (failure) std::rethrow_exception(failure);
 }
 
 }  // namespace dnd

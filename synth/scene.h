@@ -23,7 +23,6 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -178,9 +177,5 @@ struct PixelRays {
   // Computes the rays of `camera`.
   static PixelRays ForCamera(const Camera& camera);
 };
-
-// Runs `body(i)` for i in [0, count) on `num_threads` threads (<= 0: hardware concurrency);
-// the assignment of items to threads never affects results written per item.
-void ParallelFor(int64_t count, int num_threads, const std::function<void(int64_t)>& body);
 
 }  // namespace dnd

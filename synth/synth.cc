@@ -26,6 +26,7 @@
 #include "synth/scene.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/parallel_for.h"
 #include "util/progress.h"
 #include "util/provenance.h"
 #include "util/string_util.h"
@@ -162,7 +163,7 @@ std::vector<std::vector<int>> PreviewPeople(const SceneLayout& static_layout,
       const Rigid3d world_from_cam = trajectory.WorldFromRig(t) * camera.cam_from_rig.Inverse();
       const size_t offset = people.size();
       people.resize(offset + rays.directions.size());
-      ParallelFor(static_cast<int64_t>(rays.directions.size()), threads, [&](int64_t i) {
+      ParallelFor(rays.directions.size(), threads, [&](size_t i) {
         people[offset + i] =
             scene.PeopleAlongRay(world_from_cam.translation,
                                  world_from_cam.rotation * rays.directions[i].cast<double>(), t);
@@ -491,101 +492,96 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
         bool tum = false;
       };
       std::vector<CameraResult> results(rig.cameras.size());
-      ParallelFor(
-          static_cast<int64_t>(rig.cameras.size()), camera_threads, [&](int64_t camera_index) {
-            const size_t k = static_cast<size_t>(camera_index);
-            CameraResult& result = results[k];
-            const RigCamera& camera = rig.cameras[k];
-            const Rigid3d cam_from_world = camera.cam_from_rig * world_from_rig.Inverse();
-            RenderSettings settings;
-            settings.num_threads = render_threads;
-            settings.noise_seed = Hash3(seed, 0x726762ULL + k, static_cast<uint64_t>(item.index));
-            RenderOutput output;
-            scene.Render(camera.camera, cam_from_world, t, settings, &output);
-            const std::string image_name = StrCat(timestamp_us, ".png");
-            const std::string kapture_image = camera.id + "/" + image_name;
-            if (write_kapture) {
-              WriteRgb(records_dir / kapture_image, output.rgb);
-              WriteInstanceMask(oracle_dir / "kapture" / "masks" / kapture_image, output.mask);
-              WriteFileAtomic(oracle_dir / "kapture" / "depth" / OracleDepthPath(kapture_image),
-                              EncodeFloatTiff(output.depth));
-              result.records_camera =
-                  StrCat(timestamp_us, ", ", camera.id, ", ", kapture_image, "\n");
-            }
-            std::string tum_image;
-            const std::string sequence = TumSequenceName(options.preset, static_cast<int>(k));
-            if (write_tum) {
-              const fs::path seq = out_dir / "tum" / sequence;
-              const fs::path oracle_seq = oracle_dir / "tum" / sequence;
-              tum_image = "rgb/" + TumTime(timestamp_us) + ".png";
-              WriteRgb(seq / tum_image, output.rgb);
-              WriteInstanceMask(oracle_seq / "masks" / tum_image, output.mask);
-              WriteFileAtomic(oracle_seq / "depth" / OracleDepthPath(tum_image),
-                              EncodeFloatTiff(output.depth));
-              tum_rgb_lines[k] += TumTime(timestamp_us) + " " + tum_image + "\n";
-              // The depth frame comes 5..20 ms after the colour frame.
-              const int64_t offset_us =
-                  5000 + static_cast<int64_t>(Hash3(seed, 0x6b696eULL + k, item.index) % 15001ULL);
-              const double depth_t = TimeOf(item.us + offset_us);
-              const Rigid3d depth_cam_from_world =
-                  camera.cam_from_rig * trajectory.WorldFromRig(depth_t).Inverse();
-              RenderSettings depth_settings;
-              depth_settings.rgb = false;
-              depth_settings.surface_flags = true;
-              depth_settings.num_threads = render_threads;
-              RenderOutput depth_truth;
-              scene.Render(camera.camera, depth_cam_from_world, depth_t, depth_settings,
-                           &depth_truth);
-              const DepthMap measured = KinectDepth(depth_truth, camera.camera, kinect,
-                                                    Hash3(seed, 0x6465ULL + k, item.index));
-              const std::string depth_name = "depth/" + TumTime(timestamp_us + offset_us) + ".png";
-              DepthEncoding png16;
-              png16.format = "png16";
-              png16.scale = kinect.depth_factor;
-              WriteDepth(seq / depth_name, measured, png16);
-              tum_depth_lines[k] += TumTime(timestamp_us + offset_us) + " " + depth_name + "\n";
-              result.tum = true;
-            }
-            // People statistics.
-            const MaskStats stats = ComputeMaskStats(output.mask);
-            const int64_t num_pixels = static_cast<int64_t>(output.mask.NumPixels());
-            const double share = static_cast<double>(stats.person_pixels) / num_pixels;
-            const int visible = CountVisiblePeople(stats, num_pixels);
-            result.share = share;
-            result.visible = visible;
-            nlohmann::json line;
-            line["timestamp_us"] = timestamp_us;
-            line["sensor_id"] = camera.id;
-            if (write_kapture) line["kapture_image"] = kapture_image;
-            if (write_tum) {
-              line["tum_sequence"] = sequence;
-              line["tum_image"] = tum_image;
-            }
-            line["person_pixel_share"] = share;
-            line["num_people"] = visible;
-            nlohmann::json people = nlohmann::json::array();
-            const Eigen::Vector3d cam_center = ProjectionCenter(cam_from_world);
-            for (const auto& [id, pixels] : stats.pixels) {
-              const PersonSpec& person = layout.people[id - 1];
-              const PersonState state = PersonStateAt(person, t);
-              nlohmann::json entry;
-              entry["id"] = id;
-              entry["pixels"] = pixels;
-              const auto& b = stats.bbox.at(id);
-              entry["bbox"] = {b[0], b[1], b[2], b[3]};
-              entry["position_world"] = Vec(state.position);
-              entry["velocity_world"] = Vec(state.velocity);
-              entry["distance_m"] =
-                  (state.position + Eigen::Vector3d(0, 0, 0.55 * person.height_m) - cam_center)
-                      .norm();
-              entry["height_m"] = person.height_m;
-              entry["walking"] = person.walking;
-              entry["role"] = person.role;
-              people.push_back(entry);
-            }
-            line["people"] = people;
-            result.people_line = line.dump() + "\n";
-          });
+      ParallelFor(rig.cameras.size(), camera_threads, [&](size_t k) {
+        CameraResult& result = results[k];
+        const RigCamera& camera = rig.cameras[k];
+        const Rigid3d cam_from_world = camera.cam_from_rig * world_from_rig.Inverse();
+        RenderSettings settings;
+        settings.num_threads = render_threads;
+        settings.noise_seed = Hash3(seed, 0x726762ULL + k, static_cast<uint64_t>(item.index));
+        RenderOutput output;
+        scene.Render(camera.camera, cam_from_world, t, settings, &output);
+        const std::string image_name = StrCat(timestamp_us, ".png");
+        const std::string kapture_image = camera.id + "/" + image_name;
+        if (write_kapture) {
+          WriteRgb(records_dir / kapture_image, output.rgb);
+          WriteInstanceMask(oracle_dir / "kapture" / "masks" / kapture_image, output.mask);
+          WriteFileAtomic(oracle_dir / "kapture" / "depth" / OracleDepthPath(kapture_image),
+                          EncodeFloatTiff(output.depth));
+          result.records_camera = StrCat(timestamp_us, ", ", camera.id, ", ", kapture_image, "\n");
+        }
+        std::string tum_image;
+        const std::string sequence = TumSequenceName(options.preset, static_cast<int>(k));
+        if (write_tum) {
+          const fs::path seq = out_dir / "tum" / sequence;
+          const fs::path oracle_seq = oracle_dir / "tum" / sequence;
+          tum_image = "rgb/" + TumTime(timestamp_us) + ".png";
+          WriteRgb(seq / tum_image, output.rgb);
+          WriteInstanceMask(oracle_seq / "masks" / tum_image, output.mask);
+          WriteFileAtomic(oracle_seq / "depth" / OracleDepthPath(tum_image),
+                          EncodeFloatTiff(output.depth));
+          tum_rgb_lines[k] += TumTime(timestamp_us) + " " + tum_image + "\n";
+          // The depth frame comes 5..20 ms after the colour frame.
+          const int64_t offset_us =
+              5000 + static_cast<int64_t>(Hash3(seed, 0x6b696eULL + k, item.index) % 15001ULL);
+          const double depth_t = TimeOf(item.us + offset_us);
+          const Rigid3d depth_cam_from_world =
+              camera.cam_from_rig * trajectory.WorldFromRig(depth_t).Inverse();
+          RenderSettings depth_settings;
+          depth_settings.rgb = false;
+          depth_settings.surface_flags = true;
+          depth_settings.num_threads = render_threads;
+          RenderOutput depth_truth;
+          scene.Render(camera.camera, depth_cam_from_world, depth_t, depth_settings, &depth_truth);
+          const DepthMap measured = KinectDepth(depth_truth, camera.camera, kinect,
+                                                Hash3(seed, 0x6465ULL + k, item.index));
+          const std::string depth_name = "depth/" + TumTime(timestamp_us + offset_us) + ".png";
+          DepthEncoding png16;
+          png16.format = "png16";
+          png16.scale = kinect.depth_factor;
+          WriteDepth(seq / depth_name, measured, png16);
+          tum_depth_lines[k] += TumTime(timestamp_us + offset_us) + " " + depth_name + "\n";
+          result.tum = true;
+        }
+        // People statistics.
+        const MaskStats stats = ComputeMaskStats(output.mask);
+        const int64_t num_pixels = static_cast<int64_t>(output.mask.NumPixels());
+        const double share = static_cast<double>(stats.person_pixels) / num_pixels;
+        const int visible = CountVisiblePeople(stats, num_pixels);
+        result.share = share;
+        result.visible = visible;
+        nlohmann::json line;
+        line["timestamp_us"] = timestamp_us;
+        line["sensor_id"] = camera.id;
+        if (write_kapture) line["kapture_image"] = kapture_image;
+        if (write_tum) {
+          line["tum_sequence"] = sequence;
+          line["tum_image"] = tum_image;
+        }
+        line["person_pixel_share"] = share;
+        line["num_people"] = visible;
+        nlohmann::json people = nlohmann::json::array();
+        const Eigen::Vector3d cam_center = ProjectionCenter(cam_from_world);
+        for (const auto& [id, pixels] : stats.pixels) {
+          const PersonSpec& person = layout.people[id - 1];
+          const PersonState state = PersonStateAt(person, t);
+          nlohmann::json entry;
+          entry["id"] = id;
+          entry["pixels"] = pixels;
+          const auto& b = stats.bbox.at(id);
+          entry["bbox"] = {b[0], b[1], b[2], b[3]};
+          entry["position_world"] = Vec(state.position);
+          entry["velocity_world"] = Vec(state.velocity);
+          entry["distance_m"] =
+              (state.position + Eigen::Vector3d(0, 0, 0.55 * person.height_m) - cam_center).norm();
+          entry["height_m"] = person.height_m;
+          entry["walking"] = person.walking;
+          entry["role"] = person.role;
+          people.push_back(entry);
+        }
+        line["people"] = people;
+        result.people_line = line.dump() + "\n";
+      });
       for (const CameraResult& result : results) {
         records_camera += result.records_camera;
         people_lines += result.people_line;
