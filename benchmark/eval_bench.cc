@@ -3,7 +3,6 @@
 
 #include <time.h>
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +18,7 @@
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/option_parser.h"
+#include "util/parallel_for.h"
 #include "util/progress.h"
 
 namespace dnd {
@@ -66,19 +66,12 @@ double TimeKernel(const std::vector<DepthMap>& gt, const std::vector<DepthMap>& 
   double best = 1e30;
   sums->assign(gt.size(), ImageSums());
   for (int r = 0; r < repeat; ++r) {
-    std::atomic<size_t> next{0};
     const double cpu_start = ProcessCpuSeconds();
     const auto start = std::chrono::steady_clock::now();
-    auto worker = [&]() {
-      for (size_t i = next.fetch_add(1); i < gt.size(); i = next.fetch_add(1)) {
-        (*sums)[i] = AccumulateImage(pred[i].data.data(), gt[i].data.data(), mask[i].data.data(),
-                                     gt[i].width, gt[i].height, kernel);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-    worker();
-    for (std::thread& t : pool) t.join();
+    ParallelFor(gt.size(), threads, [&](size_t i) {
+      (*sums)[i] = AccumulateImage(pred[i].data.data(), gt[i].data.data(), mask[i].data.data(),
+                                   gt[i].width, gt[i].height, kernel);
+    });
     const double wall = Seconds(start);
     if (wall < best) {
       best = wall;

@@ -1,14 +1,10 @@
 #include "metrics/evaluate.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdio>
-#include <exception>
 #include <limits>
-#include <mutex>
 #include <sstream>
-#include <thread>
 
 #include <opencv2/imgproc.hpp>
 
@@ -16,6 +12,7 @@
 #include "core_io/image_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/parallel_for.h"
 #include "util/progress.h"
 #include "util/provenance.h"
 #include "util/string_util.h"
@@ -200,37 +197,14 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   // Threads over images.
   result.images.resize(todo.size());
   std::vector<char> resized(todo.size(), 0);
-  int threads =
-      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(todo.size())));
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
   Progress progress("eval " + result.method, static_cast<int64_t>(todo.size()));
-  auto worker = [&]() {
-    while (!failed.load()) {
-      const size_t k = next.fetch_add(1);
-      if (k >= todo.size()) return;
-      try {
-        bool was_resized = false;
-        result.images[k] =
-            EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode, &was_resized);
-        resized[k] = was_resized ? 1 : 0;
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed.store(true);
-        return;
-      }
-      progress.Advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  ParallelFor(todo.size(), options.threads, [&](size_t k) {
+    bool was_resized = false;
+    result.images[k] =
+        EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode, &was_resized);
+    resized[k] = was_resized ? 1 : 0;
+    progress.Advance();
+  });
   progress.Finish();
 
   for (size_t k = 0; k < result.images.size(); ++k) {

@@ -1,10 +1,6 @@
 #include "benchmark/baselines/run_baseline.h"
 
-#include <atomic>
 #include <chrono>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "benchmark/baselines/completion.h"
 #include "core/split.h"
@@ -13,6 +9,7 @@
 #include "metrics/prediction.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/parallel_for.h"
 #include "util/progress.h"
 #include "util/provenance.h"
 
@@ -61,53 +58,30 @@ BaselineRunSummary RunBaselineOnSplit(const BaselineRunOptions& options) {
   BaselineRunSummary summary;
   summary.frames = static_cast<int64_t>(frames.size());
   std::vector<int> status(frames.size(), 0);  // 0 written, 1 no sparse file, 2 empty
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
   Progress progress("baseline " + options.method, summary.frames);
-  auto worker = [&]() {
-    while (!failed.load()) {
-      const size_t k = next.fetch_add(1);
-      if (k >= frames.size()) return;
-      try {
-        const FrameRecord& frame = *frames[k];
-        std::string sparse_path = frame.sparse;
-        if (!options.sparse_variant.empty()) {
-          auto it = frame.sparse_variants.find(options.sparse_variant);
-          sparse_path = it == frame.sparse_variants.end() ? "" : it->second;
-        }
-        if (sparse_path.empty()) {
-          status[k] = 1;
-        } else {
-          const DepthMap sparse = ReadDepth(split.Resolve(sparse_path), sparse_encoding,
-                                            frame.camera.width, frame.camera.height);
-          if (CountValidDepth(sparse) == 0) {
-            status[k] = 2;
-          } else {
-            RgbImage rgb;
-            if (method.needs_rgb) rgb = ReadRgb(split.Resolve(frame.rgb));
-            const DepthMap dense = method.run(sparse, method.needs_rgb ? &rgb : nullptr);
-            WriteDepth(options.out_dir / (frame.id + ext), dense, out_encoding);
-          }
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed.store(true);
-        return;
-      }
-      progress.Advance();
+  ParallelFor(frames.size(), options.threads, [&](size_t k) {
+    const FrameRecord& frame = *frames[k];
+    std::string sparse_path = frame.sparse;
+    if (!options.sparse_variant.empty()) {
+      auto it = frame.sparse_variants.find(options.sparse_variant);
+      sparse_path = it == frame.sparse_variants.end() ? "" : it->second;
     }
-  };
-  int threads =
-      options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(frames.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+    if (sparse_path.empty()) {
+      status[k] = 1;
+    } else {
+      const DepthMap sparse = ReadDepth(split.Resolve(sparse_path), sparse_encoding,
+                                        frame.camera.width, frame.camera.height);
+      if (CountValidDepth(sparse) == 0) {
+        status[k] = 2;
+      } else {
+        RgbImage rgb;
+        if (method.needs_rgb) rgb = ReadRgb(split.Resolve(frame.rgb));
+        const DepthMap dense = method.run(sparse, method.needs_rgb ? &rgb : nullptr);
+        WriteDepth(options.out_dir / (frame.id + ext), dense, out_encoding);
+      }
+    }
+    progress.Advance();
+  });
   progress.Finish();
   for (size_t k = 0; k < frames.size(); ++k) {
     if (status[k] == 0) ++summary.written;
