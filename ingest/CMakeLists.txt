@@ -48,3 +48,7 @@ if(TARGET kinect_ingest_benchmark)
   target_compile_definitions(kinect_ingest_benchmark PRIVATE
     DND_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endif()
+# The COLMAP database test builds databases of each COLMAP schema by hand.
+if(TARGET ingest_colmap_database_test)
+  target_link_libraries(ingest_colmap_database_test PRIVATE SQLite::SQLite3)
+endif()

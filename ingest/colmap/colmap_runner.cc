@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <spawn.h>
-#include <sqlite3.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -11,6 +10,7 @@
 #include <map>
 #include <regex>
 
+#include "ingest/colmap/colmap_database.h"
 #include "ingest/colmap/colmap_model.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -74,47 +74,6 @@ int Spawn(const std::vector<std::string>& argv, const fs::path& log_path) {
   if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
   return 1;
 }
-
-// A tiny RAII wrapper of an SQLite connection for the database edits.
-class Database {
- public:
-  explicit Database(const fs::path& path) : path_(path) {
-    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK) {
-      const std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
-      sqlite3_close(db_);
-      Fail(path.string(), ": cannot open COLMAP database: ", message);
-    }
-  }
-  ~Database() { sqlite3_close(db_); }
-  Database(const Database&) = delete;
-  Database& operator=(const Database&) = delete;
-
-  void Exec(const std::string& sql) {
-    char* error = nullptr;
-    if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &error) != SQLITE_OK) {
-      const std::string message = error ? error : "unknown error";
-      sqlite3_free(error);
-      Fail(path_.string(), ": SQL '", sql, "' failed: ", message);
-    }
-  }
-  sqlite3_stmt* Prepare(const std::string& sql) {
-    sqlite3_stmt* statement = nullptr;
-    if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &statement, nullptr) != SQLITE_OK) {
-      Fail(path_.string(), ": cannot prepare '", sql, "': ", sqlite3_errmsg(db_));
-    }
-    return statement;
-  }
-  void Step(sqlite3_stmt* statement) {
-    const int rc = sqlite3_step(statement);
-    if (rc != SQLITE_DONE && rc != SQLITE_ROW) {
-      Fail(path_.string(), ": SQLite step failed: ", sqlite3_errmsg(db_));
-    }
-  }
-
- private:
-  fs::path path_;
-  sqlite3* db_ = nullptr;
-};
 
 }  // namespace
 
@@ -236,54 +195,15 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
 
   // Replace the cameras COLMAP guessed by the known ones; give every image its camera and its
   // known centre as a position prior (for spatial matching).
-  std::map<std::string, int64_t> image_ids;
-  {
-    Database db(database);
-    sqlite3_stmt* select = db.Prepare("SELECT image_id, name FROM images");
-    while (sqlite3_step(select) == SQLITE_ROW) {
-      image_ids[reinterpret_cast<const char*>(sqlite3_column_text(select, 1))] =
-          sqlite3_column_int64(select, 0);
+  const std::map<std::string, int64_t> image_ids = ReadColmapImageIds(database);
+  for (const ColmapInputImage& image : images) {
+    if (image_ids.count(image.name) == 0) {
+      Fail("COLMAP feature_extractor did not register image ", image.name, " (see ",
+           (logs / "feature_extractor.log").string(), ")",
+           LastLines(logs / "feature_extractor.log", 8));
     }
-    sqlite3_finalize(select);
-    db.Exec("BEGIN TRANSACTION");
-    db.Exec("DELETE FROM cameras");
-    sqlite3_stmt* insert = db.Prepare(
-        "INSERT INTO cameras (camera_id, model, width, height, params, prior_focal_length) "
-        "VALUES (?, ?, ?, ?, ?, 1)");
-    for (size_t i = 0; i < cameras.size(); ++i) {
-      const Camera pinhole = cameras[i].PinholePart();
-      sqlite3_reset(insert);
-      sqlite3_bind_int64(insert, 1, static_cast<int64_t>(i + 1));
-      sqlite3_bind_int(insert, 2, static_cast<int>(CameraModelId::kPinhole));
-      sqlite3_bind_int(insert, 3, pinhole.width);
-      sqlite3_bind_int(insert, 4, pinhole.height);
-      sqlite3_bind_blob(insert, 5, pinhole.params.data(),
-                        static_cast<int>(pinhole.params.size() * sizeof(double)), SQLITE_TRANSIENT);
-      db.Step(insert);
-    }
-    sqlite3_finalize(insert);
-    sqlite3_stmt* update = db.Prepare(
-        "UPDATE images SET camera_id = ?, prior_qw = ?, prior_qx = ?, prior_qy = ?, "
-        "prior_qz = ?, prior_tx = ?, prior_ty = ?, prior_tz = ? WHERE image_id = ?");
-    for (const ColmapInputImage& image : images) {
-      const auto id = image_ids.find(image.name);
-      if (id == image_ids.end()) {
-        Fail("COLMAP feature_extractor did not register image ", image.name, " (see ",
-             (logs / "feature_extractor.log").string(), ")",
-             LastLines(logs / "feature_extractor.log", 8));
-      }
-      const Eigen::Vector3d centre = ProjectionCenter(image.cam_from_world);
-      const Eigen::Quaterniond& q = image.cam_from_world.rotation;
-      sqlite3_reset(update);
-      sqlite3_bind_int64(update, 1, image.camera_index + 1);
-      const double values[7] = {q.w(), q.x(), q.y(), q.z(), centre.x(), centre.y(), centre.z()};
-      for (int k = 0; k < 7; ++k) sqlite3_bind_double(update, 2 + k, values[k]);
-      sqlite3_bind_int64(update, 9, id->second);
-      db.Step(update);
-    }
-    sqlite3_finalize(update);
-    db.Exec("COMMIT");
   }
+  WriteColmapCamerasAndPriors(database, cameras, images);
 
   std::vector<std::string> match = {"--database_path",
                                     database.string(),

@@ -6,7 +6,8 @@
 //   image_list.txt          the images given to feature_extractor (names relative to image_dir)
 //   database.db             COLMAP's database; after extraction its cameras are replaced by the
 //                           known pinhole cameras, every image gets its camera id and its known
-//                           centre as position prior (prior_tx/ty/tz), via SQLite
+//                           centre as position prior (prior_tx/ty/tz or the pose_priors
+//                           table, whichever the COLMAP version has: see colmap_database.h)
 //   input_model/            cameras.txt, images.txt (known cam_from_world, ids from the
 //                           database), empty points3D.txt
 //   sparse/                 point_triangulator's output (binary), the metric model
