@@ -63,6 +63,12 @@ int RunPackCommand(const CommandArgs& args) {
       static_cast<long long>(s.sparse_points_merged),
       static_cast<long long>(s.frames_without_sparse),
       static_cast<long long>(s.frames_without_mask), o.out_dir.c_str());
+  std::printf(
+      "depth range: split gt_valid_range_m [%g, %g]; sparse depths p1 %.3g, p50 %.3g, p99 %.3g, "
+      "max %.3g m (%lld points)\n",
+      s.depth_valid_range_m[0], s.depth_valid_range_m[1], s.sparse_depth_m.p1,
+      s.sparse_depth_m.p50, s.sparse_depth_m.p99, s.sparse_depth_m.p100,
+      static_cast<long long>(s.sparse_depth_m.count));
   return 0;
 }
 

@@ -49,8 +49,11 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage (64).");
   parser.AddString("init-weights", &o.init_weights,
                    "ImageNet weights for the RGB encoder (model/bench/export_resnet_weights.py).");
-  parser.AddDouble("min-depth", &o.min_depth_m, "Smallest predictable depth in metres.");
-  parser.AddDouble("max-depth", &o.max_depth_m, "Largest predictable depth in metres.");
+  parser.AddDouble("min-depth", &o.min_depth_m,
+                   "Smallest predictable depth in metres (-1: from the pack's data, "
+                   "model/depth_range.h).");
+  parser.AddDouble("max-depth", &o.max_depth_m,
+                   "Largest predictable depth in metres (-1: the split's gt_valid_range_m).");
   parser.AddString("loss-reduction", &o.loss_reduction,
                    "mean (default) | paper (sums scaled by 1024*768/(W*H)).");
   parser.AddFlag(

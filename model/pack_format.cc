@@ -85,6 +85,28 @@ PackManifest PackManifestFromJson(const std::string& text, const std::string& so
     for (int i = 0; i < 3; ++i) v[i] = up.array[i].AsDouble(source, "world_up");
     manifest.world_up = v;
   }
+  if (const MiniJson* range = json.Find("depth_valid_range_m")) {
+    Check(range->type == MiniJson::Type::kArray && range->array.size() == 2, source,
+          ": depth_valid_range_m must be [min, max]");
+    const std::array<double, 2> r = {range->array[0].AsDouble(source, "depth_valid_range_m"),
+                                     range->array[1].AsDouble(source, "depth_valid_range_m")};
+    Check(r[0] >= 0 && r[1] > r[0], source, ": depth_valid_range_m must satisfy 0 <= min < max");
+    manifest.depth_valid_range_m = r;
+  }
+  if (const MiniJson* sparse = json.Find("sparse_depth_m")) {
+    SparseDepthStats s;
+    s.count = sparse->At("count", source).AsInt(source, "sparse_depth_m.count");
+    double* fields[] = {&s.p0, &s.p1, &s.p5, &s.p50, &s.p95, &s.p99, &s.p100};
+    const char* names[] = {"p0", "p1", "p5", "p50", "p95", "p99", "p100"};
+    for (int i = 0; i < 7; ++i) {
+      *fields[i] = sparse->At(names[i], source).AsDouble(source, std::string("sparse_depth_m.") +
+                                                                    names[i]);
+      Check(i == 0 || *fields[i] >= *fields[i - 1], source,
+            ": sparse_depth_m percentiles must not decrease (", names[i], ")");
+    }
+    Check(s.count >= 0 && s.p0 >= 0, source, ": sparse_depth_m must hold a count and depths >= 0");
+    manifest.sparse_depth_m = s;
+  }
   manifest.frames_per_shard = json.At("frames_per_shard", source).AsInt(source, "frames_per_shard");
   Check(manifest.frames_per_shard > 0, source, ": frames_per_shard must be > 0");
   manifest.centre_count = json.At("centre_count", source).AsInt(source, "centre_count");

@@ -5,7 +5,9 @@
 // refuses a pack with any "gt" field or file (the trainer never sees gt or oracle depth).
 //
 // A pack is a folder with (N pack frames, S frames per shard, H x W the pack resolution):
-//   manifest.json         PackManifest (below), written with util/json_writer.h
+//   manifest.json         PackManifest (below), written with util/json_writer.h; it also
+//                         carries the depth range of the data (depth_valid_range_m,
+//                         sparse_depth_m), from which `dnd train` derives its output range
 //   provenance.json       how it was made (util/provenance.h)
 //   Whole-pack arrays, indexed by pack frame:
 //   is_centre.npy         uint8 (N): 1 for centre frames (train frames of a training pack, test
@@ -39,12 +41,15 @@
 //                         (dx, dy), so that I_t(p) ~ I_t'(p + flow); 0 where missing
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "util/json_writer.h"
@@ -57,6 +62,39 @@ inline constexpr int kPackFormatVersion = 1;
 
 // File names inside a pack.
 inline constexpr const char* kPackManifestFileName = "manifest.json";
+
+// The distribution of the sparse input depths of a pack (every point of every pack frame, at
+// the pack resolution), in metres; percentiles by linear interpolation between order
+// statistics (numpy's default). Written as "sparse_depth_m": {"count", "p0", "p1", "p5", "p50",
+// "p95", "p99", "p100"}.
+struct SparseDepthStats {
+  int64_t count = 0;
+  double p0 = 0, p1 = 0, p5 = 0, p50 = 0, p95 = 0, p99 = 0, p100 = 0;
+};
+
+// Returns the statistics of `depths_m` (unsorted; count 0 and zeros when empty). Inline, like
+// the manifest writer, so that the pack writer in ingest/ needs only util.
+inline SparseDepthStats ComputeSparseDepthStats(std::vector<float> depths_m) {
+  SparseDepthStats stats;
+  stats.count = static_cast<int64_t>(depths_m.size());
+  if (depths_m.empty()) return stats;
+  std::sort(depths_m.begin(), depths_m.end());
+  auto at = [&](double percent) {
+    const double rank = percent / 100.0 * static_cast<double>(depths_m.size() - 1);
+    const size_t below = static_cast<size_t>(std::floor(rank));
+    const size_t above = std::min(below + 1, depths_m.size() - 1);
+    const double t = rank - static_cast<double>(below);
+    return (1.0 - t) * depths_m[below] + t * depths_m[above];
+  };
+  stats.p0 = at(0);
+  stats.p1 = at(1);
+  stats.p5 = at(5);
+  stats.p50 = at(50);
+  stats.p95 = at(95);
+  stats.p99 = at(99);
+  stats.p100 = at(100);
+  return stats;
+}
 
 // manifest.json, field by field.
 struct PackManifest {
@@ -88,6 +126,13 @@ struct PackManifest {
   std::string flow_method = "none";
   // split.json's world_up, when known.
   std::optional<std::array<double, 3>> world_up;
+  // split.json's gt_valid_range_m, [min, max] in metres: the range in which the ground-truth
+  // sensor measures and predictions are scored (a property of the dataset; no gt value). Named
+  // without "gt" because a pack refuses every gt field. Absent in packs written before it
+  // existed (then `dnd train` falls back to 0.1..20 m).
+  std::optional<std::array<double, 2>> depth_valid_range_m;
+  // The pack's sparse input depths (absent in older packs).
+  std::optional<SparseDepthStats> sparse_depth_m;
   // Frames per shard (S).
   int64_t frames_per_shard = 256;
   // Number of centre frames (is_centre = 1).
@@ -147,6 +192,28 @@ inline std::string PackManifestToJson(const PackManifest& manifest) {
     json.EndArray();
   } else {
     json.Null();
+  }
+  if (manifest.depth_valid_range_m) {
+    json.Key("depth_valid_range_m");
+    json.BeginArray();
+    for (double v : *manifest.depth_valid_range_m) json.Double(v);
+    json.EndArray();
+  }
+  if (manifest.sparse_depth_m) {
+    const SparseDepthStats& s = *manifest.sparse_depth_m;
+    json.Key("sparse_depth_m");
+    json.BeginObject();
+    json.Key("count");
+    json.Int(s.count);
+    const std::pair<const char*, double> values[] = {{"p0", s.p0},   {"p1", s.p1},
+                                                     {"p5", s.p5},   {"p50", s.p50},
+                                                     {"p95", s.p95}, {"p99", s.p99},
+                                                     {"p100", s.p100}};
+    for (const auto& [key, value] : values) {
+      json.Key(key);
+      json.Double(value);
+    }
+    json.EndObject();
   }
   json.Key("frames_per_shard");
   json.Int(manifest.frames_per_shard);

@@ -102,6 +102,17 @@ PredictSummary RunPrediction(const PredictOptions& options) {
     progress.Advance();
   }
   progress.Finish();
+  // Pixels the output range clips: within 1 % of either end (a high share at the far end means
+  // the range, not the network, decides those depths).
+  int64_t at_min = 0, at_max = 0;
+  for (int64_t i = 0; i < stack.NumElements(); ++i) {
+    const float d = stack.As<float>()[i];
+    at_min += d <= 1.01 * network.min_depth_m ? 1 : 0;
+    at_max += d >= 0.99 * network.max_depth_m ? 1 : 0;
+  }
+  const double pixels = static_cast<double>(std::max<int64_t>(1, stack.NumElements()));
+  const double share_at_min = static_cast<double>(at_min) / pixels;
+  const double share_at_max = static_cast<double>(at_max) / pixels;
 
   const fs::path out(options.out_dir);
   CreateDirectories(out);
@@ -132,6 +143,15 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   json.String(variant);
   json.Key("model");
   json.String(options.model_dir);
+  json.Key("depth_range_m");
+  json.BeginArray();
+  json.Double(network.min_depth_m);
+  json.Double(network.max_depth_m);
+  json.EndArray();
+  json.Key("share_at_min_depth");
+  json.Double(share_at_min);
+  json.Key("share_at_max_depth");
+  json.Double(share_at_max);
   json.EndObject();
   WriteFileAtomic(out / "pred.json", json.str() + "\n");
   Provenance provenance = Provenance::ForCurrentProcess();
@@ -149,6 +169,9 @@ PredictSummary RunPrediction(const PredictOptions& options) {
               static_cast<long long>(summary.frames), kind.c_str(), options.device.c_str(),
               static_cast<long long>(out_w), static_cast<long long>(out_h), summary.ms_per_image,
               out.string().c_str());
+  std::printf("depth range %.4g .. %.4g m: %.2f %% of pixels at the near end, %.2f %% at the far "
+              "end\n",
+              network.min_depth_m, network.max_depth_m, 100 * share_at_min, 100 * share_at_max);
   return summary;
 }
 

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "model/batch.h"
+#include "model/depth_range.h"
 #include "model/losses.h"
 #include "model/mini_json.h"
 #include "model/network.h"
@@ -39,12 +40,12 @@ struct Resolved {
   double threshold_deg = 15.0;
 };
 
-Resolved Resolve(const TrainOptions& options) {
+Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   Resolved r;
   r.network.resnet_layers = options.resnet_layers;
   r.network.base_channels = options.base_channels;
-  r.network.min_depth_m = options.min_depth_m;
-  r.network.max_depth_m = options.max_depth_m;
+  r.network.min_depth_m = range.min_depth_m;
+  r.network.max_depth_m = range.max_depth_m;
   r.weights = options.weights;
   if (options.paper_weights) r.weights = LossWeights{0.001, 1.0, 0.3, 0.1, 0.001};
   r.reduction = LossReductionFromName(options.loss_reduction);
@@ -77,7 +78,8 @@ void WriteNetworkJson(JsonWriter* json, const NetworkOptions& n) {
   json->EndObject();
 }
 
-std::string ConfigJson(const TrainOptions& o, const Resolved& r, const PackManifest& pack) {
+std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRange& range,
+                       const PackManifest& pack) {
   JsonWriter json;
   json.BeginObject();
   auto str = [&](const char* key, const std::string& value) {
@@ -120,6 +122,11 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const PackManif
   integer("workers", o.workers);
   integer("prefetch", o.prefetch);
   WriteNetworkJson(&json, r.network);
+  json.Key("depth_range");
+  json.BeginObject();
+  str("min_source", range.min_source);
+  str("max_source", range.max_source);
+  json.EndObject();
   str("split_sha256", pack.split_sha256);
   integer("width", pack.width);
   integer("height", pack.height);
@@ -257,21 +264,26 @@ void TrainOptions::Check() const {
                  weights.flow_shape >= 0 && weights.normal_scale >= 0,
              "loss weights must be >= 0");
   LossReductionFromName(loss_reduction);
+  dnd::Check((min_depth_m == -1 || min_depth_m > 0) && (max_depth_m == -1 || max_depth_m > 0),
+             "--min-depth and --max-depth must be > 0 (or -1: from the pack)");
+  dnd::Check(min_depth_m <= 0 || max_depth_m <= 0 || min_depth_m < max_depth_m,
+             "need --min-depth < --max-depth, got ", min_depth_m, " and ", max_depth_m);
   NetworkOptions network;
   network.resnet_layers = resnet_layers;
   network.base_channels = base_channels;
-  network.min_depth_m = min_depth_m;
-  network.max_depth_m = max_depth_m;
   network.Check();
 }
 
 TrainSummary RunTraining(const TrainOptions& options) {
   options.Check();
-  const Resolved resolved = Resolve(options);
   const torch::Device device = ParseDevice(options.device);
   SetThreads(options.threads);
   PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
+  const DepthRange range = ChooseDepthRange(options.min_depth_m, options.max_depth_m, m);
+  const Resolved resolved = Resolve(options, range);
+  std::printf("depth range %.4g .. %.4g m (min: %s; max: %s)\n", range.min_depth_m,
+              range.max_depth_m, range.min_source.c_str(), range.max_source.c_str());
   Check(m.partition == "train", options.pack_dir, ": a ", m.partition,
         " pack; `dnd train` needs a training pack (dnd pack --partition train)");
   Check(m.width % 32 == 0 && m.height % 32 == 0, options.pack_dir, ": pack size ", m.width, "x",
@@ -318,7 +330,7 @@ TrainSummary RunTraining(const TrainOptions& options) {
     Check(!options.resume || !fs::exists(run / "log.csv"), run.string(),
           ": --resume given but there is no checkpoint_state.json");
   }
-  WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, m));
+  WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, range, m));
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);
   provenance.AddInputHash("split", m.split_dir, m.split_sha256);

@@ -4,7 +4,9 @@
 // A run folder RUN holds:
 //   config.json          every TrainOptions value plus the effective network and loss settings
 //                        ("network": {resnet_layers, base_channels, use_depth_encoder,
-//                        min_depth_m, max_depth_m}), the pack's split_sha256 and resolution
+//                        min_depth_m, max_depth_m}), "depth_range": {"min_source",
+//                        "max_source"} (where the range came from: a flag, the pack's data, or
+//                        the fallback), the pack's split_sha256 and resolution
 //   provenance.json      util/provenance.h
 //   log.csv              one line per step: step, epoch, lr, total, depth, photometric,
 //                        smoothness, flow_shape, normal_scale (the weighted terms' unweighted
@@ -22,7 +24,10 @@
 //                        `dnd eval`), "format": "npy", "method": "dnd-<variant>", "file":
 //                        "depth.npy", "frame_ids": [N ids, slice order of depth.npy],
 //                        "split_hash" and "split_sha256": SplitHash() of the split the test pack
-//                        was made from, "width", "height", "variant", "model": RUN}
+//                        was made from, "width", "height", "variant", "model": RUN,
+//                        "depth_range_m": [min, max] of the network's output,
+//                        "share_at_min_depth" / "share_at_max_depth": the share of depth.npy's
+//                        pixels within 1 % of either end of that range}
 //   provenance.json
 #pragma once
 
@@ -59,8 +64,9 @@ struct TrainOptions {
   int base_channels = 64;
   // ImageNet weights for the RGB encoder (model/network.h SaveEncoderWeights format).
   std::string init_weights;
-  double min_depth_m = 0.1;
-  double max_depth_m = 20.0;
+  // Output depth range in metres; -1 derives it from the pack (model/depth_range.h).
+  double min_depth_m = -1;
+  double max_depth_m = -1;
   // mean (default) | paper (sums scaled to 1024x768, to use with --paper-weights).
   std::string loss_reduction = "mean";
   // Use the paper's weights (0.001, 1, 0.3, 0.1, 0.001) instead of the defaults.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "model/depth_range.h"
 #include "model/mini_json.h"
 #include "model/pack_format.h"
 #include "util/error.h"
@@ -26,9 +27,11 @@ fs::path TestDir(const std::string& name) {
 }
 
 // Writes a small pack in the documented format: n frames of w x h, frame i seeing a textured
-// plane from x = 0.1 i, a person box in every frame, 40 sparse points per frame.
+// plane from x = 0.1 i, a person box in every frame, 40 sparse points per frame at 4 m, or,
+// with far_m > 0, from 4 m at the left edge to far_m at the right, with the manifest's depth
+// range fields [0.1, 80] m and the points' statistics.
 void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int w, int h,
-                   int source_w, int source_h) {
+                   int source_w, int source_h, double far_m = -1) {
   PackManifest m;
   m.partition = partition;
   m.width = w;
@@ -43,6 +46,17 @@ void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int
   m.frames_per_shard = 4;
   m.centre_count = n;
   for (int i = 0; i < n; ++i) m.frame_ids.push_back("f" + std::to_string(i));
+  auto sparse_depth = [&](int x) {
+    return static_cast<float>(far_m > 0 ? 4.0 + (far_m - 4.0) * x / (w - 1) : 4.0);
+  };
+  if (far_m > 0) {
+    m.depth_valid_range_m = std::array<double, 2>{0.1, 80.0};
+    std::vector<float> depths;
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < 40; ++k) depths.push_back(sparse_depth((k * 7) % w));
+    }
+    m.sparse_depth_m = ComputeSparseDepthStats(depths);
+  }
   WriteFileAtomic(dir / kPackManifestFileName, PackManifestToJson(m));
   NpyArray is_centre = MakeNpyArray(NpyDtype::kUint8, {n});
   NpyArray intrinsics = MakeNpyArray(NpyDtype::kFloat64, {n, 4});
@@ -101,7 +115,7 @@ void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int
       for (int k = 0; k < 40; ++k) {
         points.push_back(static_cast<float>((k * 7) % w));
         points.push_back(static_cast<float>((k * 13) % h));
-        points.push_back(4.0f);
+        points.push_back(sparse_depth((k * 7) % w));
       }
       offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
     }
@@ -127,6 +141,16 @@ TrainOptions TinyOptions(const fs::path& pack, const fs::path& run) {
   o.threads = 1;  // 2 threads on a shared 2-core machine is 10x slower (OpenMP waits)
   o.max_depth_m = 10;
   return o;
+}
+
+// Options that predict with RUN = dir/run on dir/test_pack into dir/pred.
+PredictOptions TinyPredictOptions(const fs::path& dir) {
+  PredictOptions p;
+  p.threads = 1;
+  p.model_dir = (dir / "run").string();
+  p.pack_dir = (dir / "test_pack").string();
+  p.out_dir = (dir / "pred").string();
+  return p;
 }
 
 int64_t CountLines(const fs::path& path) {
@@ -156,6 +180,72 @@ TEST_F(TrainerTest, PackManifestRoundTrips) {
   ASSERT_TRUE(back.world_up.has_value());
   EXPECT_EQ((*back.world_up)[1], -1.0);
   EXPECT_THROW(PackManifestFromJson("{\"format\": \"dnd_pack\"", "broken"), Error);
+  EXPECT_FALSE(back.depth_valid_range_m.has_value());  // older packs have no depth fields
+  // Numpy's linear percentiles: rank p / 100 * (n - 1) between order statistics.
+  m.sparse_depth_m = ComputeSparseDepthStats({5, 1, 4, 2, 3});
+  m.depth_valid_range_m = std::array<double, 2>{0.5, 60};
+  const PackManifest with = PackManifestFromJson(PackManifestToJson(m), "test");
+  ASSERT_TRUE(with.sparse_depth_m.has_value());
+  EXPECT_EQ(with.sparse_depth_m->count, 5);
+  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p0, 1.0);
+  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p5, 1.2);
+  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p50, 3.0);
+  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p99, 4.96);
+  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p100, 5.0);
+  EXPECT_EQ((*with.depth_valid_range_m)[1], 60.0);
+}
+
+// Flags win; otherwise the far end is the split's gt_valid_range_m and the near end a quarter
+// of the sparse p1 (never below the valid range's minimum); old packs fall back to 0.1 .. 20 m.
+TEST_F(TrainerTest, ChoosesTheDepthRangeFromFlagsOrThePack) {
+  PackManifest m;
+  DepthRange range = ChooseDepthRange(-1, -1, m);
+  EXPECT_EQ(range.min_depth_m, 0.1);
+  EXPECT_EQ(range.max_depth_m, 20.0);
+  m.depth_valid_range_m = std::array<double, 2>{0.1, 100.0};
+  m.sparse_depth_m = ComputeSparseDepthStats({2.0f, 30.0f});  // p1 = 2.28
+  range = ChooseDepthRange(-1, -1, m);
+  EXPECT_DOUBLE_EQ(range.min_depth_m, 0.25 * 2.28);
+  EXPECT_EQ(range.max_depth_m, 100.0);
+  EXPECT_NE(range.max_source.find("gt_valid_range_m"), std::string::npos) << range.max_source;
+  m.sparse_scale = "relative";  // relative sparse depths say nothing in metres
+  EXPECT_EQ(ChooseDepthRange(-1, -1, m).min_depth_m, 0.1);
+  range = ChooseDepthRange(0.5, 40, m);
+  EXPECT_EQ(range.min_depth_m, 0.5);
+  EXPECT_EQ(range.max_depth_m, 40.0);
+  EXPECT_EQ(range.max_source, "--max-depth");
+  EXPECT_THROW(ChooseDepthRange(50, -1, PackManifest{}), Error);  // 50 > the fallback 20
+}
+
+// On a scene whose sparse depths reach 60 m, the range comes from the pack (not a 20 m
+// ceiling), brief training learns depths beyond 20 m, and pred.json reports the clipped shares.
+TEST_F(TrainerTest, LearnsDepthsBeyondTwentyMetresWithTheRangeFromThePack) {
+  const fs::path dir = TestDir("far");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64, 60.0);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.max_depth_m = -1;
+  o.variant = "no-fsc-nsc";
+  o.learning_rate = 1e-3;
+  o.epochs = 100;
+  o.max_steps = 15;
+  RunTraining(o);
+  const MiniJson config =
+      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
+  EXPECT_EQ(config.At("network", "").At("max_depth_m", "").AsDouble("", "x"), 80.0);
+  EXPECT_GT(config.At("network", "").At("min_depth_m", "").AsDouble("", "x"), 0.9);
+  EXPECT_NE(config.At("depth_range", "").At("min_source", "").AsString("", "x").find("p1"),
+            std::string::npos);
+  WriteTinyPack(dir / "test_pack", "test", 2, 64, 64, 64, 64, 60.0);
+  RunPrediction(TinyPredictOptions(dir));
+  const NpyArray depth = ReadNpy(dir / "pred" / "depth.npy");
+  int64_t beyond_20m = 0;
+  for (int64_t i = 0; i < depth.NumElements(); ++i) beyond_20m += depth.As<float>()[i] > 20;
+  EXPECT_GT(beyond_20m, depth.NumElements() / 10);
+  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
+  EXPECT_EQ(pred.At("depth_range_m", "").array[1].AsDouble("", "x"), 80.0);
+  const double far_share = pred.At("share_at_max_depth", "").AsDouble("", "x");
+  EXPECT_GE(far_share, 0.0);
+  EXPECT_LT(far_share, 0.5);
 }
 
 TEST_F(TrainerTest, TrainsResumesAndPredicts) {
@@ -224,12 +314,7 @@ TEST_F(TrainerTest, PhOnlyPredictsRelativeDepthWithoutADepthEncoder) {
   o.epochs = 1;
   RunTraining(o);
   WriteTinyPack(dir / "test_pack", "test", 2, 64, 64, 64, 64);
-  PredictOptions p;
-  p.threads = 1;
-  p.model_dir = (dir / "run").string();
-  p.pack_dir = (dir / "test_pack").string();
-  p.out_dir = (dir / "pred").string();
-  RunPrediction(p);
+  RunPrediction(TinyPredictOptions(dir));
   const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
   EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "relative_depth");
   const MiniJson config =

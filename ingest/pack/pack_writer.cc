@@ -206,6 +206,7 @@ PackSummary WritePack(const PackOptions& options) {
     manifest.world_up =
         std::array<double, 3>{info.world_up->x(), info.world_up->y(), info.world_up->z()};
   }
+  manifest.depth_valid_range_m = info.gt_valid_range_m;
   manifest.frames_per_shard = options.frames_per_shard;
   manifest.centre_count = summary.centres;
   for (size_t i : pack_frames) manifest.frame_ids.push_back(split.frames[i].id);
@@ -340,6 +341,7 @@ PackSummary WritePack(const PackOptions& options) {
   };
 
   Progress progress(StrCat("pack ", options.partition, " frames"), n);
+  std::vector<float> sparse_depths_m;  // every packed point's depth, for the manifest
   try {
     for (int64_t shard = 0; shard < manifest.NumShards(); ++shard) {
       const int64_t first = shard * options.frames_per_shard;
@@ -357,6 +359,9 @@ PackSummary WritePack(const PackOptions& options) {
         std::memcpy(mask.MutableAs<uint8_t>() + c * h * w, packed.mask.data,
                     static_cast<size_t>(h) * w);
         points.insert(points.end(), packed.points.begin(), packed.points.end());
+        for (size_t k = 2; k < packed.points.size(); k += 3) {
+          sparse_depths_m.push_back(packed.points[k]);
+        }
         offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
         if (manifest.flow_method != "none" && p < summary.centres) {
           cv::Mat grey_t;
@@ -425,6 +430,9 @@ PackSummary WritePack(const PackOptions& options) {
         StrCat("neighbours refused (test-derived): ", summary.neighbours_refused_test,
                ", without pose: ", summary.neighbours_without_pose));
     provenance.WriteToDirectory(temporary);
+    manifest.sparse_depth_m = ComputeSparseDepthStats(std::move(sparse_depths_m));
+    summary.sparse_depth_m = *manifest.sparse_depth_m;
+    summary.depth_valid_range_m = info.gt_valid_range_m;
     WriteFileAtomic(temporary / kPackManifestFileName, PackManifestToJson(manifest));
     if (fs::exists(out)) fs::remove_all(out);
     fs::rename(temporary, out);

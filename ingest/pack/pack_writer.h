@@ -16,8 +16,11 @@
 // is a bad tag, a bad size or a truncated file. Centres without a neighbour need no file.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
+
+#include "model/pack_format.h"
 
 namespace dnd {
 
@@ -62,6 +65,10 @@ struct PackSummary {
   // .flo files imported (flow_dir) and their unknown vectors (set to 0).
   int64_t flo_files = 0;
   int64_t flo_unknown_vectors = 0;
+  // The depth range recorded in the manifest: split.json's gt_valid_range_m and the packed
+  // sparse depths (model/pack_format.h).
+  std::array<double, 2> depth_valid_range_m = {0, 0};
+  SparseDepthStats sparse_depth_m;
 };
 
 // Returns the .flo file name of the flow from centre frame `centre_id` to its neighbour

@@ -34,6 +34,7 @@ fs::path MakeSplit(const std::string& name) {
   SplitInfo info;
   info.dataset = "pack_test";
   info.world_up = Eigen::Vector3d(0, -1, 0);
+  info.gt_valid_range_m = {0.2, 30.0};
   info.sparse_source = "uniform";
   info.mask_kind = "instance";
   info.mask_source = "oracle";
@@ -114,6 +115,16 @@ TEST_F(PackWriterTest, WritesATrainingPackInTheDocumentedFormat) {
   EXPECT_EQ(m["split_sha256"], SplitHash(split));
   EXPECT_EQ(m["flow_method"], "dis_medium");
   EXPECT_EQ(m["world_up"], nlohmann::json({0.0, -1.0, 0.0}));
+  // The depth range of the data: split.json's gt_valid_range_m and the packed sparse depths,
+  // 3.5, 5 and 4 m in each of the 3 frames (numpy's linear percentiles).
+  EXPECT_EQ(m["depth_valid_range_m"], nlohmann::json({0.2, 30.0}));
+  EXPECT_EQ(m["sparse_depth_m"]["count"], 9);
+  EXPECT_DOUBLE_EQ(m["sparse_depth_m"]["p0"].get<double>(), 3.5);
+  EXPECT_DOUBLE_EQ(m["sparse_depth_m"]["p5"].get<double>(), 3.5);
+  EXPECT_DOUBLE_EQ(m["sparse_depth_m"]["p50"].get<double>(), 4.0);
+  EXPECT_DOUBLE_EQ(m["sparse_depth_m"]["p99"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(m["sparse_depth_m"]["p100"].get<double>(), 5.0);
+  EXPECT_DOUBLE_EQ(s.sparse_depth_m.p50, 4.0);
   for (const auto& entry : fs::directory_iterator(pack)) {
     EXPECT_NE(entry.path().filename().string().rfind("gt", 0), 0u) << entry.path();
   }
