@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <system_error>
 #include <limits>
 
 namespace dnd {
@@ -73,24 +74,29 @@ std::string ToLower(std::string_view text) {
 
 std::optional<int64_t> ParseInt64(std::string_view text) {
   text = Trim(text);
-  if (text.empty()) return std::nullopt;
-  const std::string copy(text);
-  errno = 0;
-  char* end = nullptr;
-  const long long value = std::strtoll(copy.c_str(), &end, 10);
-  if (errno != 0 || end != copy.c_str() + copy.size()) return std::nullopt;
-  return static_cast<int64_t>(value);
+  // from_chars takes no '+'; one is allowed before a digit, as strtoll allowed it.
+  if (text.size() > 1 && text[0] == '+' && text[1] != '-') text.remove_prefix(1);
+  int64_t value = 0;
+  const char* end = text.data() + text.size();
+  const auto [stop, error] = std::from_chars(text.data(), end, value, 10);
+  if (text.empty() || error != std::errc() || stop != end) return std::nullopt;
+  return value;
 }
 
 std::optional<double> ParseDouble(std::string_view text) {
   text = Trim(text);
-  if (text.empty()) return std::nullopt;
-  const std::string copy(text);
-  errno = 0;
-  char* end = nullptr;
-  const double value = std::strtod(copy.c_str(), &end);
-  if (errno == ERANGE && (value == HUGE_VAL || value == -HUGE_VAL)) return std::nullopt;
-  if (end != copy.c_str() + copy.size()) return std::nullopt;
+  if (text.size() > 1 && text[0] == '+' && text[1] != '-') text.remove_prefix(1);
+  // Only decimal numbers: from_chars would also take "nan", "inf" and "infinity".
+  const size_t first = !text.empty() && text[0] == '-' ? 1 : 0;
+  if (first >= text.size()) return std::nullopt;
+  if (!std::isdigit(static_cast<unsigned char>(text[first])) && text[first] != '.') {
+    return std::nullopt;
+  }
+  double value = 0;
+  const char* end = text.data() + text.size();
+  const auto [stop, error] =
+      std::from_chars(text.data(), end, value, std::chars_format::general);
+  if (error != std::errc() || stop != end) return std::nullopt;
   return value;
 }
 

@@ -30,10 +30,13 @@ bool EndsWith(std::string_view text, std::string_view suffix);
 // Returns `text` in lower case (ASCII only).
 std::string ToLower(std::string_view text);
 
-// Parses a whole string as a base-10 int64; nullopt on any stray character or overflow.
+// Parses a whole string (surrounding whitespace aside) as a base-10 int64 with an optional sign,
+// independent of the locale (std::from_chars); nullopt on any stray character or overflow.
 std::optional<int64_t> ParseInt64(std::string_view text);
 
-// Parses a whole string as a double (e-notation allowed); nullopt on stray characters.
+// Parses a whole string (surrounding whitespace aside) as a decimal double, e.g. "-1.5e-3",
+// independent of the locale (std::from_chars); nullopt on stray characters, "nan", "inf", hex
+// and values out of double range (overflow, or underflow of a non-zero number to zero).
 std::optional<double> ParseDouble(std::string_view text);
 
 // Parses a decimal number of `unit_ns`-sized units (e.g. "1305031102.175304" seconds with

@@ -2,6 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <clocale>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+
 namespace dnd {
 namespace {
 
@@ -23,6 +29,54 @@ TEST(StringUtil, ParsesNumbersStrictly) {
   EXPECT_FALSE(ParseInt64("99999999999999999999").has_value());
   EXPECT_DOUBLE_EQ(ParseDouble(" 1.5e-3 ").value(), 1.5e-3);
   EXPECT_FALSE(ParseDouble("1.5.2").has_value());
+}
+
+TEST(StringUtil, ParsesIntegersWithFromChars) {
+  EXPECT_EQ(ParseInt64("-42").value(), -42);
+  EXPECT_EQ(ParseInt64("+42").value(), 42);
+  EXPECT_EQ(ParseInt64(" 7\r\n").value(), 7);
+  EXPECT_EQ(ParseInt64("9223372036854775807").value(), std::numeric_limits<int64_t>::max());
+  EXPECT_EQ(ParseInt64("-9223372036854775808").value(), std::numeric_limits<int64_t>::min());
+  for (const char* bad : {"9223372036854775808", "+-1", "+", "-", "1.0", "1e3", "0x10", "1 2",
+                          "--1", " "}) {
+    EXPECT_FALSE(ParseInt64(bad).has_value()) << bad;
+  }
+}
+
+TEST(StringUtil, ParsesOnlyDecimalDoubles) {
+  EXPECT_DOUBLE_EQ(ParseDouble("-0.03").value(), -0.03);
+  EXPECT_DOUBLE_EQ(ParseDouble("+2.5").value(), 2.5);
+  EXPECT_DOUBLE_EQ(ParseDouble(".5").value(), 0.5);
+  EXPECT_DOUBLE_EQ(ParseDouble("-.5").value(), -0.5);
+  EXPECT_DOUBLE_EQ(ParseDouble("5.").value(), 5.0);
+  EXPECT_DOUBLE_EQ(ParseDouble("1E3").value(), 1000.0);
+  EXPECT_EQ(ParseDouble("0.1").value(), 0.1);  // correctly rounded, as strtod
+  EXPECT_EQ(ParseDouble("1e-310").value(), 1e-310);  // subnormal
+  EXPECT_EQ(ParseDouble("1.7976931348623157e308").value(), std::numeric_limits<double>::max());
+  // strtod takes these; they are not decimal numbers.
+  for (const char* bad : {"nan", "NaN", "-nan", "inf", "-inf", "+inf", "infinity", "0x1p3",
+                          "0x10", "1e", "e3", ".", "-", "+", "+-1", "1,5", "1.5f", "1e400",
+                          "-1e400", "1e-400", ""}) {
+    EXPECT_FALSE(ParseDouble(bad).has_value()) << bad;
+  }
+}
+
+TEST(StringUtil, NumberParsingIgnoresTheLocale) {
+  // A locale with a decimal comma makes strtod read "1.5" as 1; from_chars never looks at it.
+  const std::string previous = std::setlocale(LC_NUMERIC, nullptr);
+  bool switched = false;
+  for (const char* name : {"de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8", "fr_FR.utf8"}) {
+    if (std::setlocale(LC_NUMERIC, name) != nullptr) {
+      switched = true;
+      break;
+    }
+  }
+  const std::optional<double> value = ParseDouble("1.5");
+  const std::optional<double> comma = ParseDouble("1,5");
+  std::setlocale(LC_NUMERIC, previous.c_str());
+  EXPECT_EQ(value, 1.5);
+  EXPECT_FALSE(comma.has_value());
+  if (!switched) GTEST_SKIP() << "no locale with a decimal comma on this machine (only C)";
 }
 
 TEST(StringUtil, DecimalSecondsToNanosecondsIsExact) {
