@@ -14,7 +14,8 @@ int RunSynthCommand(const CommandArgs& args) {
   int64_t seed = 0;
   OptionParser parser(
       "dnd synth --preset metro|store --out DIR [--format kapture|tum|both] [--frames N] "
-      "[--cameras K] [--width W --height H] [--fps F] [--crowd SHARE] [--seed S]",
+      "[--cameras K] [--width W --height H] [--fps F] [--crowd SHARE] [--seed S] "
+      "[--depth-sensor [--depth-fps F]]",
       "Generate a synthetic crowded indoor capture: kapture (cameras + 2 LiDARs, as a NAVER "
       "LABS release) and/or TUM RGB-D sequences, with an oracle of exact depth and person masks.");
   parser.AddString("preset", &options.preset,
@@ -35,6 +36,10 @@ int RunSynthCommand(const CommandArgs& args) {
   parser.AddDouble("lidar-noise", &options.lidar_noise_m,
                    "LiDAR range noise sigma in metres (0 = exact).");
   parser.AddFlag("no-lidar", &no_lidar, "Do not write LiDAR sweeps.");
+  parser.AddFlag("depth-sensor", &options.depth_sensor,
+                 "Also write a Kinect-like depth camera beside cam0 (kapture records_depth, "
+                 "sensor depth0) and its exact depth into the oracle.");
+  parser.AddDouble("depth-fps", &options.depth_fps, "Depth camera frames per second.");
   parser.AddFlag("no-ply", &no_ply, "Do not write scene.ply.");
   parser.AddFlag("overwrite", &options.overwrite,
                  "Replace the outputs of an earlier run in --out.");
@@ -46,11 +51,13 @@ int RunSynthCommand(const CommandArgs& args) {
   if (quiet) Progress::SetQuiet(true);
   const SynthSummary summary = GenerateCapture(options, out_dir);
   std::printf(
-      "%s: %lld images, %lld TUM frames, %lld LiDAR sweeps (%lld points), %d people; "
+      "%s: %lld images, %lld TUM frames, %lld LiDAR sweeps (%lld points), %lld depth frames, "
+      "%d people; "
       "person pixels %.4f (target %.4f), %.2f people per image; %.1f s\n",
       out_dir.c_str(), static_cast<long long>(summary.num_images),
       static_cast<long long>(summary.num_tum_frames), static_cast<long long>(summary.num_sweeps),
-      static_cast<long long>(summary.num_lidar_points), summary.num_people,
+      static_cast<long long>(summary.num_lidar_points),
+      static_cast<long long>(summary.num_depth_frames), summary.num_people,
       summary.person_pixel_share, summary.target_person_share, summary.people_per_image,
       summary.seconds);
   return 0;

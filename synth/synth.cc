@@ -17,6 +17,7 @@
 #include "core/split.h"
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "synth/depth_sensor.h"
 #include "synth/float_tiff.h"
 #include "synth/kinect.h"
 #include "synth/lidar.h"
@@ -209,6 +210,11 @@ void SynthOptions::Check() const {
   dnd::Check(threads >= 0 && threads <= 1024, "--threads: ", threads, " (expected >= 0)");
   dnd::Check(std::isfinite(lidar_noise_m) && lidar_noise_m >= 0 && lidar_noise_m <= 1,
              "--lidar-noise: ", lidar_noise_m, " (expected 0..1 m)");
+  dnd::Check(!depth_sensor || format != "tum",
+             "--depth-sensor: writes a kapture records_depth sensor; needs --format kapture or "
+             "both, not tum");
+  dnd::Check(std::isfinite(depth_fps) && depth_fps > 0 && depth_fps <= 1000, "--depth-fps: ",
+             depth_fps, " (expected 0 < fps <= 1000)");
 }
 
 SynthCapturePlan PlanCapture(const SynthOptions& options) {
@@ -227,6 +233,12 @@ SynthCapturePlan PlanCapture(const SynthOptions& options) {
   plan.layout = MakePresetStaticLayout(options.preset, seed);
   plan.rig =
       SynthRig::Default(options.cameras, options.width, options.height, options.lidar_noise_m);
+  if (options.depth_sensor) {
+    plan.depth_sensors.push_back(MakeKinectDepthSensor(plan.rig.cameras[0], options.depth_fps));
+    // Depth frames until 30 ms after the last image (the trajectory covers 40 ms after it).
+    plan.depth_frame_us.push_back(
+        DepthFrameTimesUs(plan.depth_sensors.back(), last_frame_us + 30000));
+  }
   const std::function<Rigid3d(double)> path = PresetRigPath(plan.layout);
   for (int64_t us = 0; us <= plan.end_us; us += kTrajectoryStepUs) {
     plan.trajectory.AddKnot(TimeOf(us), path(TimeOf(us)));
@@ -318,6 +330,10 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
     for (const RigLidar& lidar : rig.lidars) {
       if (options.lidar) CreateDirectories(records_dir / lidar.id);
     }
+    for (const RigDepthSensor& sensor : plan.depth_sensors) {
+      CreateDirectories(records_dir / sensor.id);
+      CreateDirectories(oracle_dir / "kapture" / "depth_sensor" / sensor.id);
+    }
   }
   std::vector<std::string> tum_rgb_lines(rig.cameras.size()), tum_depth_lines(rig.cameras.size());
   if (write_tum) {
@@ -335,8 +351,9 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
   SynthSummary summary;
   summary.num_people = num_people;
   summary.target_person_share = target;
-  std::string records_camera, records_lidar, people_lines;
-  std::vector<int64_t> image_times_off_grid;
+  std::string records_camera, records_lidar, records_depth, people_lines;
+  // Image and depth frame times between trajectory knots (each gets its own row).
+  std::vector<int64_t> record_times_off_grid;
   double share_sum = 0.0;
   int64_t visible_sum = 0;
   const KinectOptions kinect;
@@ -346,15 +363,21 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
   const int camera_threads = std::min<int>(total_threads, static_cast<int>(rig.cameras.size()));
   const int render_threads = std::max(1, total_threads / camera_threads);
 
-  // Work items in time order: frames (all cameras) and LiDAR sweeps.
+  // Work items in time order: frames (all cameras), LiDAR sweeps and depth frames.
   struct Item {
     int64_t us;
-    int kind;  // 0 frame, 1 sweep
+    int kind;  // 0 frame, 1 sweep, 2 depth frame
     int64_t index;
+    size_t sensor = 0;  // depth frames: index into plan.depth_sensors
   };
   std::vector<Item> items;
   for (int k = 0; k < options.frames; ++k) items.push_back({frame_us[k], 0, k});
   for (int64_t j = 0; j < num_sweeps; ++j) items.push_back({j * kSweepUs, 1, j});
+  for (size_t s = 0; s < plan.depth_sensors.size(); ++s) {
+    for (size_t j = 0; j < plan.depth_frame_us[s].size(); ++j) {
+      items.push_back({plan.depth_frame_us[s][j], 2, static_cast<int64_t>(j), s});
+    }
+  }
   std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) {
     return a.us != b.us ? a.us < b.us : a.kind < b.kind;
   });
@@ -364,7 +387,7 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
     const int64_t timestamp_us = kSynthTimeOriginUs + item.us;
     const Rigid3d world_from_rig = trajectory.WorldFromRig(t);
     if (item.kind == 0) {
-      if (item.us % kTrajectoryStepUs != 0) image_times_off_grid.push_back(item.us);
+      if (item.us % kTrajectoryStepUs != 0) record_times_off_grid.push_back(item.us);
       // Cameras in parallel (their files are independent), each rendering on its share of
       // the threads; results are gathered in camera order.
       struct CameraResult {
@@ -409,14 +432,10 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
           const double depth_t = TimeOf(item.us + offset_us);
           const Rigid3d depth_cam_from_world =
               camera.cam_from_rig * trajectory.WorldFromRig(depth_t).Inverse();
-          RenderSettings depth_settings;
-          depth_settings.rgb = false;
-          depth_settings.surface_flags = true;
-          depth_settings.num_threads = render_threads;
-          RenderOutput depth_truth;
-          scene.Render(camera.camera, depth_cam_from_world, depth_t, depth_settings, &depth_truth);
-          const DepthMap measured = KinectDepth(depth_truth, camera.camera, kinect,
-                                                Hash3(seed, 0x6465ULL + k, item.index));
+          const DepthMap measured =
+              RenderKinectFrame(scene, camera.camera, depth_cam_from_world, depth_t, kinect,
+                                Hash3(seed, 0x6465ULL + k, item.index), render_threads)
+                  .measured;
           const std::string depth_name = "depth/" + TumTime(timestamp_us + offset_us) + ".png";
           DepthEncoding png16;
           png16.format = "png16";
@@ -472,6 +491,21 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
         ++summary.num_images;
         if (result.tum) ++summary.num_tum_frames;
       }
+    } else if (item.kind == 2) {
+      if (item.us % kTrajectoryStepUs != 0) record_times_off_grid.push_back(item.us);
+      const RigDepthSensor& sensor = plan.depth_sensors[item.sensor];
+      const DepthSensorFrame frame = RenderDepthSensorFrame(
+          scene, sensor, trajectory, t,
+          Hash3(seed, 0x64657074ULL + item.sensor, static_cast<uint64_t>(item.index)),
+          options.threads);
+      const std::string name = StrCat(sensor.id, "/", timestamp_us, ".depth");
+      DepthEncoding kapture_depth;
+      kapture_depth.format = "kapture_depth";
+      WriteDepth(records_dir / name, frame.measured, kapture_depth);
+      WriteFileAtomic(oracle_dir / "kapture" / "depth_sensor" / OracleDepthPath(name),
+                      EncodeFloatTiff(frame.exact));
+      records_depth += StrCat(timestamp_us, ", ", sensor.id, ", ", name, "\n");
+      ++summary.num_depth_frames;
     } else if (write_kapture) {
       for (size_t j = 0; j < rig.lidars.size(); ++j) {
         const RigLidar& lidar = rig.lidars[j];
@@ -504,7 +538,9 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
                         {"seed", std::to_string(options.seed)},
                         {"threads", std::to_string(options.threads)},
                         {"lidar", options.lidar ? "true" : "false"},
-                        {"lidar_noise_m", Num(options.lidar_noise_m)}};
+                        {"lidar_noise_m", Num(options.lidar_noise_m)},
+                        {"depth_sensor", options.depth_sensor ? "true" : "false"},
+                        {"depth_fps", Num(options.depth_fps)}};
   provenance.versions["embree"] = "3";
   provenance.notes.push_back(StrCat("crowd calibrated on previews: ", num_people, " of ",
                                     num_candidates, " candidate people, preview share ",
@@ -529,10 +565,18 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
         rigs += StrCat("rig, ", lidar.id, ", ", PoseFields(lidar.lidar_from_rig), "\n");
       }
     }
+    for (const RigDepthSensor& sensor : plan.depth_sensors) {
+      std::string params;
+      for (double p : sensor.camera.params) params += ", " + Num(p);
+      sensors += StrCat(sensor.id, ", ", sensor.name, ", depth, ",
+                        CameraModelName(sensor.camera.model), ", ", sensor.camera.width, ", ",
+                        sensor.camera.height, params, "\n");
+      rigs += StrCat("rig, ", sensor.id, ", ", PoseFields(sensor.depth_from_rig), "\n");
+    }
     std::string trajectories = header + "# timestamp, device_id, qw, qx, qy, qz, tx, ty, tz\n";
     std::vector<int64_t> rows;
     for (int64_t us = 0; us <= end_us; us += kTrajectoryStepUs) rows.push_back(us);
-    rows.insert(rows.end(), image_times_off_grid.begin(), image_times_off_grid.end());
+    rows.insert(rows.end(), record_times_off_grid.begin(), record_times_off_grid.end());
     std::sort(rows.begin(), rows.end());
     rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
     for (int64_t us : rows) {
@@ -546,6 +590,10 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
     if (options.lidar) {
       WriteFileAtomic(sensors_dir / "records_lidar.txt",
                       header + "# timestamp, device_id, point_cloud_path\n" + records_lidar);
+    }
+    if (!plan.depth_sensors.empty()) {
+      WriteFileAtomic(sensors_dir / "records_depth.txt",
+                      header + "# timestamp, device_id, depth_map_path\n" + records_depth);
     }
     WriteFileAtomic(sensors_dir / "sensors.txt", sensors);
     provenance.WriteToDirectory(out_dir / "kapture");
@@ -636,6 +684,22 @@ SynthSummary GenerateCapture(const SynthOptions& options, const fs::path& out_di
                                   {"rotation_hz", lidar.rotation_hz},
                                   {"range_noise_sigma_m", lidar.range_noise_sigma_m},
                                   {"max_range_m", lidar.max_range_m}});
+  }
+  for (const RigDepthSensor& sensor : plan.depth_sensors) {
+    const KinectOptions& model = sensor.kinect;
+    rig_json["depth_sensors"].push_back(
+        {{"id", sensor.id},
+         {"camera", CameraToJson(sensor.camera)},
+         {"depth_from_rig", PoseJson(sensor.depth_from_rig)},
+         {"fps", sensor.fps},
+         {"first_frame_us", sensor.first_frame_us},
+         {"kinect",
+          {{"focal_px", model.focal_px},
+           {"baseline_m", model.baseline_m},
+           {"subpixel", model.subpixel},
+           {"disparity_noise_px", model.disparity_noise_px},
+           {"min_depth_m", model.min_depth_m},
+           {"max_depth_m", model.max_depth_m}}}});
   }
   rig_json["frame"] = "x forward, y left, z up; origin on the floor";
   scene_json["rig"] = rig_json;

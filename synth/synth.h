@@ -5,15 +5,27 @@
 //   DIR/kapture/sensors/
 //     sensors.txt          cam<k> (PINHOLE for cam0, OPENCV otherwise; COLMAP parameter
 //                          order and pixel convention), lidar0 (vertical spin axis) and
-//                          lidar1 (horizontal spin axis), type lidar
-//     rigs.txt             rig, sensor, qw qx qy qz tx ty tz = sensor_from_rig
+//                          lidar1 (horizontal spin axis), type lidar; with --depth-sensor
+//                          also depth0, kinect_v1_depth, depth, PINHOLE, w, h, fx, fy, cx, cy
+//                          (kapture 1.1's depth sensor: a camera model for its depth maps)
+//     rigs.txt             rig, sensor, qw qx qy qz tx ty tz = sensor_from_rig (every camera,
+//                          LiDAR and, with --depth-sensor, depth0)
 //     trajectories.txt     timestamp, rig, qw qx qy qz tx ty tz = rig_from_world, every
-//                          10 ms (100 Hz) and at every image time; between rows the rig moves
+//                          10 ms (100 Hz) and at every image and depth frame time; between
+//                          rows the rig moves
 //                          exactly as centre-linear / rotation-slerp interpolation says
 //     records_camera.txt   timestamp, cam<k>, cam<k>/<timestamp>.png
 //     records_lidar.txt    timestamp, lidar<j>, lidar<j>/<timestamp>.pcd (timestamp = start of
 //                          the 0.1 s sweep; PCD layout in synth/lidar.h)
-//     records_data/        the PNG images and PCD sweeps
+//     records_depth.txt    (--depth-sensor only) timestamp, depth0, depth0/<timestamp>.depth
+//                          for every frame of the depth camera (30 Hz by default, first frame
+//                          5 ms after t = 0, until 30 ms after the last image; the camera and
+//                          its mounting are described in synth/depth_sensor.h)
+//     records_data/        the PNG images and PCD sweeps; with --depth-sensor also
+//                          depth0/<timestamp>.depth: kapture depth maps, raw float32
+//                          little-endian z-depth in metres, row-major, no header, at the size
+//                          of depth0's camera in sensors.txt; 0 = no measurement (Kinect model
+//                          of synth/kinect.h with depth0's focal length)
 //   Timestamps are integer microseconds from kSynthTimeOriginUs (all cameras fire together).
 //   DIR/tum/<preset>_cam<k>/   (format tum or both): rgb/<t>.png, depth/<t>.png (16-bit,
 //     depth * 5000, Kinect model of synth/kinect.h, registered to rgb, timestamps 5..20 ms
@@ -27,6 +39,9 @@
 //                                                                  k = person instance k
 //     kapture/depth/<image path, extension .tiff>                  float32 z-depth, metres
 //                    (uncompressed baseline TIFF, readable with ReadDepth; 0 = no hit)
+//     kapture/depth_sensor/<depth path, extension .tiff>           (--depth-sensor) depth0's
+//                    exact z-depth at the depth frame's own time, before the Kinect model
+//                    (float32 TIFF as above; 0 = no hit), e.g. depth0/<timestamp>.tiff
 //     tum/<seq>/masks/<rgb path relative to the sequence>          (e.g. rgb/<t>.png)
 //     tum/<seq>/depth/<rgb path, extension .tiff>
 //     people.jsonl   one line per image: timestamp_us, sensor_id, kapture_image,
@@ -35,7 +50,10 @@
 //                    pixels, bbox [x0, y0, x1, y1) px, position_world (floor point),
 //                    velocity_world, distance_m (camera to body centre), height_m, walking,
 //                    role}] for every person with at least one pixel
-//     scene.json     world_up, units, preset, seed, time origin, boxes, people, rig, crowd
+//     scene.json     world_up, units, preset, seed, time origin, boxes, people, rig, crowd;
+//                    with --depth-sensor rig.depth_sensors [{id, camera, depth_from_rig, fps,
+//                    first_frame_us, kinect {focal_px, baseline_m, subpixel,
+//                    disparity_noise_px, min_depth_m, max_depth_m}}]
 //   DIR/scene.ply    the static scene and the people at t = 0 (binary PLY with colours)
 //   provenance.json  in DIR, DIR/kapture, DIR/oracle and every TUM sequence
 // Depth and masks are at the raw images' resolution and distortion. Files are byte-identical
@@ -47,6 +65,7 @@
 #include <string>
 #include <vector>
 
+#include "synth/depth_sensor.h"
 #include "synth/rig.h"
 #include "synth/scene_layout.h"
 
@@ -76,6 +95,11 @@ struct SynthOptions {
   bool lidar = true;
   // LiDAR range noise sigma in metres (0 = exact).
   double lidar_noise_m = 0.01;
+  // Write a Kinect-like depth camera beside cam0 as a kapture records_depth sensor (kapture
+  // format only), and its exact depth into the oracle.
+  bool depth_sensor = false;
+  // Frames per second of the depth camera.
+  double depth_fps = 30.0;
   // Write DIR/scene.ply.
   bool scene_ply = true;
   // Replace an existing output (its kapture/, tum/, oracle/ and scene files).
@@ -91,6 +115,7 @@ struct SynthSummary {
   int64_t num_tum_frames = 0;
   int64_t num_sweeps = 0;
   int64_t num_lidar_points = 0;
+  int64_t num_depth_frames = 0;
   int num_people = 0;
   double target_person_share = 0.0;
   // Mean share of person pixels over all images, and mean people per image (covering at
@@ -108,6 +133,10 @@ struct SynthSummary {
 struct SynthCapturePlan {
   SceneLayout layout;
   SynthRig rig;
+  // Depth cameras (with SynthOptions::depth_sensor) and their frame times, microseconds
+  // after kSynthTimeOriginUs.
+  std::vector<RigDepthSensor> depth_sensors;
+  std::vector<std::vector<int64_t>> depth_frame_us;
   RigTrajectory trajectory;
   // Image times in microseconds after kSynthTimeOriginUs, per frame (all cameras together).
   std::vector<int64_t> frame_us;

@@ -1,8 +1,10 @@
 #include "synth/synth.h"
 
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -12,6 +14,7 @@
 #include "core/split.h"
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "synth/depth_sensor.h"
 #include "synth/kinect.h"
 #include "synth/lidar.h"
 #include "synth/presets.h"
@@ -106,6 +109,10 @@ TEST_F(SynthCaptureTest, SameSeedGivesIdenticalFilesAtOneAndTwoThreads) {
 
 TEST_F(SynthCaptureTest, KaptureFilesFollowTheSpec) {
   const fs::path sensors = dir_one_ / "kapture" / "sensors";
+  // No depth camera unless asked (--depth-sensor).
+  EXPECT_FALSE(fs::exists(sensors / "records_depth.txt"));
+  EXPECT_FALSE(fs::exists(dir_one_ / "oracle" / "kapture" / "depth_sensor"));
+  EXPECT_EQ(summary_.num_depth_frames, 0);
   std::map<std::string, Camera> cameras;
   std::set<std::string> lidars;
   for (const auto& row : KaptureRows(sensors / "sensors.txt")) {
@@ -379,6 +386,141 @@ TEST(Synth, CrowdOptionSetsThePersonPixelShare) {
     EXPECT_NEAR(summary.person_pixel_share, crowd, 0.35 * crowd + 0.01) << "crowd " << crowd;
     fs::remove_all(dir);
   }
+}
+
+// Returns the rotation angle of `pose`, degrees.
+double AngleDeg(const Rigid3d& pose) {
+  return Eigen::AngleAxisd(pose.rotation).angle() * 180.0 / 3.14159265358979323846;
+}
+
+TEST(SynthDepthSensor, WritesKinectDepthBesideCam0AndItsExactDepthIntoTheOracle) {
+  Progress::SetQuiet(true);
+  const fs::path dir = TempDir("depth_sensor");
+  SynthOptions options = SmallOptions();
+  options.format = "kapture";
+  options.lidar = false;
+  options.scene_ply = false;
+  options.depth_sensor = true;
+  const SynthSummary summary = GenerateCapture(options, dir);
+  const fs::path sensors = dir / "kapture" / "sensors";
+
+  // sensors.txt: depth0 is a kapture depth sensor with a PINHOLE camera of the image size.
+  std::vector<std::string> depth_row;
+  for (const auto& row : KaptureRows(sensors / "sensors.txt")) {
+    if (row[0] == "depth0") depth_row = row;
+  }
+  ASSERT_EQ(depth_row.size(), 10u);
+  EXPECT_EQ(depth_row[2], "depth");
+  EXPECT_EQ(depth_row[3], "PINHOLE");
+  const int width = static_cast<int>(*ParseInt64(depth_row[4]));
+  const int height = static_cast<int>(*ParseInt64(depth_row[5]));
+  EXPECT_EQ(width, options.width);
+  EXPECT_EQ(height, options.height);
+  const double focal_px = *ParseDouble(depth_row[6]);
+  EXPECT_NEAR(focal_px, 580.0 * options.width / 640.0, 1e-9);
+
+  // rigs.txt: depth0 sits 2.5 cm from cam0, slightly rotated.
+  std::map<std::string, Rigid3d> sensor_from_rig;
+  for (const auto& row : KaptureRows(sensors / "rigs.txt")) {
+    ASSERT_EQ(row.size(), 9u);
+    Rigid3d pose;
+    pose.rotation = Eigen::Quaterniond(*ParseDouble(row[2]), *ParseDouble(row[3]),
+                                       *ParseDouble(row[4]), *ParseDouble(row[5]));
+    pose.translation =
+        Eigen::Vector3d(*ParseDouble(row[6]), *ParseDouble(row[7]), *ParseDouble(row[8]));
+    sensor_from_rig[row[1]] = pose;
+  }
+  ASSERT_TRUE(sensor_from_rig.count("depth0"));
+  ASSERT_TRUE(sensor_from_rig.count("cam0"));
+  const SynthCapturePlan plan = PlanCapture(options);
+  ASSERT_EQ(plan.depth_sensors.size(), 1u);
+  const RigDepthSensor& sensor = plan.depth_sensors[0];
+  EXPECT_LT((sensor.depth_from_rig.translation - sensor_from_rig.at("depth0").translation).norm(),
+            1e-12);
+  EXPECT_LT(sensor.depth_from_rig.rotation.angularDistance(sensor_from_rig.at("depth0").rotation),
+            1e-9);
+  const Rigid3d cam_from_depth =
+      sensor_from_rig.at("cam0") * sensor_from_rig.at("depth0").Inverse();
+  EXPECT_NEAR(cam_from_depth.translation.norm(), 0.0251, 0.0005);
+  EXPECT_NEAR(cam_from_depth.translation.x(), -0.025, 1e-3);  // to cam0's left
+  EXPECT_GT(AngleDeg(cam_from_depth), 0.5);
+  EXPECT_LT(AngleDeg(cam_from_depth), 2.0);
+
+  // records_depth.txt: 30 Hz from 5 ms until 30 ms after the last image (at 200 ms).
+  const auto records = KaptureRows(sensors / "records_depth.txt");
+  ASSERT_EQ(records.size(), 7u);
+  EXPECT_EQ(summary.num_depth_frames, 7);
+  std::set<int64_t> trajectory_times;
+  for (const auto& row : KaptureRows(sensors / "trajectories.txt")) {
+    trajectory_times.insert(*ParseInt64(row[0]));
+  }
+  const SynthScene scene(plan.layout);
+  const KinectOptions& kinect = sensor.kinect;
+  const double bf = focal_px * kinect.baseline_m;
+  int64_t previous = 0;
+  int64_t measured_pixels = 0, in_range_pixels = 0;
+  for (size_t j = 0; j < records.size(); ++j) {
+    const auto& row = records[j];
+    ASSERT_EQ(row.size(), 3u);
+    const int64_t timestamp = *ParseInt64(row[0]);
+    EXPECT_EQ(timestamp,
+              kSynthTimeOriginUs + 5000 + static_cast<int64_t>(std::llround(j * 1e6 / 30)));
+    if (j > 0) {
+      EXPECT_NEAR(timestamp - previous, 33333, 1);
+    }
+    previous = timestamp;
+    EXPECT_EQ(row[1], "depth0");
+    EXPECT_EQ(row[2], StrCat("depth0/", timestamp, ".depth"));
+    EXPECT_TRUE(trajectory_times.count(timestamp)) << timestamp << " has no trajectory row";
+    const fs::path path = sensors / "records_data" / row[2];
+    ASSERT_EQ(fs::file_size(path), static_cast<uintmax_t>(width) * height * 4) << path;
+    const DepthMap measured = ReadDepth(path, DepthEncoding{"kapture_depth", 0}, width, height);
+    const DepthMap exact =
+        ReadDepth(dir / "oracle" / "kapture" / "depth_sensor" / OracleDepthPath(row[2]),
+                  DepthEncoding{"auto", 0}, width, height);
+    for (size_t i = 0; i < exact.data.size(); ++i) {
+      const double z = exact.data[i], m = measured.data[i];
+      in_range_pixels += z >= kinect.min_depth_m && z <= kinect.max_depth_m;
+      if (m == 0) continue;
+      ++measured_pixels;
+      ASSERT_GE(z, kinect.min_depth_m) << path << " pixel " << i;
+      ASSERT_LE(m, kinect.max_depth_m) << path << " pixel " << i;
+      // On the disparity lattice (1/subpixel px), within rounding plus 6 sigma of the noise.
+      const double steps = bf / m * kinect.subpixel;
+      ASSERT_NEAR(steps, std::round(steps), 2e-3) << path << " pixel " << i;
+      const double slack = 0.5 / kinect.subpixel + 6 * kinect.disparity_noise_px;
+      ASSERT_LE(std::abs(bf / m - bf / z), slack) << path << " pixel " << i << ": " << m
+                                                  << " m measured, " << z << " m exact";
+    }
+    // The oracle is the scene at the depth frame's own time, people included.
+    if (j == 3) {
+      const double t = static_cast<double>(timestamp - kSynthTimeOriginUs) / 1e6;
+      const DepthSensorFrame rebuilt =
+          RenderDepthSensorFrame(scene, sensor, plan.trajectory, t, 0, 1);
+      EXPECT_TRUE(rebuilt.exact.data == exact.data) << path;
+      const Rigid3d depth_from_world =
+          sensor.depth_from_rig * plan.trajectory.WorldFromRig(t).Inverse();
+      const DepthMap with_people = scene.RenderDepth(sensor.camera, depth_from_world, t, true);
+      const DepthMap without_people = scene.RenderDepth(sensor.camera, depth_from_world, t, false);
+      int64_t person_pixels = 0;
+      for (size_t i = 0; i < exact.data.size(); ++i) {
+        ASSERT_EQ(exact.data[i], with_people.data[i]) << path << " pixel " << i;
+        person_pixels += without_people.data[i] != exact.data[i];
+      }
+      EXPECT_GT(person_pixels, 0) << path << " shows no people";
+    }
+  }
+  // Holes and range limits remove some pixels, but most in-range pixels are measured.
+  EXPECT_GT(measured_pixels, in_range_pixels / 3);
+  EXPECT_LT(measured_pixels, in_range_pixels);
+  fs::remove_all(dir);
+
+  SynthOptions bad = options;
+  bad.format = "tum";
+  EXPECT_THROW(bad.Check(), Error);
+  bad = options;
+  bad.depth_fps = 0;
+  EXPECT_THROW(bad.Check(), Error);
 }
 
 TEST(Kinect, QuantisationStepGrowsWithDepthSquared) {
