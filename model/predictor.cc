@@ -2,6 +2,8 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cmath>
+#include <optional>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -18,14 +20,80 @@
 #include "util/json_writer.h"
 #include "util/progress.h"
 #include "util/provenance.h"
+#include "util/string_util.h"
 
 namespace dnd {
+namespace {
+
+// Parses "WxH" with multiples of 32; returns false for anything else.
+bool ParseNetworkSize(const std::string& text, int64_t* width, int64_t* height) {
+  const size_t x = text.find('x');
+  if (x == std::string::npos) return false;
+  const std::optional<int64_t> w = ParseInt64(text.substr(0, x));
+  const std::optional<int64_t> h = ParseInt64(text.substr(x + 1));
+  if (!w || !h || *w < 32 || *h < 32 || *w % 32 != 0 || *h % 32 != 0) return false;
+  *width = *w;
+  *height = *h;
+  return true;
+}
+
+int64_t NearestMultipleOf32(int64_t n) { return std::max<int64_t>(32, (n + 16) / 32 * 32); }
+
+// Moves the sparse depths of (1, 1, H, W) to the pixel of (1, 1, height, width) they fall in;
+// when several fall into one pixel, the one nearest its centre wins (as `dnd pack` resizes).
+torch::Tensor ResizeSparse(const torch::Tensor& sparse, int64_t height, int64_t width) {
+  const torch::Tensor in = sparse.to(torch::kCPU).contiguous();
+  const int64_t h = in.size(2);
+  const int64_t w = in.size(3);
+  torch::Tensor out = torch::zeros({1, 1, height, width}, in.options());
+  std::vector<float> best(static_cast<size_t>(height * width), 1e30f);
+  const float* src = in.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  for (int64_t y = 0; y < h; ++y) {
+    for (int64_t x = 0; x < w; ++x) {
+      const float d = src[y * w + x];
+      if (d <= 0) continue;
+      const double u = (x + 0.5) * static_cast<double>(width) / w;
+      const double v = (y + 0.5) * static_cast<double>(height) / h;
+      const int64_t tx = std::min(width - 1, static_cast<int64_t>(u));
+      const int64_t ty = std::min(height - 1, static_cast<int64_t>(v));
+      const float distance =
+          static_cast<float>(std::hypot(u - (tx + 0.5), v - (ty + 0.5)));
+      if (distance < best[ty * width + tx]) {
+        best[ty * width + tx] = distance;
+        dst[ty * width + tx] = d;
+      }
+    }
+  }
+  return out.to(sparse.device());
+}
+
+// Resizes RGB (1, 3, H, W): area averaging when shrinking, bilinear otherwise.
+torch::Tensor ResizeRgb(const torch::Tensor& rgb, int64_t height, int64_t width) {
+  namespace F = torch::nn::functional;
+  if (height <= rgb.size(2) && width <= rgb.size(3)) {
+    return F::interpolate(rgb, F::InterpolateFuncOptions()
+                                   .size(std::vector<int64_t>{height, width})
+                                   .mode(torch::kArea));
+  }
+  return F::interpolate(rgb, F::InterpolateFuncOptions()
+                                 .size(std::vector<int64_t>{height, width})
+                                 .mode(torch::kBilinear)
+                                 .align_corners(false));
+}
+
+}  // namespace
 
 void PredictOptions::Check() const {
   dnd::Check(!model_dir.empty(), "--model is required");
   dnd::Check(!pack_dir.empty(), "--pack is required");
   dnd::Check(!out_dir.empty(), "--out is required");
   dnd::Check(threads >= 0, "--threads must be >= 0");
+  int64_t w = 0, h = 0;
+  dnd::Check(predict_size == "pack" || predict_size == "train" || predict_size == "full" ||
+                 ParseNetworkSize(predict_size, &w, &h),
+             "--predict-size must be pack, train, full or WxH with multiples of 32, got '",
+             predict_size, "'");
 }
 
 PredictSummary RunPrediction(const PredictOptions& options) {
@@ -59,11 +127,6 @@ PredictSummary RunPrediction(const PredictOptions& options) {
         " pack; `dnd predict` needs a test pack (dnd pack --partition test)");
   const int64_t trained_w = config.At("width", source).AsInt(source, "width");
   const int64_t trained_h = config.At("height", source).AsInt(source, "height");
-  if (trained_w != m.width || trained_h != m.height) {
-    std::fprintf(stderr, "warning: the model was trained at %lldx%lld, the test pack is %dx%d\n",
-                 static_cast<long long>(trained_w), static_cast<long long>(trained_h), m.width,
-                 m.height);
-  }
   DndNet net(network);
   try {
     torch::load(net, (run / "model.pt").string(), device);
@@ -85,6 +148,25 @@ PredictSummary RunPrediction(const PredictOptions& options) {
           m.frame_ids[i], " is ", sizes[2 * i], "x", sizes[2 * i + 1], ", the first is ", out_w,
           "x", out_h, "; npy_stack predictions need one image size");
   }
+  int64_t net_w = m.width, net_h = m.height;
+  if (options.predict_size == "train") {
+    net_w = trained_w;
+    net_h = trained_h;
+  } else if (options.predict_size == "full") {
+    net_w = NearestMultipleOf32(out_w);
+    net_h = NearestMultipleOf32(out_h);
+  } else if (options.predict_size != "pack") {
+    ParseNetworkSize(options.predict_size, &net_w, &net_h);
+  }
+  const bool upsample = net_w != out_w || net_h != out_h;
+  const std::string upsampling =
+      !upsample ? "none" : (options.upsampler ? options.upsampler_name : "bilinear");
+  std::printf("network at %lldx%lld (trained at %lldx%lld, test pack %dx%d, split %lldx%lld), "
+              "upsampling: %s\n",
+              static_cast<long long>(net_w), static_cast<long long>(net_h),
+              static_cast<long long>(trained_w), static_cast<long long>(trained_h), m.width,
+              m.height, static_cast<long long>(out_w), static_cast<long long>(out_h),
+              upsampling.c_str());
   NpyArray stack =
       MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(centres.size()), out_h, out_w});
   Progress progress("predict", static_cast<int64_t>(centres.size()));
@@ -92,13 +174,25 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   for (size_t c = 0; c < centres.size(); ++c) {
     const Batch b = MakeBatch(pack, {centres[c]}).To(device);
     const auto start = std::chrono::steady_clock::now();
-    const torch::Tensor inv = net->forward(b.rgb, b.sparse)[0];
-    const torch::Tensor depth = (1.0 / UpsampleTo(inv, out_h, out_w)).to(torch::kCPU).contiguous();
+    torch::Tensor rgb = b.rgb, sparse = b.sparse;
+    if (net_w != m.width || net_h != m.height) {
+      rgb = ResizeRgb(rgb, net_h, net_w);
+      sparse = ResizeSparse(sparse, net_h, net_w);
+    }
+    const torch::Tensor inv = net->forward(rgb, sparse)[0];
+    float* slice = stack.MutableAs<float>() + c * out_h * out_w;
+    if (upsample && options.upsampler) {
+      const torch::Tensor low = inv.to(torch::kCPU).contiguous();
+      options.upsampler(m.frame_ids[centres[c]], net_w, net_h, low.data_ptr<float>(), out_w,
+                        out_h, slice);
+    } else {
+      const torch::Tensor depth =
+          (1.0 / UpsampleTo(inv, out_h, out_w)).to(torch::kCPU).contiguous();
+      std::memcpy(slice, depth.data_ptr<float>(), sizeof(float) * out_h * out_w);
+    }
     if (c > 0 || centres.size() == 1) {
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
-    std::memcpy(stack.MutableAs<float>() + c * out_h * out_w, depth.data_ptr<float>(),
-                sizeof(float) * out_h * out_w);
     progress.Advance();
   }
   progress.Finish();
@@ -152,6 +246,13 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   json.Double(share_at_min);
   json.Key("share_at_max_depth");
   json.Double(share_at_max);
+  json.Key("network_size");
+  json.BeginArray();
+  json.Int(net_w);
+  json.Int(net_h);
+  json.EndArray();
+  json.Key("upsampling");
+  json.String(upsampling);
   json.EndObject();
   WriteFileAtomic(out / "pred.json", json.str() + "\n");
   Provenance provenance = Provenance::ForCurrentProcess();

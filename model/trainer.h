@@ -19,7 +19,7 @@
 // A prediction folder PRED holds a stack for `dnd eval --pred PRED/depth.npy` (the stack form
 // of metrics/prediction.h):
 //   depth.npy            float32 (N, H, W): predicted z-depth in metres at the split's image
-//                        resolution (the inverse depth upsampled bilinearly, then inverted)
+//                        resolution (upsampled from the network's size as "upsampling" says)
 //   pred.json            {"kind": "metric_depth" | "relative_depth" (ph-only: median-scaled by
 //                        `dnd eval`), "format": "npy", "method": "dnd-<variant>", "file":
 //                        "depth.npy", "frame_ids": [N ids, slice order of depth.npy],
@@ -27,11 +27,14 @@
 //                        was made from, "width", "height", "variant", "model": RUN,
 //                        "depth_range_m": [min, max] of the network's output,
 //                        "share_at_min_depth" / "share_at_max_depth": the share of depth.npy's
-//                        pixels within 1 % of either end of that range}
+//                        pixels within 1 % of either end of that range, "network_size":
+//                        [w, h] the network ran at, "upsampling": "none" (it ran at the split's
+//                        size), "bilinear" or the guided upsampler's description}
 //   provenance.json
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 namespace dnd {
@@ -104,6 +107,15 @@ struct TrainSummary {
 // and refuses a pack with ground truth (model/pack_format.h ReadPack).
 TrainSummary RunTraining(const TrainOptions& options);
 
+// Upsamples one predicted map from the network's size to the split's: `inverse_depth_in`
+// (1/m, in_w x in_h, row-major) of the frame `frame_id` of the test pack's split into
+// `depth_out` (metres, out_w x out_h). `dnd predict` passes one guided by the frame's RGB
+// (benchmark/baselines/joint_bilateral_upsample.h); without one the inverse depth is upsampled bilinearly.
+using DepthUpsampler =
+    std::function<void(const std::string& frame_id, int64_t in_w, int64_t in_h,
+                       const float* inverse_depth_in, int64_t out_w, int64_t out_h,
+                       float* depth_out)>;
+
 // Everything `dnd predict` takes.
 struct PredictOptions {
   std::string model_dir;
@@ -111,6 +123,15 @@ struct PredictOptions {
   std::string out_dir;
   std::string device = "cpu";
   int threads = 0;
+  // The network's input size: "pack" (the test pack's resolution), "train" (the training
+  // resolution), "full" (the split's image size, each side rounded to the nearest multiple of
+  // 32) or "WxH" (multiples of 32). Inputs are resized from the test pack when it differs: RGB
+  // area-averaged (bilinear when enlarging), sparse points moved to the pixel they fall in.
+  std::string predict_size = "pack";
+  // Upsampling to the split's size when the network ran smaller (empty: bilinear) and its name
+  // for pred.json ("upsampling").
+  DepthUpsampler upsampler;
+  std::string upsampler_name;
 
   // Throws dnd::Error naming the option for a bad value.
   void Check() const;

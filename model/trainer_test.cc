@@ -297,6 +297,36 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   EXPECT_EQ(pred.At("split_sha256", "").AsString("", "split_sha256"), std::string(64, 'a'));
   ASSERT_EQ(pred.At("frame_ids", "").array.size(), 3u);
   EXPECT_EQ(pred.At("frame_ids", "").array[2].AsString("", "id"), "f2");
+  EXPECT_EQ(pred.At("upsampling", "").AsString("", "x"), "bilinear");
+  EXPECT_EQ(pred.At("network_size", "").array[0].AsInt("", "x"), 64);
+  // --predict-size full runs the network at the split's size rounded to multiples of 32
+  // (80x60 -> 96x64), and a given upsampler replaces the bilinear one.
+  p.predict_size = "full";
+  p.out_dir = (dir / "pred_full").string();
+  int64_t calls = 0;
+  p.upsampler = [&](const std::string& id, int64_t in_w, int64_t in_h, const float* inverse,
+                    int64_t out_w, int64_t out_h, float* depth_out) {
+    EXPECT_EQ(id, "f" + std::to_string(calls++));
+    EXPECT_EQ(in_w * in_h, 96 * 64);
+    EXPECT_GT(inverse[0], 0.0f);
+    std::fill(depth_out, depth_out + out_w * out_h, 7.0f);
+  };
+  p.upsampler_name = "test_upsampler";
+  RunPrediction(p);
+  EXPECT_EQ(calls, 3);
+  const NpyArray full = ReadNpy(dir / "pred_full" / "depth.npy");
+  EXPECT_EQ(full.shape, (std::vector<int64_t>{3, 60, 80}));
+  EXPECT_EQ(full.As<float>()[123], 7.0f);
+  const MiniJson pred_full =
+      ParseMiniJson(ReadFileToString(dir / "pred_full" / "pred.json"), "pred.json");
+  EXPECT_EQ(pred_full.At("upsampling", "").AsString("", "x"), "test_upsampler");
+  EXPECT_EQ(pred_full.At("network_size", "").array[0].AsInt("", "x"), 96);
+  EXPECT_EQ(pred_full.At("network_size", "").array[1].AsInt("", "x"), 64);
+  p.predict_size = "100x64";  // not a multiple of 32
+  EXPECT_THROW(RunPrediction(p), Error);
+  p.predict_size = "pack";
+  p.upsampler = nullptr;
+  p.out_dir = (dir / "pred").string();
   // A training pack is not a test pack, and vice versa.
   p.pack_dir = (dir / "pack").string();
   EXPECT_THROW(RunPrediction(p), Error);
