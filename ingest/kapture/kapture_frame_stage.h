@@ -51,13 +51,15 @@ struct FrameWork {
   Candidate candidate;
   FrameStatus status = FrameStatus::kPending;
   FrameRecord frame;
-  InstanceMask mask;  // undistorted, kept for the sparse stage (empty when none)
+  InstanceMask mask;  // undistorted, for the frame's sparse depth (empty when none)
   bool mask_binary = false;
   bool has_mask = false;
   FrameCounters counters;
   std::vector<std::string> notes;
   // Indices of the ground-truth records in the frame's window.
   std::vector<size_t> gt_records;
+  // Seconds its sparse depth took (IngestFrameWithSparse).
+  double sparse_seconds = 0;
 };
 
 // Reads and undistorts the person mask of candidate `c` (raw size `width` x `height`); returns

@@ -2,12 +2,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
-#include <map>
-#include <set>
+#include <string>
 #include <vector>
 
-#include "ingest/colmap/colmap_model.h"
 #include "ingest/kapture/kapture_frame_stage.h"
 #include "ingest/kapture/kapture_ingest_context.h"
 #include "ingest/kapture/kapture_shards.h"
@@ -55,86 +54,58 @@ std::optional<Eigen::Vector3d> ReadWorldUpFromScene(const fs::path& input) {
 namespace kapture {
 namespace {
 
-// --stage all: everything in one process (images, masks, ground truth; the model; sparse depth).
+// --stage all: the model stage (stage 2, streaming), one shard of every frame (stages 1 and 3)
+// and the merge, in one process and without the shard files. Only the frame records stay in
+// memory: each frame's mask is released once its sparse depth is written.
 KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
   const KaptureIngestOptions& options = ctx.options;
+  const size_t count = ctx.candidates.size();
+  KaptureIngestSummary model_summary;
+  const StaticModel model = BuildStaticModel(ctx, &model_summary, &provenance);
+  const SparseInputs inputs = SparseInputsForFrames(
+      ctx, model.colmap ? &*model.colmap : nullptr, 0, static_cast<int64_t>(count));
+
   KaptureIngestSummary summary;
   summary.num_threads = options.num_threads;
   summary.notes = ctx.notes;
-  summary.records = static_cast<int64_t>(ctx.candidates.size());
+  summary.records = static_cast<int64_t>(count);
   CreateFrameFolders(options.out);
-
-  // Stage 1: images, masks, ground truth.
   const auto frames_start = std::chrono::steady_clock::now();
-  std::vector<FrameWork> work = IngestAllFrames(ctx, false, "ingest frames");
+  std::vector<FrameWork> work(count);
+  RunParallel(
+      count, options.num_threads,
+      [&](size_t k) {
+        FrameWork& w = work[ctx.order[k]];
+        w.candidate = ctx.candidates[ctx.order[k]];
+        IngestFrameWithSparse(ctx, inputs, w);
+        w.mask = InstanceMask();
+      },
+      "ingest frames");
   summary.frames_seconds = SecondsSince(frames_start);
   summary.gt = ctx.ground_truth->stats();
 
-  std::vector<FrameWork*> written;
+  // The merge, in candidate order.
+  std::vector<FrameRecord> frames;
   SplitFacts facts;
+  double sparse_seconds = 0;
   for (FrameWork& w : work) {
     CountStatus(w.status, &summary);
     AddNotes(w.notes, &summary);
     if (w.status != FrameStatus::kWritten) continue;
-    written.push_back(&w);
     AddCounters(w.counters, &summary);
     if (w.has_mask) (w.mask_binary ? facts.any_binary : facts.any_instance) = true;
+    sparse_seconds += w.sparse_seconds;
+    frames.push_back(std::move(w.frame));
   }
+  work.clear();
   CheckSomeFrameWritten(ctx, summary);
-
-  // Stage 2: the 3D model.
-  SparseInputs inputs;
-  if (options.sparse == "colmap") {
-    fs::path model_dir = options.colmap_model;
-    if (model_dir.empty()) {
-      std::vector<const FrameRecord*> frames;
-      for (const FrameWork* w : written) frames.push_back(&w->frame);
-      model_dir = BuildModelWithColmap(ctx, frames, &summary, &provenance);
-    } else {
-      summary.notes.push_back("reused COLMAP model " + model_dir.string());
-    }
-    const ColmapModel model = ReadColmapModel(model_dir);
-    // Points observed on a person anywhere are dynamic.
-    std::set<int64_t> dropped;
-    if (options.drop_dynamic_points) {
-      std::map<std::string, const FrameWork*> by_name;
-      for (const FrameWork* w : written) by_name[w->frame.id + ".png"] = w;
-      for (const auto& [id, image] : model.images) {
-        const auto it = by_name.find(image.name);
-        if (it == by_name.end() || !it->second->has_mask) continue;
-        CollectDynamicPoints(image, it->second->mask, &dropped);
-      }
-    }
-    const int64_t weak = DropWeakPoints(model, options, &dropped);
-    SetModelReference(ctx, model_dir, model, dropped, weak, &inputs, &provenance);
-    TracksFromModel(model, dropped, &inputs);
-  } else if (options.sparse == "kapture") {
-    std::map<std::string, std::string> name_of_path;
-    for (const FrameWork* w : written)
-      name_of_path[w->candidate.record->path] = w->frame.id + ".png";
-    TracksFromKapture(ctx, name_of_path, &inputs);
-  }
-  CopyModelCounts(inputs, &summary);
-  facts.sparse_source = inputs.sparse_source;
-  facts.reference = inputs.reference;
-
-  // Stage 3: sparse depth.
-  if (options.sparse != "none") {
-    const auto sparse_start = std::chrono::steady_clock::now();
-    RunParallel(
-        written.size(), options.num_threads,
-        [&](size_t i) { WriteSparseDepth(ctx, inputs, *written[i]); }, "sparse depth");
-    for (const FrameWork* w : written) {
-      summary.frames_with_sparse += w->counters.with_sparse;
-      summary.frames_over_100_sparse += w->counters.over_100_sparse;
-      summary.sparse_points_total += w->counters.sparse_points;
-    }
-    summary.sparse_seconds = SecondsSince(sparse_start);
-  }
-
-  std::vector<FrameRecord> frames;
-  frames.reserve(written.size());
-  for (const FrameWork* w : written) frames.push_back(w->frame);
+  for (const std::string& note : model_summary.notes) summary.notes.push_back(note);
+  summary.colmap_seconds = model_summary.colmap_seconds;
+  // Worker seconds spent on sparse depth, per thread (it runs inside the frame pass).
+  summary.sparse_seconds = sparse_seconds / std::max(1, options.num_threads);
+  CopyModelCounts(model.inputs, &summary);
+  facts.sparse_source = model.inputs.sparse_source;
+  facts.reference = model.inputs.reference;
   WriteIngestSplit(ctx, frames, facts, summary, provenance);
   return summary;
 }

@@ -10,8 +10,12 @@
 // Frame ids are <sensor>_<index> with the record's index in its sensor's time-ordered stream.
 // Frames without a pose or with missing/empty/unreadable images are counted and skipped.
 //
-// Sharded runs (job arrays, e.g. Slurm): --stage all (default) does everything in one process.
-// Otherwise:
+// --stage all (default) is the model stage, the frames of all candidates and the merge in one
+// process, with the same functions as the sharded stages below but without the shard files:
+// stage 2 (BuildStaticModel in kapture_sparse_stage.h) reads one mask per thread at a time and
+// each frame's mask is released once its sparse depth is written, so memory stays flat in the
+// number of frames (only the frame records are kept for frames.jsonl).
+// Sharded runs (job arrays, e.g. Slurm):
 //   --stage model         once: reads the capture, selects the frames, and for --sparse colmap
 //                         writes rgb/<id>.png of every frame (COLMAP's input: the model is built
 //                         on the undistorted images), builds or reuses the COLMAP model, finds

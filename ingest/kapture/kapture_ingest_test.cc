@@ -17,6 +17,7 @@
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
 #include "core_io/split_validation.h"
+#include "ingest/colmap/colmap_model.h"
 #include "util/error.h"
 #include "util/progress.h"
 
@@ -600,6 +601,80 @@ TEST(KaptureIngestShards, ShardedRunAndMergeEqualStageAll) {
   EXPECT_EQ(a.info.extra.at("ingest_summary"), b.info.extra.at("ingest_summary"));
   const std::vector<ValidationProblem> problems = ValidateSplit(options.out, ValidationOptions());
   for (const ValidationProblem& p : problems) ADD_FAILURE() << p.where << ": " << p.message;
+}
+
+// A COLMAP model of the 16 fixture frames (images named <frame id>.png, poses from the rig):
+// points 0-5 observed by every image, 0 and 1 of them inside a person block of cam0_000002
+// (dynamic), points 6-8 by two images only (short track), points 9-11 by every image outside
+// the blocks.
+ColmapModel FixtureModel(const Fixture& f) {
+  ColmapModel model;
+  model.cameras[1] = f.cam0;
+  model.cameras[2] = Camera::Pinhole(64, 48, 52, 51, 31.5, 24.5);
+  Rigid3d cam1_from_rig;
+  cam1_from_rig.translation = Eigen::Vector3d(-0.1, 0, 0);
+  for (int cam = 0; cam < 2; ++cam) {
+    for (int i = 0; i < 8; ++i) {
+      ColmapImage image;
+      image.image_id = cam * 8 + i + 1;
+      image.camera_id = cam + 1;
+      image.name = "cam" + std::to_string(cam) + "_00000" + std::to_string(i) + ".png";
+      const Rigid3d rig_from_world = WorldFromRig(0.1 + 0.1 * i).Inverse();
+      image.cam_from_world = cam == 0 ? rig_from_world : cam1_from_rig * rig_from_world;
+      model.images[image.image_id] = image;
+    }
+  }
+  for (int k = 0; k < 12; ++k) {
+    ColmapPoint3D point;
+    point.point3d_id = k + 100;
+    point.xyz = Eigen::Vector3d(-1.0 + 0.2 * k, -0.5 + 0.1 * k, kWallZ);
+    for (auto& [id, image] : model.images) {
+      if (k >= 6 && k <= 8 && id > 2) continue;  // short track: images 1 and 2 only
+      ColmapPoint2D p;
+      // Inside the 10x8 person block of cam0_000002 (image 3) for points 0 and 1.
+      p.xy = (id == 3 && k < 2) ? Eigen::Vector2d(8, 9) : Eigen::Vector2d(30 + k, 40);
+      p.point3d_id = point.point3d_id;
+      point.track.push_back({id, static_cast<int64_t>(image.points2d.size())});
+      image.points2d.push_back(p);
+    }
+    model.points3d[point.point3d_id] = point;
+  }
+  return model;
+}
+
+TEST(KaptureIngestShards, ColmapModelStageAllEqualsShardedAndDropsDynamicAndWeakPoints) {
+  Progress::SetQuiet(true);
+  const Fixture f = WriteCapture("shards_colmap", false);
+  const fs::path model_dir = f.root / "model";
+  WriteColmapModelBinary(FixtureModel(f), model_dir);
+  KaptureIngestOptions all_options = ShardTestOptions(f, "split_all");
+  all_options.sparse = "colmap";
+  all_options.colmap_model = model_dir;
+  const KaptureIngestSummary all = IngestKapture(all_options, Provenance::ForCurrentProcess());
+  EXPECT_EQ(all.frames_written, 16);
+  EXPECT_EQ(all.model_points, 12);
+  EXPECT_EQ(all.dynamic_points_dropped, 2);
+  EXPECT_EQ(all.weak_points_dropped, 3);
+  EXPECT_GT(all.frames_with_sparse, 0);
+
+  KaptureIngestOptions options = all_options;
+  options.out = f.root / "split_sharded";
+  RunStage(options, "model");
+  for (int i = 0; i < 2; ++i) RunStage(options, "frames", std::to_string(i) + "/2");
+  const KaptureIngestSummary merged = RunStage(options, "merge");
+  EXPECT_EQ(merged.dynamic_points_dropped, 2);
+  EXPECT_EQ(merged.weak_points_dropped, 3);
+  EXPECT_EQ(merged.sparse_points_total, all.sparse_points_total);
+  EXPECT_EQ(FileBytes(options.out / "frames.jsonl"), FileBytes(all_options.out / "frames.jsonl"));
+  const Split a = ReadSplit(all_options.out);
+  const Split b = ReadSplit(options.out);
+  ASSERT_EQ(a.frames.size(), b.frames.size());
+  for (size_t i = 0; i < a.frames.size(); ++i) {
+    ASSERT_FALSE(a.frames[i].sparse.empty());
+    EXPECT_EQ(FileBytes(a.Resolve(a.frames[i].sparse)), FileBytes(b.Resolve(b.frames[i].sparse)))
+        << a.frames[i].sparse;
+  }
+  EXPECT_EQ(a.info.extra.at("ingest_summary"), b.info.extra.at("ingest_summary"));
 }
 
 TEST(KaptureIngestShards, RerunSkipsFinishedFramesAndRedoesBrokenOnes) {

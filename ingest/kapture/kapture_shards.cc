@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <map>
-#include <mutex>
 #include <optional>
 #include <regex>
 #include <set>
@@ -42,80 +41,15 @@ KaptureIngestSummary IngestModelStage(IngestContext& ctx, Provenance provenance)
   plan["options"] = OptionsFingerprint(options);
   plan["num_candidates"] = ctx.candidates.size();
   plan["candidate_ids_sha256"] = CandidateIdsHash(ctx);
-  SparseInputs inputs;
-  if (options.sparse == "colmap") {
-    fs::path model_dir = options.colmap_model;
-    if (model_dir.empty()) {
-      // COLMAP needs the undistorted images: write rgb/<id>.png of every frame (the frames
-      // stage writes the same bytes again).
-      CreateFrameFolders(options.out);
-      const auto start = std::chrono::steady_clock::now();
-      std::vector<FrameWork> work = IngestAllFrames(ctx, true, "images for COLMAP");
-      summary.frames_seconds = SecondsSince(start);
-      std::vector<const FrameRecord*> frames;
-      for (const FrameWork& w : work) {
-        CountStatus(w.status, &summary);
-        if (w.status == FrameStatus::kWritten) frames.push_back(&w.frame);
-      }
-      CheckSomeFrameWritten(ctx, summary);
-      model_dir = BuildModelWithColmap(ctx, frames, &summary, &provenance);
-    } else {
-      summary.notes.push_back("reused COLMAP model " + model_dir.string());
-    }
-    const ColmapModel model = ReadColmapModel(model_dir);
-    std::set<int64_t> dropped;
-    if (options.drop_dynamic_points) {
-      // The masks of the model's images, read one at a time (a 60k-image capture does not fit
-      // in memory at once).
-      std::map<std::string, const Candidate*> by_name;
-      for (const Candidate& c : ctx.candidates) by_name[c.id + ".png"] = &c;
-      std::vector<const ColmapImage*> images;
-      for (const auto& [id, image] : model.images) {
-        if (by_name.count(image.name) != 0) images.push_back(&image);
-      }
-      std::mutex mutex;
-      RunParallel(
-          images.size(), options.num_threads,
-          [&](size_t i) {
-            const Candidate& c = *by_name.at(images[i]->name);
-            const Camera& raw = ctx.raw_cameras.at(c.sensor_id);
-            InstanceMask mask;
-            bool binary = false, missing = false;
-            try {
-              if (!ReadUndistortedMask(ctx, c, raw.width, raw.height, &mask, &binary, &missing))
-                return;
-            } catch (const Error&) {
-              return;  // a bad mask counts as none, as in the frames stage
-            }
-            std::set<int64_t> dynamic;
-            CollectDynamicPoints(*images[i], mask, &dynamic);
-            std::lock_guard<std::mutex> lock(mutex);
-            dropped.insert(dynamic.begin(), dynamic.end());
-          },
-          "masks of model images");
-    }
-    const int64_t weak = DropWeakPoints(model, options, &dropped);
-    SetModelReference(ctx, model_dir, model, dropped, weak, &inputs, &provenance);
-    // The static model: the model without the dropped points (sparse depth's input).
-    ColmapModel static_model = model;
-    for (int64_t id : dropped) static_model.points3d.erase(id);
-    for (auto& [id, image] : static_model.images) {
-      for (ColmapPoint2D& p : image.points2d) {
-        if (p.point3d_id >= 0 && dropped.count(p.point3d_id) != 0) p.point3d_id = -1;
-      }
-    }
-    WriteColmapModelBinary(static_model, StaticModelDir(options.out));
+  const StaticModel model = BuildStaticModel(ctx, &summary, &provenance);
+  const SparseInputs& inputs = model.inputs;
+  if (model.colmap) {
+    WriteColmapModelBinary(*model.colmap, StaticModelDir(options.out));
     plan["model"] = {{"path", inputs.reference->path},
                      {"sha256", inputs.reference->sha256},
                      {"kind", inputs.reference->kind}};
     plan["static_model_sha256"] = ColmapModelHash(StaticModelDir(options.out));
   } else {
-    if (options.sparse == "kapture") {
-      Check(!ctx.capture.points3d.empty(), options.input.string(),
-            ": --sparse kapture needs reconstruction/points3d.txt");
-      inputs.sparse_source = "kapture_points3d";
-      inputs.model_kind = "kapture points3d";
-    }
     plan["model"] = nullptr;
   }
   CopyModelCounts(inputs, &summary);
@@ -154,20 +88,16 @@ KaptureIngestSummary IngestFramesStage(IngestContext& ctx, Provenance provenance
   CreateDirectories(ShardsDir(options.out) / "frames");
 
   // Sparse inputs for this shard's frames.
-  SparseInputs inputs;
+  std::optional<ColmapModel> static_model;
   if (options.sparse == "colmap") {
     const fs::path dir = StaticModelDir(options.out);
     Check(ColmapModelHash(dir) == plan.at("static_model_sha256").get<std::string>(), dir.string(),
           ": the static model changed since --stage model; rerun --stage model");
-    TracksFromModel(ReadColmapModel(dir), {}, &inputs);
-  } else if (options.sparse == "kapture") {
-    std::map<std::string, std::string> name_of_path;
-    for (int64_t k = begin; k < end; ++k) {
-      const Candidate& c = ctx.candidates[ctx.order[k]];
-      name_of_path[c.record->path] = c.id + ".png";
-    }
-    TracksFromKapture(ctx, name_of_path, &inputs);
+    static_model = ReadColmapModel(dir);
   }
+  const SparseInputs inputs =
+      SparseInputsForFrames(ctx, static_model ? &*static_model : nullptr, begin, end);
+  static_model.reset();
 
   std::vector<json> entries(static_cast<size_t>(end - begin));
   std::atomic<int64_t> reused{0};
@@ -185,10 +115,7 @@ KaptureIngestSummary IngestFramesStage(IngestContext& ctx, Provenance provenance
         }
         FrameWork w;
         w.candidate = c;
-        IngestFrame(ctx, w, false);
-        if (w.status == FrameStatus::kWritten && options.sparse != "none") {
-          WriteSparseDepth(ctx, inputs, w);
-        }
+        IngestFrameWithSparse(ctx, inputs, w);
         entries[i] = EntryOfFrame(ctx, w, position);
         if (w.status == FrameStatus::kWritten) {
           // The done marker, after every file of the frame.

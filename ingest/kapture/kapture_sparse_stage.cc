@@ -1,10 +1,13 @@
 #include "ingest/kapture/kapture_sparse_stage.h"
 
+#include <chrono>
 #include <cmath>
+#include <mutex>
 
 #include "core/projection.h"
 #include "core_io/depth_io.h"
 #include "util/error.h"
+#include "util/file_util.h"
 #include "util/string_util.h"
 
 namespace dnd::kapture {
@@ -163,6 +166,124 @@ void CopyModelCounts(const SparseInputs& inputs, KaptureIngestSummary* summary) 
   summary->dynamic_points_dropped = inputs.dynamic_points_dropped;
   summary->weak_points_dropped = inputs.weak_points_dropped;
   summary->model_kind = inputs.model_kind;
+}
+
+namespace {
+
+// Writes rgb/<id>.png of every frame (COLMAP's input: the model is built on the undistorted
+// images) and runs COLMAP on them; returns the model folder.
+fs::path BuildModelOnWrittenImages(IngestContext& ctx, KaptureIngestSummary* summary,
+                                   Provenance* provenance) {
+  CreateFrameFolders(ctx.options.out);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<FrameWork> work = IngestAllFrames(ctx, true, "images for COLMAP");
+  summary->frames_seconds = SecondsSince(start);
+  std::vector<const FrameRecord*> frames;
+  for (const FrameWork& w : work) {
+    CountStatus(w.status, summary);
+    if (w.status == FrameStatus::kWritten) frames.push_back(&w.frame);
+  }
+  CheckSomeFrameWritten(ctx, *summary);
+  return BuildModelWithColmap(ctx, frames, summary, provenance);
+}
+
+// Returns the points of `model` that an image observes on its person mask. The masks are read
+// one at a time per thread (a 60k-image capture does not fit in memory at once); a bad mask
+// counts as none, as in the frame stage.
+std::set<int64_t> DynamicPoints(const IngestContext& ctx, const ColmapModel& model) {
+  std::map<std::string, const Candidate*> by_name;
+  for (const Candidate& c : ctx.candidates) by_name[c.id + ".png"] = &c;
+  std::vector<const ColmapImage*> images;
+  for (const auto& [id, image] : model.images) {
+    if (by_name.count(image.name) != 0) images.push_back(&image);
+  }
+  std::set<int64_t> dropped;
+  std::mutex mutex;
+  RunParallel(
+      images.size(), ctx.options.num_threads,
+      [&](size_t i) {
+        const Candidate& c = *by_name.at(images[i]->name);
+        const Camera& raw = ctx.raw_cameras.at(c.sensor_id);
+        InstanceMask mask;
+        bool binary = false, missing = false;
+        try {
+          if (!ReadUndistortedMask(ctx, c, raw.width, raw.height, &mask, &binary, &missing))
+            return;
+        } catch (const Error&) {
+          return;
+        }
+        std::set<int64_t> dynamic;
+        CollectDynamicPoints(*images[i], mask, &dynamic);
+        std::lock_guard<std::mutex> lock(mutex);
+        dropped.insert(dynamic.begin(), dynamic.end());
+      },
+      "masks of model images");
+  return dropped;
+}
+
+// Returns `model` without the `dropped` points; their observations are unset.
+ColmapModel WithoutPoints(const ColmapModel& model, const std::set<int64_t>& dropped) {
+  ColmapModel out = model;
+  for (int64_t id : dropped) out.points3d.erase(id);
+  for (auto& [id, image] : out.images) {
+    for (ColmapPoint2D& p : image.points2d) {
+      if (p.point3d_id >= 0 && dropped.count(p.point3d_id) != 0) p.point3d_id = -1;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+StaticModel BuildStaticModel(IngestContext& ctx, KaptureIngestSummary* summary,
+                             Provenance* provenance) {
+  const KaptureIngestOptions& options = ctx.options;
+  StaticModel result;
+  if (options.sparse == "kapture") {
+    Check(!ctx.capture.points3d.empty(), options.input.string(),
+          ": --sparse kapture needs reconstruction/points3d.txt");
+    result.inputs.sparse_source = "kapture_points3d";
+    result.inputs.model_kind = "kapture points3d";
+  }
+  if (options.sparse != "colmap") return result;
+  fs::path model_dir = options.colmap_model;
+  if (model_dir.empty()) {
+    model_dir = BuildModelOnWrittenImages(ctx, summary, provenance);
+  } else {
+    summary->notes.push_back("reused COLMAP model " + model_dir.string());
+  }
+  const ColmapModel model = ReadColmapModel(model_dir);
+  std::set<int64_t> dropped;
+  if (options.drop_dynamic_points) dropped = DynamicPoints(ctx, model);
+  const int64_t weak = DropWeakPoints(model, options, &dropped);
+  SetModelReference(ctx, model_dir, model, dropped, weak, &result.inputs, provenance);
+  result.colmap = WithoutPoints(model, dropped);
+  return result;
+}
+
+SparseInputs SparseInputsForFrames(const IngestContext& ctx, const ColmapModel* static_model,
+                                   int64_t begin, int64_t end) {
+  SparseInputs inputs;
+  if (ctx.options.sparse == "colmap") {
+    Check(static_model != nullptr, "SparseInputsForFrames: --sparse colmap needs the model");
+    TracksFromModel(*static_model, {}, &inputs);
+  } else if (ctx.options.sparse == "kapture") {
+    std::map<std::string, std::string> name_of_path;
+    for (int64_t k = begin; k < end; ++k) {
+      const Candidate& c = ctx.candidates[ctx.order[k]];
+      name_of_path[c.record->path] = c.id + ".png";
+    }
+    TracksFromKapture(ctx, name_of_path, &inputs);
+  }
+  return inputs;
+}
+
+void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w) {
+  IngestFrame(ctx, w, false);
+  if (w.status != FrameStatus::kWritten || ctx.options.sparse == "none") return;
+  const auto start = std::chrono::steady_clock::now();
+  WriteSparseDepth(ctx, inputs, w);
+  w.sparse_seconds = SecondsSince(start);
 }
 
 }  // namespace dnd::kapture

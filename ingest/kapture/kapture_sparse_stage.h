@@ -70,4 +70,31 @@ void WriteSparseDepth(const IngestContext& ctx, const SparseInputs& inputs, Fram
 // Copies the model's kind and point counts of `inputs` into `summary`.
 void CopyModelCounts(const SparseInputs& inputs, KaptureIngestSummary* summary);
 
+// What stage 2 (BuildStaticModel) found.
+struct StaticModel {
+  // The model's reference, kind and counters (no points: see SparseInputsForFrames).
+  SparseInputs inputs;
+  // --sparse colmap: the model without the dropped points (their observations unset).
+  std::optional<ColmapModel> colmap;
+};
+
+// Stage 2, streaming: for --sparse colmap builds the COLMAP model (after writing rgb/<id>.png of
+// every frame, its input) or reuses --colmap-model, then drops the points that an image observes
+// on its person mask (each mask read from --masks and undistorted, one per thread in memory) and
+// the weak ones; for --sparse kapture checks that the capture has points3d. Adds the image pass's
+// frame counts and seconds, COLMAP's seconds and the stage's notes to `summary`. Used by
+// --stage all and --stage model alike.
+StaticModel BuildStaticModel(IngestContext& ctx, KaptureIngestSummary* summary,
+                             Provenance* provenance);
+
+// Returns the points that sparse depth projects for the frames at positions [begin, end): the
+// tracks and points of `static_model` (--sparse colmap) or of the capture's points3d (--sparse
+// kapture); nothing for --sparse none.
+SparseInputs SparseInputsForFrames(const IngestContext& ctx, const ColmapModel* static_model,
+                                   int64_t begin, int64_t end);
+
+// Stages 1 and 3 of one frame: IngestFrame, then the frame's sparse depth when it was written
+// and --sparse is not none (w.sparse_seconds: the time that took).
+void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w);
+
 }  // namespace dnd::kapture
