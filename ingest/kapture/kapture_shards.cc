@@ -158,6 +158,45 @@ KaptureIngestSummary IngestFramesStage(IngestContext& ctx, Provenance provenance
   return summary;
 }
 
+namespace {
+
+// Returns the shard count N of the shard records shard_I_of_N.json of plan `plan_id` in
+// <out>/shards; throws dnd::Error when there are none, records of several N, or missing shards.
+int64_t ShardCountOfPlan(const fs::path& out, const std::string& plan_id) {
+  const std::regex name_pattern("shard_([0-9]+)_of_([0-9]+)\\.json");
+  std::map<int64_t, std::set<int64_t>> present;  // N -> shard indices
+  if (fs::exists(ShardsDir(out))) {
+    for (const fs::directory_entry& file : fs::directory_iterator(ShardsDir(out))) {
+      std::smatch match;
+      const std::string name = file.path().filename().string();
+      if (!std::regex_match(name, match, name_pattern)) continue;
+      const json head = ReadJsonFile(file.path());
+      if (head.value("plan_id", "") != plan_id) continue;  // stale: another plan
+      present[std::stoll(match[2].str())].insert(std::stoll(match[1].str()));
+    }
+  }
+  Check(!present.empty(), ShardsDir(out).string(),
+        ": no shard record of this plan (shard_I_of_N.json); run --stage frames --shard I/N first");
+  if (present.size() > 1) {
+    std::vector<std::string> ns;
+    for (const auto& [n, shards] : present) ns.push_back(std::to_string(n));
+    Fail(ShardsDir(out).string(), ": shard records of this plan with different N (",
+         Join(ns, ", "), "); remove the records of the shard count you do not want");
+  }
+  const int64_t num_shards = present.begin()->first;
+  std::vector<std::string> missing;
+  for (int64_t i = 0; i < num_shards; ++i) {
+    if (present.begin()->second.count(i) == 0)
+      missing.push_back(ShardRecordPath(out, i, num_shards).string());
+  }
+  Check(missing.empty(), "--stage merge: ", missing.size(), " of ", num_shards,
+        " shards have no record: ", Join(missing, ", "), " (run --stage frames --shard I/",
+        num_shards, " for them)");
+  return num_shards;
+}
+
+}  // namespace
+
 // --stage merge: shard records -> split.json.
 KaptureIngestSummary IngestMergeStage(IngestContext& ctx, Provenance provenance) {
   const KaptureIngestOptions& options = ctx.options;
@@ -169,37 +208,7 @@ KaptureIngestSummary IngestMergeStage(IngestContext& ctx, Provenance provenance)
   summary.notes = ctx.notes;
   summary.records = static_cast<int64_t>(ctx.candidates.size());
 
-  // The shard count: from the shard records of this plan.
-  std::set<int64_t> counts;
-  const std::regex name_pattern("shard_([0-9]+)_of_([0-9]+)\\.json");
-  std::map<int64_t, std::set<int64_t>> present;  // N -> shard indices
-  if (fs::exists(ShardsDir(options.out))) {
-    for (const fs::directory_entry& file : fs::directory_iterator(ShardsDir(options.out))) {
-      std::smatch match;
-      const std::string name = file.path().filename().string();
-      if (!std::regex_match(name, match, name_pattern)) continue;
-      const json head = ReadJsonFile(file.path());
-      if (head.value("plan_id", "") != plan_id) continue;  // stale: another plan
-      present[std::stoll(match[2].str())].insert(std::stoll(match[1].str()));
-    }
-  }
-  Check(!present.empty(), ShardsDir(options.out).string(),
-        ": no shard record of this plan (shard_I_of_N.json); run --stage frames --shard I/N first");
-  if (present.size() > 1) {
-    std::vector<std::string> ns;
-    for (const auto& [n, shards] : present) ns.push_back(std::to_string(n));
-    Fail(ShardsDir(options.out).string(), ": shard records of this plan with different N (",
-         Join(ns, ", "), "); remove the records of the shard count you do not want");
-  }
-  const int64_t num_shards = present.begin()->first;
-  std::vector<std::string> missing;
-  for (int64_t i = 0; i < num_shards; ++i) {
-    if (present.begin()->second.count(i) == 0)
-      missing.push_back(ShardRecordPath(options.out, i, num_shards).string());
-  }
-  Check(missing.empty(), "--stage merge: ", missing.size(), " of ", num_shards,
-        " shards have no record: ", Join(missing, ", "), " (run --stage frames --shard I/",
-        num_shards, " for them)");
+  const int64_t num_shards = ShardCountOfPlan(options.out, plan_id);
 
   std::vector<std::pair<int64_t, json>> written;  // candidate index -> entry
   std::vector<std::pair<int64_t, std::vector<std::string>>> notes;
