@@ -255,9 +255,11 @@ torch::Tensor SurfaceNormals(const torch::Tensor& depth, const torch::Tensor& in
   };
   const torch::Tensor e = shift(0, 1), n = shift(-1, 0), wv = shift(0, -1), s = shift(1, 0);
   const torch::Tensor ne = shift(-1, 1), nw = shift(-1, -1), sw = shift(1, -1), se = shift(1, 1);
-  torch::Tensor normal = torch::cross(e, n, 1) + torch::cross(wv, s, 1) + torch::cross(ne, nw, 1) +
-                         torch::cross(sw, se, 1);
-  normal = normal / (normal.norm(2, 1, true) + 1e-12);
+  // The mean of the four normalised cross products (the paper's N_t), then unit length.
+  auto unit = [](const torch::Tensor& v) { return v / (v.norm(2, 1, true) + 1e-12); };
+  torch::Tensor normal = unit(torch::cross(e, n, 1)) + unit(torch::cross(wv, s, 1)) +
+                         unit(torch::cross(ne, nw, 1)) + unit(torch::cross(sw, se, 1));
+  normal = unit(normal / 4);
   const torch::Tensor away = (normal * points).sum(1, true) > 0;
   return torch::where(away, -normal, normal);
 }
@@ -271,11 +273,13 @@ torch::Tensor GroundMask(const torch::Tensor& normals, const torch::Tensor& up,
 }
 
 int NormalScalePatchSize(int64_t width) {
-  return std::max(2, static_cast<int>(std::lround(20.0 * static_cast<double>(width) / 1024.0)));
+  return std::max(kMinNormalScalePatchSize,
+                  static_cast<int>(std::lround(20.0 * static_cast<double>(width) / 1024.0)));
 }
 
 LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground,
-                         const torch::Tensor& instances, const NormalScaleOptions& options) {
+                         const torch::Tensor& instances, const NormalScaleOptions& options,
+                         NormalScaleStats* stats) {
   const int64_t b = depth.size(0);
   const int64_t h = depth.size(2);
   const int64_t w = depth.size(3);
@@ -298,6 +302,7 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
     for (int k = 1; k < 256; ++k) {
       const std::vector<int64_t>& own = pixels[k];
       if (own.empty()) continue;
+      if (stats != nullptr) ++stats->people;
       int64_t bottom = 0;
       for (int64_t p : own) bottom = std::max(bottom, p / w);
       if (bottom >= h - 1) continue;  // touches the bottom edge
@@ -312,13 +317,15 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       const int64_t centre = std::lround(col_sum / static_cast<double>(col_count));
       const int64_t x0 = centre - s / 2;
       std::vector<float> patch;
-      for (int64_t y = bottom + 1; y < std::min(h, bottom + 1 + s); ++y) {
+      const int64_t y0 = bottom - s / 2;
+      for (int64_t y = std::max<int64_t>(0, y0); y < std::min(h, y0 + s); ++y) {
         for (int64_t x = std::max<int64_t>(0, x0); x < std::min(w, x0 + s); ++x) {
           const int64_t p = base + y * w + x;
           if (inst[p] == 0 && g[p]) patch.push_back(d[p]);
         }
       }
       if (patch.empty()) continue;
+      if (stats != nullptr) ++stats->active_people;
       std::nth_element(patch.begin(), patch.begin() + patch.size() / 2, patch.end());
       const float median = patch[patch.size() / 2];
       const size_t want =

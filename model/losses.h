@@ -115,17 +115,30 @@ struct NormalScaleOptions {
   uint64_t seed = 0;
 };
 
-// Returns the patch side for an image `width` pixels wide: round(20 * width / 1024), at least 2.
+// Returns the patch side for an image `width` pixels wide: round(20 * width / 1024) (the
+// paper's 20 x 20 px at 1024 wide), at least kMinNormalScalePatchSize.
 int NormalScalePatchSize(int64_t width);
 
+// The smallest patch side NormalScalePatchSize returns (3 px at 128 wide rarely met ground).
+inline constexpr int kMinNormalScalePatchSize = 5;
+
+// How often L_n had a target: person instances seen, and those whose patch met the ground.
+struct NormalScaleStats {
+  int64_t people = 0;
+  int64_t active_people = 0;
+};
+
 // L_n, the normal-guided scale constraint: for each person instance k of `instances` (uint8
-// (B, 1, H, W), 0 = background), the patch B of patch_size x patch_size pixels whose top row is
-// just below the instance's lowest row, centred on that row's mean column, minus person pixels;
-// instances touching the bottom edge or with B and `ground` disjoint are skipped; a
-// `sample_fraction` of the instance's pixels are pulled towards m = median(depth on B and
-// ground), detached, by |D - m| / D. Returns the sum and count over the sampled pixels.
+// (B, 1, H, W), 0 = background), the patch B of patch_size x patch_size pixels centred on the
+// instance's lowest row (rows lowest - s/2 .. lowest - s/2 + s - 1) and on that row's mean
+// column, as the paper places it ("centered at the bottom of the pixel in the human
+// instances"), minus person pixels; instances touching the bottom edge or with B and `ground`
+// disjoint are skipped; a `sample_fraction` of the instance's pixels are pulled towards
+// m = median(depth on B and ground), detached, by |D - m| / D. Returns the sum and count over
+// the sampled pixels, and adds to `stats` when given.
 LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground,
-                         const torch::Tensor& instances, const NormalScaleOptions& options);
+                         const torch::Tensor& instances, const NormalScaleOptions& options,
+                         NormalScaleStats* stats = nullptr);
 
 // Returns `(B, 1, h, w)` inverse depth upsampled bilinearly (align_corners = false) to
 // height x width.

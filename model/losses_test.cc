@@ -270,10 +270,50 @@ TEST(LossesTest, NormalScaleLossPullsPersonsTowardTheDetachedPatchMedian) {
       0);
 }
 
-TEST(LossesTest, PatchSizeScalesWithTheWidth) {
+TEST(LossesTest, PatchSizeScalesWithTheWidthWithAFloorOf5) {
   EXPECT_EQ(NormalScalePatchSize(1024), 20);
+  EXPECT_EQ(NormalScalePatchSize(512), 10);
   EXPECT_EQ(NormalScalePatchSize(256), 5);
-  EXPECT_EQ(NormalScalePatchSize(64), 2);
+  EXPECT_EQ(NormalScalePatchSize(128), 5);  // 2.5 px scaled: the floor
+}
+
+// B is centred on the person's lowest row, as the paper places it: a 5 x 5 patch under a
+// person whose lowest row is 20 spans rows 18..22, so only rows 21 and 22 (floor at 3 m) are
+// ground outside the person; rows 23..25 (at 8 m, still labelled ground) would outvote them
+// under a patch placed entirely below (rows 21..25: median 8 m, loss 3 / 5).
+TEST(LossesTest, NormalScalePatchIsCentredOnTheLowestPersonRow) {
+  const int64_t h = 32, w = 32;
+  torch::Tensor depth = torch::full({1, 1, h, w}, 8.0);
+  depth.index_put_({0, 0, Slice(21, 23), Slice()}, 3.0);
+  torch::Tensor instances = torch::zeros({1, 1, h, w}, torch::kUInt8);
+  instances.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 1);
+  depth.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 5.0);
+  // Person 2 touches the bottom edge: seen, never active.
+  instances.index_put_({0, 0, Slice(26, 32), Slice(20, 24)}, 2);
+  const torch::Tensor ground = instances == 0;
+  NormalScaleOptions options;
+  options.patch_size = 5;
+  NormalScaleStats stats;
+  const LossTerm term = NormalScaleLoss(depth, ground, instances, options, &stats);
+  EXPECT_NEAR(term.Mean().item<double>(), 2.0 / 5.0, 1e-6);  // |5 - 3| / 5
+  EXPECT_EQ(stats.people, 2);
+  EXPECT_EQ(stats.active_people, 1);
+}
+
+// The normal is the mean of the four normalised cross products: at a depth step, the large
+// cross products of the pairs that span the step no longer outweigh the plane's. On the
+// fronto-parallel plane at 2 m left of a step to 20 m, the pixel next to the step has two
+// pairs on the plane (normal (0, 0, -1)) and two spanning it: the unit mean gives z = -0.58
+// there (worked in PyTorch), the unnormalised sum only -0.29.
+TEST(LossesTest, NormalsAverageTheUnitCrossProducts) {
+  const int64_t h = 8, w = 8;
+  torch::Tensor depth = torch::full({1, 1, h, w}, 2.0f);
+  depth.index_put_({0, 0, Slice(), Slice(5, 8)}, 20.0f);
+  const torch::Tensor normals = SurfaceNormals(depth, Intrinsics(8, 8, 4, 4));
+  EXPECT_NEAR(normals.index({0, 2, 4, 2}).item<float>(), -1.0f, 1e-5f);  // inside the plane
+  const torch::Tensor at_step = normals.index({0, Slice(), 4, 4});
+  EXPECT_NEAR(at_step.norm().item<float>(), 1.0f, 1e-5f);
+  EXPECT_NEAR(at_step[2].item<float>(), -0.577f, 0.01f);
 }
 
 }  // namespace

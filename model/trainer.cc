@@ -140,6 +140,7 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
 struct StepLosses {
   torch::Tensor total;
   double depth = 0, photometric = 0, smoothness = 0, flow_shape = 0, normal_scale = 0;
+  NormalScaleStats nsc;  // people seen and with a target (0 when NSC is off)
 };
 
 LossTerm Combine(const LossTerm& a, const LossTerm& b) {
@@ -211,7 +212,7 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     NormalScaleOptions nsc;
     nsc.patch_size = NormalScalePatchSize(w);
     nsc.seed = seed;
-    add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc),
+    add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc, &out.nsc),
         &out.normal_scale);
   }
   return out;
@@ -344,7 +345,7 @@ TrainSummary RunTraining(const TrainOptions& options) {
   Check(static_cast<bool>(log), (run / "log.csv").string(), ": cannot open for writing");
   if (!append) {
     log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
-           "s\n";
+           "s,nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share\n";
   }
 
   const int64_t batch = std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()));
@@ -375,6 +376,8 @@ TrainSummary RunTraining(const TrainOptions& options) {
     }
     BatchLoader loader(pack, batches, options.workers, options.prefetch);
     Batch cpu_batch;
+    NormalScaleStats epoch_nsc;  // this epoch so far
+    int64_t epoch_steps = 0, epoch_active_steps = 0;
     while (loader.Next(&cpu_batch)) {
       const Batch b = cpu_batch.To(device);
       optimizer.zero_grad();
@@ -390,11 +393,21 @@ TrainSummary RunTraining(const TrainOptions& options) {
       summary.last_total_loss = losses.total.item<double>();
       Check(std::isfinite(summary.last_total_loss), "step ", step, ": the loss is not finite (",
             summary.last_total_loss, "); lower --lr or check the pack");
+      epoch_nsc.people += losses.nsc.people;
+      epoch_nsc.active_people += losses.nsc.active_people;
+      ++epoch_steps;
+      epoch_active_steps += losses.nsc.active_people > 0 ? 1 : 0;
       char line[512];
-      std::snprintf(line, sizeof(line), "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f\n",
-                    static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
-                    losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
-                    seconds > 0 ? images / seconds : 0.0);
+      std::snprintf(
+          line, sizeof(line),
+          "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%lld,%lld,%.4f,%.4f\n",
+          static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
+          losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
+          seconds > 0 ? images / seconds : 0.0, static_cast<long long>(losses.nsc.people),
+          static_cast<long long>(losses.nsc.active_people),
+          epoch_nsc.people > 0 ? static_cast<double>(epoch_nsc.active_people) / epoch_nsc.people
+                               : 0.0,
+          static_cast<double>(epoch_active_steps) / static_cast<double>(epoch_steps));
       log << line;
       log.flush();
       if ((options.max_steps >= 0 && step >= options.max_steps) ||

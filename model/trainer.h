@@ -10,7 +10,11 @@
 //   provenance.json      util/provenance.h
 //   log.csv              one line per step: step, epoch, lr, total, depth, photometric,
 //                        smoothness, flow_shape, normal_scale (the weighted terms' unweighted
-//                        values), images_per_s
+//                        values), images_per_s, nsc_people and nsc_active_people (person
+//                        instances in the batch, and those whose patch B met the ground: NSC
+//                        had a target), nsc_epoch_people_share and nsc_epoch_step_share (over
+//                        the epoch so far: active / people, and steps with an active person;
+//                        an epoch's last line holds the epoch's shares); 0 without NSC
 //   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
 //                        "step": steps done}): written at the end of every epoch, state last;
 //                        --resume continues from them

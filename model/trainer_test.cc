@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "model/depth_range.h"
 #include "model/mini_json.h"
@@ -268,7 +269,14 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   std::getline(log, row);
   EXPECT_EQ(
       header,
-      "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s");
+      "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s,"
+      "nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share");
+  // Each of the batch's 2 centres shows one person (the box of WriteTinyPack).
+  std::vector<std::string> fields;
+  std::stringstream split_row(row);
+  for (std::string field; std::getline(split_row, field, ',');) fields.push_back(field);
+  ASSERT_EQ(fields.size(), 14u) << row;
+  EXPECT_EQ(fields[10], "2");
   // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3.
   o.epochs = 3;
   o.resume = true;
