@@ -89,7 +89,7 @@ bool ReadUndistortedMask(const IngestContext& ctx, const Candidate& c, int width
 }
 
 // Stage 1 of one frame: pose, rgb, and (unless `rgb_only`) mask and ground truth.
-void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only) {
+void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only, bool rgb_written) {
   const Candidate& c = w.candidate;
   const fs::path& out = ctx.options.out;
   const std::optional<Rigid3d> cam_from_world =
@@ -130,7 +130,8 @@ void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only) {
   frame.extra["kapture_image"] = c.record->path;
   frame.extra["kapture_timestamp"] = c.record->timestamp;
   frame.rgb = "rgb/" + c.id + ".png";
-  WriteRgb(out / frame.rgb, undistorter.Rgb(raw, image_path.string()));
+  if (!rgb_written || FileSizeOrMinusOne(out / frame.rgb) <= 0)
+    WriteRgb(out / frame.rgb, undistorter.Rgb(raw, image_path.string()));
   w.status = FrameStatus::kWritten;
   if (rgb_only) return;
   // Mask.

@@ -67,8 +67,10 @@ struct FrameWork {
 bool ReadUndistortedMask(const IngestContext& ctx, const Candidate& c, int width, int height,
                          InstanceMask* mask, bool* binary, bool* missing);
 
-// Stage 1 of one frame: pose, rgb, and (unless `rgb_only`) mask and ground truth.
-void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only);
+// Stage 1 of one frame: pose, rgb, and (unless `rgb_only`) mask and ground truth. With
+// `rgb_written` (this process wrote rgb/<id>.png already, for COLMAP) an existing rgb file is
+// kept rather than written again.
+void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only, bool rgb_written = false);
 
 // Throws dnd::Error naming the capture and the skip counts when no frame was written.
 void CheckSomeFrameWritten(const IngestContext& ctx, const KaptureIngestSummary& summary);

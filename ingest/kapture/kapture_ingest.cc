@@ -77,7 +77,7 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
       [&](size_t k) {
         FrameWork& w = work[ctx.order[k]];
         w.candidate = ctx.candidates[ctx.order[k]];
-        IngestFrameWithSparse(ctx, inputs, w);
+        IngestFrameWithSparse(ctx, inputs, w, model.wrote_rgb);
         w.mask = InstanceMask();
       },
       "ingest frames");

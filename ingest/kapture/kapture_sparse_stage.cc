@@ -249,6 +249,7 @@ StaticModel BuildStaticModel(IngestContext& ctx, KaptureIngestSummary* summary,
   fs::path model_dir = options.colmap_model;
   if (model_dir.empty()) {
     model_dir = BuildModelOnWrittenImages(ctx, summary, provenance);
+    result.wrote_rgb = true;
   } else {
     summary->notes.push_back("reused COLMAP model " + model_dir.string());
   }
@@ -278,8 +279,9 @@ SparseInputs SparseInputsForFrames(const IngestContext& ctx, const ColmapModel* 
   return inputs;
 }
 
-void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w) {
-  IngestFrame(ctx, w, false);
+void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w,
+                           bool rgb_written) {
+  IngestFrame(ctx, w, false, rgb_written);
   if (w.status != FrameStatus::kWritten || ctx.options.sparse == "none") return;
   const auto start = std::chrono::steady_clock::now();
   WriteSparseDepth(ctx, inputs, w);

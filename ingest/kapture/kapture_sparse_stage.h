@@ -76,6 +76,8 @@ struct StaticModel {
   SparseInputs inputs;
   // --sparse colmap: the model without the dropped points (their observations unset).
   std::optional<ColmapModel> colmap;
+  // Whether stage 2 wrote rgb/<id>.png of every frame (COLMAP's input).
+  bool wrote_rgb = false;
 };
 
 // Stage 2, streaming: for --sparse colmap builds the COLMAP model (after writing rgb/<id>.png of
@@ -93,8 +95,9 @@ StaticModel BuildStaticModel(IngestContext& ctx, KaptureIngestSummary* summary,
 SparseInputs SparseInputsForFrames(const IngestContext& ctx, const ColmapModel* static_model,
                                    int64_t begin, int64_t end);
 
-// Stages 1 and 3 of one frame: IngestFrame, then the frame's sparse depth when it was written
-// and --sparse is not none (w.sparse_seconds: the time that took).
-void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w);
+// Stages 1 and 3 of one frame: IngestFrame (`rgb_written` as there), then the frame's sparse
+// depth when it was written and --sparse is not none (w.sparse_seconds: the time that took).
+void IngestFrameWithSparse(IngestContext& ctx, const SparseInputs& inputs, FrameWork& w,
+                           bool rgb_written = false);
 
 }  // namespace dnd::kapture
