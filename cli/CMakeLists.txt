@@ -43,6 +43,7 @@ if(TARGET dnd_model AND TARGET dnd_benchmark)
 endif()
 dnd_command(BENCH bench_command.cc dnd_benchmark)
 dnd_command(REPORT report_command.cc dnd_reports dnd_metrics)
+dnd_command(AUDIT audit_command.cc dnd_ingest)
 dnd_command(DEMO demo_command.cc dnd_reports dnd_metrics dnd_ingest)
 
 add_executable(dnd main.cc)

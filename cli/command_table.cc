@@ -59,6 +59,12 @@ const std::vector<CommandEntry>& CommandTable() {
 #ifdef DND_HAVE_CMD_REPORT
       {"report", "Write an HTML report from evaluation results.", RunReportCommand},
 #endif
+#ifdef DND_HAVE_CMD_AUDIT
+      {"audit gt", "Measure a split's ground truth against a synthetic capture's exact depth.",
+       RunAuditGtCommand},
+      {"audit sparse", "Measure a split's sparse input against a synthetic capture's exact depth.",
+       RunAuditSparseCommand},
+#endif
 #ifdef DND_HAVE_CMD_DEMO
       {"demo", "Run the end-to-end demo on the embedded synthetic dataset.", RunDemoCommand},
 #endif
@@ -70,7 +76,8 @@ const std::vector<std::string>& ReservedCommandNames() {
   static const std::vector<std::string> names = {
       "synth",    "ingest kapture", "ingest tum", "ingest nyu", "subset",
       "sparsify", "pack",           "baseline",   "eval",       "compare",
-      "train",    "predict",        "bench",      "report",     "demo"};
+      "train",    "predict",        "bench",      "report",     "demo",
+      "audit gt", "audit sparse"};
   return names;
 }
 

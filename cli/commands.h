@@ -30,6 +30,8 @@ int RunPredictCommand(const CommandArgs& args);
 int RunBenchCommand(const CommandArgs& args);
 int RunReportCommand(const CommandArgs& args);
 int RunDemoCommand(const CommandArgs& args);
+int RunAuditGtCommand(const CommandArgs& args);
+int RunAuditSparseCommand(const CommandArgs& args);
 
 // Runs another subcommand by name in this process (the demo chains stages this way).
 // Returns its exit code; throws dnd::Error when the command is not in this build.

@@ -17,7 +17,10 @@ struct IngestKaptureFlags {
   std::string gt_source = "auto", lidar_sensors, mask_kind = "auto", mask_source;
   std::string sparse = "colmap", sparse_points = "track", scale = "metric", colmap_model;
   std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
-  std::string test_time_range, stage = "all", shard;
+  std::string test_time_range, stage = "all", shard, gt_occlusion = "surface";
+  std::string gt_person = "cluster+fill";
+  double gt_skirt = 0.5;
+  double gt_edge_angle_deg = 10.0, gt_near_window_s = 0.1, depth_window_s = 0.1;
   double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
   double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0,
          splat_radius_px = 2.0;
@@ -50,7 +53,16 @@ struct IngestKaptureFlags {
     o.max_pose_gap_s = max_pose_gap_s;
     o.gt_source = gt_source;
     o.gt.window_s = lidar_window_s;
+    o.gt.depth_window_s = depth_window_s;
     if (!lidar_sensors.empty()) o.gt.sensors = SplitAndTrim(lidar_sensors, ',');
+    o.gt.projection.occlusion = gt_occlusion;
+    dnd::Check(gt_person == "cluster+fill" || gt_person == "cluster" || gt_person == "none",
+               "--gt-person must be cluster+fill, cluster or none, not '", gt_person, "'");
+    o.gt.projection.person.enabled = gt_person != "none";
+    o.gt.projection.person.fill = gt_person == "cluster+fill";
+    o.gt.mesh.min_edge_angle_deg = gt_edge_angle_deg;
+    o.gt.projection.near_window_s = gt_near_window_s;
+    o.gt.projection.skirt_fraction = gt_skirt;
     o.gt.projection.occlusion_tolerance = occlusion_tolerance;
     o.gt.projection.zbuffer_radius_px = zbuffer_radius_px;
     o.gt.projection.occlusion_radius_px = occlusion_radius_px;
@@ -133,6 +145,28 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddString("lidar-sensors", &f.lidar_sensors, "Comma list of LiDAR / depth sensor ids.");
   parser.AddDouble("lidar-window", &f.lidar_window_s,
                    "Total accumulation window around the image time, seconds (0.3).");
+  parser.AddString("gt-occlusion", &f.gt_occlusion,
+                   "surface | disc: hide LiDAR points behind each sweep's triangulated surface "
+                   "as well as the disc z-buffer, or the disc z-buffer and surrounded test only "
+                   "(default surface).");
+  parser.AddString("gt-person", &f.gt_person,
+                   "cluster+fill | cluster | none: with --masks, keep on each person instance "
+                   "only its nearest depth cluster of LiDAR points, and fill its empty pixels "
+                   "from its own surface (default cluster+fill).");
+  parser.AddDouble("gt-near-window", &f.gt_near_window_s,
+                   "Total window around the image time, seconds, within which LiDAR points count "
+                   "on person pixels and outside which points in front of the near-time surface "
+                   "are dropped as transient (0.1; 0 = off).");
+  parser.AddDouble("gt-skirt", &f.gt_skirt,
+                   "How far into the band beside each LiDAR silhouette (between the last "
+                   "foreground and first background return) the foreground is assumed to reach "
+                   "when hiding other viewpoints' points, 0-1 (0.5; 0 = off).");
+  parser.AddDouble("gt-edge-angle", &f.gt_edge_angle_deg,
+                   "Surface mesh: smallest angle between an edge and the farther beam, degrees; "
+                   "smaller angles are depth discontinuities (10).");
+  parser.AddDouble("depth-window", &f.depth_window_s,
+                   "Depth cameras (--gt-source depth): total window around the image time in "
+                   "which each sensor's nearest frame is registered as a surface, seconds (0.1).");
   parser.AddDouble("occlusion-tolerance", &f.occlusion_tolerance,
                    "Relative depth margin of the ground-truth occlusion test (0.03).");
   parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,

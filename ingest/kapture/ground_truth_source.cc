@@ -24,8 +24,10 @@ double ThreadCpuSeconds() {
 
 void GroundTruthSourceOptions::Check() const {
   dnd::Check(window_s >= 0 && window_s <= 10, "--lidar-window must be in [0, 10] s");
+  dnd::Check(depth_window_s >= 0 && depth_window_s <= 10, "--depth-window must be in [0, 10] s");
   dnd::Check(cache_records >= 1, "ground truth cache must hold at least one record");
   projection.Check();
+  mesh.Check();
 }
 
 std::unique_ptr<const WorldFromSensorTable> WorldFromSensorTable::Create(
@@ -120,6 +122,8 @@ GroundTruthSource::GroundTruthSource(const KaptureCapture& capture, const Kaptur
                                      TimestampUnit unit, const GroundTruthSourceOptions& options)
     : capture_(capture), poses_(poses), unit_(unit), options_(options) {
   options_.Check();
+  // A depth camera samples a surface densely: its registration is that surface, rasterised.
+  if (options_.kind == GroundTruthKind::kDepth) options_.projection.dense_from_surface = true;
   if (options_.kind == GroundTruthKind::kNone) return;
   const std::vector<KaptureRecord>& all =
       options_.kind == GroundTruthKind::kLidar ? capture.records_lidar : capture.records_depth;
@@ -157,30 +161,35 @@ GroundTruthSourceStats GroundTruthSource::stats() const {
 GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
   const KaptureRecord& record = *records_[index];
   const std::filesystem::path path = capture_.RecordPath(record.path);
-  auto cloud = std::make_shared<std::vector<Eigen::Vector3f>>();
+  auto cloud = std::make_shared<WorldCloud>();
+  const bool surfaces = options_.projection.occlusion == "surface";
   int64_t without_pose = 0;
   if (options_.kind == GroundTruthKind::kLidar) {
     const LidarSweep sweep = ReadPcdSweep(path);
+    SurfaceTriangles skirts;
+    const SurfaceTriangles triangles =
+        surfaces ? TriangulateSweep(sweep, options_.mesh, nullptr, &skirts) : SurfaceTriangles();
+    std::vector<int32_t> new_index;
     const std::string& sensor = record.sensor_id;
     if (unit_ == TimestampUnit::kSequence) {
       const std::optional<Rigid3d> lidar_from_world =
           poses_.SensorFromWorld(sensor, record.timestamp);
       LidarSweep untimed;
       untimed.points = sweep.points;
-      *cloud = DeskewSweepToWorld(
+      cloud->points = DeskewSweepToWorld(
           untimed, 0,
           [&](int64_t) -> std::optional<Rigid3d> {
             if (!lidar_from_world) return std::nullopt;
             return lidar_from_world->Inverse();
           },
-          &without_pose);
+          &without_pose, &new_index);
     } else if (const WorldFromSensorTable* table = pose_tables_.at(sensor).get()) {
       size_t cursor = 0;
-      *cloud = DeskewSweepToWorldWith(
+      cloud->points = DeskewSweepToWorldWith(
           sweep, times_[index], [&](int64_t t_ns) { return table->At(t_ns, &cursor); },
-          &without_pose);
+          &without_pose, &new_index);
     } else {
-      *cloud = DeskewSweepToWorld(
+      cloud->points = DeskewSweepToWorld(
           sweep, times_[index],
           [&](int64_t t_ns) -> std::optional<Rigid3d> {
             const std::optional<Rigid3d> lidar_from_world =
@@ -188,7 +197,35 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
             if (!lidar_from_world) return std::nullopt;
             return lidar_from_world->Inverse();
           },
-          &without_pose);
+          &without_pose, &new_index);
+    }
+    cloud->triangles = RemapTriangles(triangles, new_index);
+    cloud->skirts = RemapTriangles(skirts, new_index);
+    // The sensor's pose at the sweep's median firing time.
+    int64_t mid_ns = times_[index];
+    if (!sweep.time_offset_ns.empty()) {
+      std::vector<int64_t> offsets = sweep.time_offset_ns;
+      std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+      mid_ns += offsets[offsets.size() / 2];
+    }
+    if (unit_ == TimestampUnit::kSequence) {
+      cloud->sensor_from_world = poses_.SensorFromWorld(sensor, record.timestamp);
+    } else if (const WorldFromSensorTable* table = pose_tables_.at(sensor).get()) {
+      size_t cursor = 0;
+      if (const std::optional<Rigid3d> pose = table->At(mid_ns, &cursor)) {
+        cloud->sensor_from_world = pose->Inverse();
+      }
+    } else {
+      cloud->sensor_from_world = poses_.SensorFromWorldAtNs(sensor, mid_ns);
+    }
+    if (unit_ != TimestampUnit::kSequence) {
+      const bool timed = sweep.time_offset_ns.size() == sweep.points.size();
+      cloud->time_ns.resize(cloud->points.size());
+      for (size_t i = 0; i < new_index.size(); ++i) {
+        if (new_index[i] < 0) continue;
+        cloud->time_ns[static_cast<size_t>(new_index[i])] =
+            times_[index] + (timed ? sweep.time_offset_ns[i] : 0);
+      }
     }
   } else {
     const KaptureSensor& sensor = capture_.Sensor(record.sensor_id);
@@ -203,18 +240,21 @@ GroundTruthSource::Cloud GroundTruthSource::LoadUncached(size_t index) {
     const std::optional<Rigid3d> depth_from_world =
         poses_.SensorFromWorld(sensor.id, record.timestamp);
     if (depth_from_world) {
-      *cloud = DepthMapToWorld(depth, *sensor.camera, *depth_from_world);
+      cloud->points = DepthMapToWorld(depth, *sensor.camera, *depth_from_world);
+      cloud->sensor_from_world = depth_from_world;
+      if (surfaces) cloud->triangles = TriangulateDepthGrid(depth, options_.mesh);
+      if (unit_ != TimestampUnit::kSequence) cloud->time_ns.assign(cloud->points.size(), times_[index]);
     } else {
       without_pose = CountValidDepth(depth);
     }
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.records_loaded += 1;
-  stats_.points_loaded += static_cast<int64_t>(cloud->size());
+  stats_.points_loaded += static_cast<int64_t>(cloud->points.size());
   stats_.points_without_pose += without_pose;
   GroundTruthRecordOutcome& outcome = outcomes_[index];
   outcome.status = GroundTruthRecordOutcome::Status::kLoaded;
-  outcome.points = static_cast<int64_t>(cloud->size());
+  outcome.points = static_cast<int64_t>(cloud->points.size());
   outcome.points_without_pose = without_pose;
   return cloud;
 }
@@ -269,8 +309,11 @@ GroundTruthSource::Cloud GroundTruthSource::Load(size_t index) {
 GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& cam_from_world,
                                              const Camera& camera, bool keep_points,
                                              int* num_records,
-                                             std::vector<size_t>* record_indices) {
+                                             std::vector<size_t>* record_indices,
+                                             const InstanceMask* person_mask) {
   std::vector<size_t> selected;
+  std::optional<int64_t> image_time_ns;
+  if (unit_ != TimestampUnit::kSequence) image_time_ns = TimestampToNanoseconds(timestamp, unit_);
   if (options_.kind != GroundTruthKind::kNone && !records_.empty()) {
     int64_t lo, hi;
     if (unit_ == TimestampUnit::kSequence) {
@@ -281,13 +324,32 @@ GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& c
       lo = t - half;
       hi = t + half;
     }
-    const auto first = std::lower_bound(times_.begin(), times_.end(), lo);
-    for (auto it = first; it != times_.end() && *it <= hi; ++it) {
-      selected.push_back(static_cast<size_t>(it - times_.begin()));
+    if (options_.kind == GroundTruthKind::kDepth && unit_ != TimestampUnit::kSequence) {
+      const int64_t t = *TimestampToNanoseconds(timestamp, unit_);
+      const int64_t half = static_cast<int64_t>(std::llround(options_.depth_window_s * 0.5e9));
+      lo = t - half;
+      hi = t + half;
     }
+    const auto first = std::lower_bound(times_.begin(), times_.end(), lo);
+    // Depth cameras: per sensor, the frame nearest in time.
+    std::map<std::string, size_t> nearest;
+    for (auto it = first; it != times_.end() && *it <= hi; ++it) {
+      const size_t i = static_cast<size_t>(it - times_.begin());
+      if (options_.kind != GroundTruthKind::kDepth || unit_ == TimestampUnit::kSequence) {
+        selected.push_back(i);
+        continue;
+      }
+      const int64_t t = *image_time_ns;
+      auto [entry, inserted] = nearest.try_emplace(records_[i]->sensor_id, i);
+      if (!inserted && std::abs(times_[i] - t) < std::abs(times_[entry->second] - t)) {
+        entry->second = i;
+      }
+    }
+    for (const auto& [sensor, i] : nearest) selected.push_back(i);
+    std::sort(selected.begin(), selected.end());
   }
   std::vector<Cloud> clouds;
-  std::vector<const std::vector<Eigen::Vector3f>*> pointers;
+  std::vector<const WorldCloud*> pointers;
   for (size_t index : selected) {
     Cloud cloud = Load(index);
     if (cloud == nullptr) continue;
@@ -298,7 +360,8 @@ GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& c
   if (record_indices != nullptr) *record_indices = selected;
   const double start = ThreadCpuSeconds();
   GroundTruthImage image =
-      ProjectGroundTruth(pointers, cam_from_world, camera, options_.projection, keep_points);
+      ProjectGroundTruth(pointers, cam_from_world, camera, options_.projection, keep_points,
+                         person_mask, image_time_ns);
   const double seconds = ThreadCpuSeconds() - start;
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.project_seconds += seconds;

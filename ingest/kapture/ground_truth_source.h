@@ -21,6 +21,7 @@
 
 #include "ingest/kapture/kapture_reader.h"
 #include "ingest/kapture/lidar_ground_truth.h"
+#include "ingest/kapture/lidar_surface.h"
 
 namespace dnd {
 
@@ -30,13 +31,19 @@ enum class GroundTruthKind { kNone, kLidar, kDepth };
 // Options of GroundTruthSource.
 struct GroundTruthSourceOptions {
   GroundTruthKind kind = GroundTruthKind::kLidar;
-  // Total window length around the image time.
+  // Total window length around the image time (LiDAR: every sweep inside counts).
   double window_s = 0.3;
+  // Depth cameras: total window around the image time inside which, per sensor, only the
+  // frame nearest in time is registered (a 30 Hz camera has 9 frames in 0.3 s and people move
+  // between them), as a surface (GroundTruthProjectionOptions::dense_from_surface).
+  double depth_window_s = 0.1;
   // Sensor ids to use (empty: every LiDAR / depth sensor with records).
   std::vector<std::string> sensors;
   // Number of de-skewed records kept in memory.
   size_t cache_records = 48;
   GroundTruthProjectionOptions projection;
+  // How each record's surface is triangulated for the "surface" occlusion test.
+  SurfaceMeshOptions mesh;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;
@@ -104,10 +111,12 @@ class GroundTruthSource {
   // Returns the ground truth of an image taken at raw timestamp `timestamp` with pose
   // cam_from_world and (undistorted) camera. `num_records` (may be null) receives the number of
   // records that contributed; `record_indices` (may be null) the indices of every record in the
-  // window, loaded or not (see Outcome()).
+  // window, loaded or not (see Outcome()). `person_mask` (may be null): the image's person
+  // instances in `camera`, for the person-instance test and fill.
   GroundTruthImage ForImage(int64_t timestamp, const Rigid3d& cam_from_world, const Camera& camera,
                             bool keep_points, int* num_records,
-                            std::vector<size_t>* record_indices = nullptr);
+                            std::vector<size_t>* record_indices = nullptr,
+                            const InstanceMask* person_mask = nullptr);
 
   // Returns what loading record `index` gave, or nullopt when it was not loaded yet.
   std::optional<GroundTruthRecordOutcome> Outcome(size_t index) const;
@@ -119,7 +128,7 @@ class GroundTruthSource {
   size_t num_records() const { return records_.size(); }
 
  private:
-  using Cloud = std::shared_ptr<const std::vector<Eigen::Vector3f>>;
+  using Cloud = std::shared_ptr<const WorldCloud>;
   Cloud Load(size_t record_index);
   Cloud LoadUncached(size_t record_index);
 

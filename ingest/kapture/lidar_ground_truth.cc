@@ -4,6 +4,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -13,6 +14,7 @@
 #include <pcl/io/pcd_io.h>
 #endif
 
+#include "ingest/kapture/lidar_surface.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/string_util.h"
@@ -20,6 +22,22 @@
 namespace dnd {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// Names PCD writers give the laser index (Velodyne/PCL: ring; Ouster: ring; Hesai: ring;
+// Livox/others: laser_id).
+bool IsRingFieldName(const std::string& name) {
+  return name == "ring" || name == "laser_id" || name == "ring_id";
+}
+
+// A ring value as stored (values outside [0, 65535] or not finite become 0).
+uint16_t RingValue(double value) {
+  if (!std::isfinite(value) || value < 0 || value > 65535) return 0;
+  return static_cast<uint16_t>(value);
+}
+
+}  // namespace
 
 #ifdef DND_HAVE_PCL
 namespace {
@@ -157,6 +175,7 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
   const PcdField* fy = nullptr;
   const PcdField* fz = nullptr;
   const PcdField* ft = nullptr;
+  const PcdField* fr = nullptr;
   for (size_t i = 0; i < fields.size(); ++i) {
     PcdField& field = fields[i];
     const std::optional<int64_t> size = ParseInt64(sizes[i]);
@@ -177,7 +196,9 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
     if (field.name == "y") fy = &field;
     if (field.name == "z") fz = &field;
     if (field.name == "t") ft = &field;
+    if (IsRingFieldName(field.name)) fr = &field;
   }
+  if (fr != nullptr && (fr->type == 'F' || fr->count != 1)) fr = nullptr;
   for (const PcdField* f : {fx, fy, fz}) {
     if (f == nullptr || f->type != 'F' || f->size != 4 || f->count != 1) return std::nullopt;
   }
@@ -190,6 +211,7 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
   LidarSweep sweep;
   sweep.points.reserve(count);
   if (ft != nullptr) sweep.time_offset_ns.reserve(count);
+  if (fr != nullptr) sweep.ring.reserve(count);
   for (size_t i = 0; i < count; ++i) {
     const char* base = data.data() + i * step;
     Eigen::Vector3f p;
@@ -203,6 +225,7 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
       sweep.time_offset_ns.push_back(
           std::isfinite(t) ? static_cast<int64_t>(std::llround(time_is_float ? t * 1e9 : t)) : 0);
     }
+    if (fr != nullptr) sweep.ring.push_back(RingValue(ReadPcdValue(base + fr->offset, fr->type, fr->size)));
   }
   return sweep;
 }
@@ -236,11 +259,16 @@ LidarSweep ReadPcdSweepWithPcl(const fs::path& path) {
   const pcl::PCLPointField* fy = nullptr;
   const pcl::PCLPointField* fz = nullptr;
   const pcl::PCLPointField* ft = nullptr;
+  const pcl::PCLPointField* fr = nullptr;
   for (const pcl::PCLPointField& field : cloud.fields) {
     if (field.name == "x") fx = &field;
     if (field.name == "y") fy = &field;
     if (field.name == "z") fz = &field;
     if (field.name == "t") ft = &field;
+    if (IsRingFieldName(field.name) && field.datatype != pcl::PCLPointField::FLOAT32 &&
+        field.datatype != pcl::PCLPointField::FLOAT64 && field.count == 1) {
+      fr = &field;
+    }
   }
   if (fx == nullptr || fy == nullptr || fz == nullptr) {
     Fail(path.string(), ": PCD has no x, y, z fields");
@@ -274,6 +302,7 @@ LidarSweep ReadPcdSweepWithPcl(const fs::path& path) {
       sweep.time_offset_ns.push_back(
           std::isfinite(t) ? static_cast<int64_t>(std::llround(time_is_float ? t * 1e9 : t)) : 0);
     }
+    if (fr != nullptr) sweep.ring.push_back(RingValue(ReadField(base + fr->offset, fr->datatype)));
   }
   return sweep;
 #else
@@ -284,8 +313,9 @@ LidarSweep ReadPcdSweepWithPcl(const fs::path& path) {
 std::vector<Eigen::Vector3f> DeskewSweepToWorld(
     const LidarSweep& sweep, int64_t record_timestamp_ns,
     const std::function<std::optional<Rigid3d>(int64_t)>& world_from_lidar_at,
-    int64_t* num_without_pose) {
-  return DeskewSweepToWorldWith(sweep, record_timestamp_ns, world_from_lidar_at, num_without_pose);
+    int64_t* num_without_pose, std::vector<int32_t>* new_index) {
+  return DeskewSweepToWorldWith(sweep, record_timestamp_ns, world_from_lidar_at, num_without_pose,
+                                new_index);
 }
 
 void GroundTruthProjectionOptions::Check() const {
@@ -299,20 +329,57 @@ void GroundTruthProjectionOptions::Check() const {
              "ground truth: occlusion radius must be in [0, 64] px");
   dnd::Check(occlusion_cell_px >= 1 && occlusion_cell_px <= 64,
              "ground truth: occlusion cell must be in [1, 64] px");
+  person.Check();
+  dnd::Check(skirt_fraction >= 0 && skirt_fraction <= 1,
+             "ground truth: skirt fraction must be in [0, 1]");
+  dnd::Check(near_window_s >= 0 && near_window_s <= 10,
+             "ground truth: near-time window must be in [0, 10] s");
+  dnd::Check(occlusion == "surface" || occlusion == "disc", "ground truth: unknown occlusion test '",
+             occlusion, "' (expected surface or disc)");
 }
 
-GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
-                                    const Rigid3d& cam_from_world, const Camera& camera,
-                                    const GroundTruthProjectionOptions& options, bool keep_points) {
+namespace {
+
+// ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty).
+GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
+                               const std::vector<const WorldCloud*>& surfaces,
+                               const Rigid3d& cam_from_world, const Camera& camera,
+                               const GroundTruthProjectionOptions& options, bool keep_points,
+                               const InstanceMask* person_mask,
+                               std::optional<int64_t> image_time_ns) {
   options.Check();
   GroundTruthImage out;
   const int w = camera.width, h = camera.height;
   out.depth = DepthMap(w, h, 1, 0.0f);
   out.confidence = DepthMap(w, h, 1, 0.0f);
+  out.reason = InstanceMask(w, h, 1, 0);
+  if (person_mask != nullptr) {
+    Check(person_mask->width == w && person_mask->height == h, "ground truth: person mask is ",
+          person_mask->width, "x", person_mask->height, " but the camera is ", w, "x", h);
+  }
   struct Hit {
     double u, v;
     float z;
     int x, y;
+    uint32_t cloud, index;  // which point of which cloud
+  };
+  // Near-time flags per point of each surface cloud (all near without times).
+  const int64_t half_window_ns = static_cast<int64_t>(std::llround(options.near_window_s * 0.5e9));
+  const bool timed = image_time_ns.has_value() && options.near_window_s > 0 && !surfaces.empty();
+  std::vector<std::vector<uint8_t>> near_time(surfaces.size());
+  bool any_far = false;
+  for (size_t c = 0; c < surfaces.size(); ++c) {
+    const WorldCloud& cloud = *surfaces[c];
+    std::vector<uint8_t>& near = near_time[c];
+    near.assign(cloud.points.size(), 1);
+    if (!timed || cloud.time_ns.size() != cloud.points.size()) continue;
+    for (size_t i = 0; i < near.size(); ++i) {
+      near[i] = std::abs(cloud.time_ns[i] - *image_time_ns) <= half_window_ns ? 1 : 0;
+      any_far = any_far || near[i] == 0;
+    }
+  }
+  auto is_near = [&](uint32_t cloud, uint32_t index) {
+    return cloud >= near_time.size() || near_time[cloud][index] != 0;
   };
   std::vector<Hit> hits;
   const Eigen::Matrix3d r = cam_from_world.rotation.toRotationMatrix();
@@ -331,9 +398,11 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
   const double r10 = r(1, 0), r11 = r(1, 1), r12 = r(1, 2), ty = t.y();
   const double reject_below = options.min_depth_m - 1e-6 * (1.0 + std::abs(options.min_depth_m));
   const double margin_px = 0.5;
-  for (const std::vector<Eigen::Vector3f>* cloud : clouds) {
+  for (size_t cloud_index = 0; cloud_index < clouds.size(); ++cloud_index) {
+    const std::vector<Eigen::Vector3f>* cloud = clouds[cloud_index];
     out.num_input += static_cast<int64_t>(cloud->size());
-    for (const Eigen::Vector3f& pw : *cloud) {
+    for (size_t point_index = 0; point_index < cloud->size(); ++point_index) {
+      const Eigen::Vector3f& pw = (*cloud)[point_index];
       const double x = pw.x(), y = pw.y(), zw = pw.z();
       const double z_estimate = r20 * x + r21 * y + r22 * zw + tz;
       if (z_estimate < reject_below) continue;
@@ -355,7 +424,8 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
       }
       if (!(pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() < w && pixel.y() < h)) continue;
       hits.push_back({pixel.x(), pixel.y(), static_cast<float>(p.z()), static_cast<int>(pixel.x()),
-                      static_cast<int>(pixel.y())});
+                      static_cast<int>(pixel.y()), static_cast<uint32_t>(cloud_index),
+                      static_cast<uint32_t>(point_index)});
     }
   }
   out.num_in_view = static_cast<int64_t>(hits.size());
@@ -439,18 +509,133 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
     return (side[0] && side[1]) || (side[2] && side[3]) || (side[4] && side[5]) ||
            (side[6] && side[7]);
   };
-  if (keep_points) out.points.reserve(hits.size());
+  const bool surface_test = options.occlusion == "surface" && !surfaces.empty();
+  const DepthMap surface =
+      surface_test ? RasterizeSurfaces(surfaces, cam_from_world, camera, options.min_depth_m,
+                                       128.0, nullptr, nullptr,
+                                       options.skirt_fraction > 0 && !options.dense_from_surface,
+                                       options.skirt_fraction)
+                   : DepthMap();
   std::vector<uint8_t> kept_flags(hits.size(), 0);
   for (size_t i = 0; i < hits.size(); ++i) {
     const Hit& hit = hits[i];
-    const bool kept = hit.z <= zbuffer.at(hit.x, hit.y) * tolerance && !surrounded(hit);
-    kept_flags[i] = kept ? 1 : 0;
+    const bool point_tests = hit.z <= zbuffer.at(hit.x, hit.y) * tolerance && !surrounded(hit);
+    const bool surface_visible = !surface_test || hit.z <= surface.at(hit.x, hit.y) * tolerance;
+    kept_flags[i] = point_tests && surface_visible ? 1 : 0;
+    if (!point_tests) out.reason.at(hit.x, hit.y) |= kGtReasonHiddenByPoints;
+    if (point_tests && !surface_visible) {
+      ++out.num_hidden_by_surface;
+      out.reason.at(hit.x, hit.y) |= kGtReasonHiddenBySurface;
+    }
+  }
+  // Transient test: a far-time point lies in free space at the image time when a sensor saw a
+  // near-time surface beyond it in its direction (free-space carving in the sensor's own view).
+  if (surface_test && timed && any_far) {
+    std::vector<SensorRangeImage> views;
+    for (size_t c = 0; c < surfaces.size(); ++c) {
+      views.emplace_back(*surfaces[c], &near_time[c]);
+      if (views.back().empty()) views.pop_back();
+    }
+    for (size_t i = 0; i < hits.size() && !views.empty(); ++i) {
+      const Hit& hit = hits[i];
+      if (kept_flags[i] == 0 || is_near(hit.cloud, hit.index)) continue;
+      const Eigen::Vector3f& world_point = surfaces[hit.cloud]->points[hit.index];
+      for (const SensorRangeImage& view : views) {
+        if (!view.SeesBeyond(world_point, options.occlusion_tolerance)) continue;
+        kept_flags[i] = 0;
+        ++out.num_transient;
+        out.reason.at(hit.x, hit.y) |= kGtReasonTransient;
+        break;
+      }
+    }
+  }
+  // Person-instance test: on each instance's pixels only its nearest depth cluster is kept.
+  std::map<uint16_t, PersonDepthRange> person_ranges;
+  const bool person_test = person_mask != nullptr && options.person.enabled;
+  if (person_test) {
+    std::vector<std::pair<uint16_t, float>> instance_depths;
+    for (size_t i = 0; i < hits.size(); ++i) {
+      const uint16_t id = person_mask->at(hits[i].x, hits[i].y);
+      if (kept_flags[i] != 0 && id != 0 && is_near(hits[i].cloud, hits[i].index)) {
+        instance_depths.emplace_back(id, hits[i].z);
+      }
+    }
+    person_ranges = NearestPersonClusters(std::move(instance_depths), options.person);
+    for (size_t i = 0; i < hits.size(); ++i) {
+      const Hit& hit = hits[i];
+      const uint16_t id = person_mask->at(hit.x, hit.y);
+      if (kept_flags[i] == 0 || id == 0) continue;
+      const auto range = person_ranges.find(id);
+      if (!is_near(hit.cloud, hit.index) || range == person_ranges.end() ||
+          hit.z * tolerance < range->second.near_m ||
+          hit.z > range->second.far_m * tolerance) {
+        kept_flags[i] = 0;
+        ++out.num_person_dropped;
+        out.reason.at(hit.x, hit.y) |= kGtReasonPersonDropped;
+      }
+    }
+  }
+  // Band beside each instance: that instance's returns from other moments of the window.
+  if (person_test && options.person.band_m > 0 && !person_ranges.empty()) {
+    const NearestPersonMap nearest = ComputeNearestPerson(*person_mask);
+    const double focal = 0.5 * (camera.FocalX() + camera.FocalY());
+    for (size_t i = 0; i < hits.size(); ++i) {
+      const Hit& hit = hits[i];
+      const size_t pixel = static_cast<size_t>(hit.y) * w + hit.x;
+      const uint16_t id = nearest.id.data[pixel];
+      if (kept_flags[i] == 0 || person_mask->data[pixel] != 0 || id == 0) continue;
+      const auto range = person_ranges.find(id);
+      if (range == person_ranges.end()) continue;
+      const double band_px = focal * options.person.band_m / range->second.near_m;
+      if (nearest.distance_px[pixel] > band_px) continue;
+      if (hit.z * tolerance >= range->second.near_m && hit.z <= range->second.far_m * tolerance) {
+        kept_flags[i] = 0;
+        ++out.num_person_dropped;
+        out.reason.at(hit.x, hit.y) |= kGtReasonPersonDropped;
+      }
+    }
+  }
+  if (keep_points) out.points.reserve(hits.size());
+  for (size_t i = 0; i < hits.size(); ++i) {
+    const Hit& hit = hits[i];
+    const bool kept = kept_flags[i] != 0;
     if (!kept) ++out.num_occluded;
     if (keep_points) out.points.push_back({Eigen::Vector2d(hit.u, hit.v), hit.z, kept});
     if (!kept) continue;
+    out.reason.at(hit.x, hit.y) |= kGtReasonPoint;
     float& z = out.depth.at(hit.x, hit.y);
     if (z == 0.0f) ++out.num_written;
     if (z == 0.0f || hit.z < z) z = hit.z;
+  }
+  // Dense surfaces (depth cameras): the nearest surface is the depth wherever one exists.
+  if (options.dense_from_surface && surface_test) {
+    for (size_t k = 0; k < surface.data.size(); ++k) {
+      const float z = surface.data[k];
+      if (!std::isfinite(z) || z > options.max_depth_m) continue;
+      if (out.depth.data[k] == 0.0f) ++out.num_written;
+      out.depth.data[k] = z;
+      out.reason.data[k] |= kGtReasonSurface;
+    }
+  }
+  // Person fill: empty person pixels take the depth of their instance's own surface.
+  if (person_test && options.person.fill && !surfaces.empty() && !options.dense_from_surface) {
+    std::vector<std::vector<uint16_t>> vertex_instance(surfaces.size());
+    for (size_t c = 0; c < surfaces.size(); ++c) {
+      vertex_instance[c].assign(surfaces[c]->points.size(), 0);
+    }
+    for (size_t i = 0; i < hits.size(); ++i) {
+      const uint16_t id = person_mask->at(hits[i].x, hits[i].y);
+      if (kept_flags[i] != 0 && id != 0) vertex_instance[hits[i].cloud][hits[i].index] = id;
+    }
+    const DepthMap fill = RasterizeInstanceSurfaces(surfaces, vertex_instance, *person_mask,
+                                                    cam_from_world, camera, options.min_depth_m);
+    for (size_t k = 0; k < fill.data.size(); ++k) {
+      if (fill.data[k] > 0 && out.depth.data[k] == 0.0f) {
+        out.depth.data[k] = fill.data[k];
+        out.reason.data[k] |= kGtReasonPersonFilled;
+        ++out.num_person_filled;
+      }
+    }
   }
   // Confidence: kept points of the pixel within the tolerance of the pixel's depth.
   for (size_t i = 0; i < hits.size(); ++i) {
@@ -461,6 +646,27 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
     }
   }
   return out;
+}
+
+}  // namespace
+
+GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
+                                    const Rigid3d& cam_from_world, const Camera& camera,
+                                    const GroundTruthProjectionOptions& options, bool keep_points) {
+  return ProjectPoints(clouds, {}, cam_from_world, camera, options, keep_points, nullptr,
+                       std::nullopt);
+}
+
+GroundTruthImage ProjectGroundTruth(const std::vector<const WorldCloud*>& clouds,
+                                    const Rigid3d& cam_from_world, const Camera& camera,
+                                    const GroundTruthProjectionOptions& options, bool keep_points,
+                                    const InstanceMask* person_mask,
+                                    std::optional<int64_t> image_time_ns) {
+  std::vector<const std::vector<Eigen::Vector3f>*> points;
+  points.reserve(clouds.size());
+  for (const WorldCloud* cloud : clouds) points.push_back(&cloud->points);
+  return ProjectPoints(points, clouds, cam_from_world, camera, options, keep_points, person_mask,
+                       image_time_ns);
 }
 
 std::vector<Eigen::Vector3f> DepthMapToWorld(const DepthMap& depth, const Camera& camera,

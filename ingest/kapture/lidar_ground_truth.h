@@ -18,7 +18,9 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
+#include <string>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -28,6 +30,7 @@
 #include "core/camera.h"
 #include "core/image.h"
 #include "core/rigid3d.h"
+#include "ingest/kapture/person_ground_truth.h"
 
 namespace dnd {
 
@@ -36,10 +39,13 @@ struct LidarSweep {
   std::vector<Eigen::Vector3f> points;  // in the LiDAR frame, metres
   // Firing time after the record timestamp in ns (empty when the file has no `t` field).
   std::vector<int64_t> time_offset_ns;
+  // Laser (ring) index of each point (empty when the file has no `ring` field).
+  std::vector<uint16_t> ring;
 };
 
 // Reads a PCD file; throws dnd::Error naming the file when it is missing, empty, unreadable, or
-// lacks x, y, z. Non-finite points are dropped.
+// lacks x, y, z. Non-finite points are dropped. An integer `ring` field (any name of ring,
+// laser_id, ring_id) fills LidarSweep::ring.
 LidarSweep ReadPcdSweep(const std::filesystem::path& path);
 
 // As ReadPcdSweep() but always through PCL (the reference of the direct reader).
@@ -47,19 +53,22 @@ LidarSweep ReadPcdSweepWithPcl(const std::filesystem::path& path);
 
 // Transforms a sweep to world coordinates with per-point de-skew. `world_from_lidar_at(t_ns)`
 // returns the LiDAR's pose at absolute time t_ns, or nullopt when the trajectory does not cover
-// it. Points without a pose are dropped and counted in `num_without_pose` (may be null).
+// it. Points without a pose are dropped and counted in `num_without_pose` (may be null);
+// `new_index` (may be null) receives, per sweep point, its index in the result or -1.
 std::vector<Eigen::Vector3f> DeskewSweepToWorld(
     const LidarSweep& sweep, int64_t record_timestamp_ns,
     const std::function<std::optional<Rigid3d>(int64_t)>& world_from_lidar_at,
-    int64_t* num_without_pose);
+    int64_t* num_without_pose, std::vector<int32_t>* new_index = nullptr);
 
 // As DeskewSweepToWorld() with any callable (inlined; the same result).
 template <typename WorldFromLidarAt>
 std::vector<Eigen::Vector3f> DeskewSweepToWorldWith(const LidarSweep& sweep,
                                                     int64_t record_timestamp_ns,
                                                     WorldFromLidarAt&& world_from_lidar_at,
-                                                    int64_t* num_without_pose) {
+                                                    int64_t* num_without_pose,
+                                                    std::vector<int32_t>* new_index = nullptr) {
   std::vector<Eigen::Vector3f> out;
+  if (new_index != nullptr) new_index->assign(sweep.points.size(), -1);
   out.reserve(sweep.points.size());
   int64_t missing = 0;
   const bool timed = sweep.time_offset_ns.size() == sweep.points.size();
@@ -82,16 +91,40 @@ std::vector<Eigen::Vector3f> DeskewSweepToWorldWith(const LidarSweep& sweep,
       ++missing;
       continue;
     }
+    if (new_index != nullptr) (*new_index)[i] = static_cast<int32_t>(out.size());
     out.push_back(rotation * sweep.points[i] + translation);
   }
   if (num_without_pose != nullptr) *num_without_pose += missing;
   return out;
 }
 
+// Triangles as index triples into a point list (see lidar_surface.h).
+using SurfaceTriangles = std::vector<std::array<uint32_t, 3>>;
+
+// World points of one record (a LiDAR sweep or a depth map) and the surface they sample.
+struct WorldCloud {
+  std::vector<Eigen::Vector3f> points;
+  // Triangles over `points` (lidar_surface.h); empty when the record has no grid structure.
+  SurfaceTriangles triangles;
+  // Triangles across depth discontinuities (lidar_surface.h), for the occlusion test only.
+  SurfaceTriangles skirts;
+  // Capture time of each point in ns (firing time for timed sweeps, the record's time
+  // otherwise); empty when the capture has no time (sequence numbers).
+  std::vector<int64_t> time_ns;
+  // The sensor's pose in the middle of the record, for free-space tests (none: unknown).
+  std::optional<Rigid3d> sensor_from_world;
+};
+
 // Options of ProjectGroundTruth().
 struct GroundTruthProjectionOptions {
   double min_depth_m = 0.1;
   double max_depth_m = 100.0;
+  // Occlusion test (issue 12):
+  //   "surface" (default): a point is hidden when a rasterised record surface (the triangles of
+  //              WorldCloud, lidar_surface.h) or the disc z-buffer lies nearer than the point
+  //              by more than `occlusion_tolerance` at its pixel, or it is surrounded (below);
+  //   "disc":    the disc z-buffer and the surrounded test only (the test before issue 12).
+  std::string occlusion = "surface";
   // z-buffer disc radius in pixels: a point is dropped when a point nearer by more than
   // `occlusion_tolerance` (relative) covers its pixel within this radius.
   double zbuffer_radius_px = 2.0;
@@ -103,6 +136,21 @@ struct GroundTruthProjectionOptions {
   // behind a surface that surrounds it. 0 disables the test.
   double occlusion_radius_px = 8.0;
   int occlusion_cell_px = 4;
+  // The person-instance test and fill (person_ground_truth.h), applied when a mask is given.
+  PersonGroundTruthOptions person;
+  // Near-time window (total, seconds) around the image time, with the "surface" test and
+  // point times: (1) on person pixels only points inside it count (a walking person moves
+  // about 0.2 m in 0.15 s); (2) a point outside it is dropped as transient when it lies in
+  // front of the surface that the near-time records see at its pixel (free space at the image
+  // time: a person who has walked on). 0 disables both.
+  double near_window_s = 0.1;
+  // Write the rasterised record surfaces themselves as the depth (nearest surface per pixel;
+  // kept points only where no surface covers a pixel): the registration of a dense depth map as
+  // a surface (a mesh broken at discontinuities), instead of its pixels as points.
+  bool dense_from_surface = false;
+  // Also hide points behind the skirts of the record surfaces, reaching this fraction of the
+  // way across each discontinuity's band (RasterizeSurfaces()); 0 = no skirts.
+  double skirt_fraction = 0.5;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;
@@ -115,19 +163,47 @@ struct ProjectedPoint {
   bool kept = false;      // survived the occlusion test
 };
 
+// Bits of GroundTruthImage::reason (the split's gt_reason layer).
+inline constexpr uint16_t kGtReasonPoint = 1;             // depth from a kept point
+inline constexpr uint16_t kGtReasonPersonFilled = 2;      // depth from a person's own surface
+inline constexpr uint16_t kGtReasonHiddenBySurface = 4;   // a point hidden by a record surface
+inline constexpr uint16_t kGtReasonHiddenByPoints = 8;    // hidden by the disc / surrounded test
+inline constexpr uint16_t kGtReasonPersonDropped = 16;    // dropped by the person-instance test
+inline constexpr uint16_t kGtReasonTransient = 32;        // in free space at the image time
+inline constexpr uint16_t kGtReasonSurface = 64;          // depth from a dense record surface
+
 // The ground truth of one image.
 struct GroundTruthImage {
-  DepthMap depth;       // nearest kept point per pixel; 0 = none
+  DepthMap depth;       // nearest kept point per pixel (or person fill); 0 = none
   DepthMap confidence;  // number of kept points in the pixel that agree with `depth`
+  InstanceMask reason;  // per pixel, the kGtReason* bits of what happened there
   int64_t num_input = 0;
   int64_t num_in_view = 0;
   int64_t num_occluded = 0;
+  // Of num_occluded: points hidden only by a record surface (not by the disc or surrounded test).
+  int64_t num_hidden_by_surface = 0;
+  // Points dropped by the person-instance test (counted in num_occluded too), and person
+  // pixels filled from a person's surface (counted apart from num_written).
+  int64_t num_person_dropped = 0;
+  int64_t num_person_filled = 0;
+  // Points dropped as transient (counted in num_occluded too).
+  int64_t num_transient = 0;
   int64_t num_written = 0;
   // Every point in view, when requested (tests, quality reports).
   std::vector<ProjectedPoint> points;
 };
 
-// Projects world points into a pinhole-or-distorted camera with a z-buffer and occlusion test.
+// Projects world points into a pinhole-or-distorted camera with a z-buffer and occlusion test;
+// with `person_mask` (the image's instances, camera-sized; may be null) also the
+// person-instance test and fill; with `image_time_ns` and point times the near-time tests.
+GroundTruthImage ProjectGroundTruth(const std::vector<const WorldCloud*>& clouds,
+                                    const Rigid3d& cam_from_world, const Camera& camera,
+                                    const GroundTruthProjectionOptions& options,
+                                    bool keep_points = false,
+                                    const InstanceMask* person_mask = nullptr,
+                                    std::optional<int64_t> image_time_ns = std::nullopt);
+
+// As above for clouds without surfaces (the surface test then has nothing to rasterise).
 GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options,

@@ -21,6 +21,20 @@ Camera TargetPinholeCamera(const Camera& raw, int max_width) {
   return target;
 }
 
+namespace {
+
+// Resamples an image with the nearest neighbour through remap maps (0 outside).
+template <typename ImageT>
+cv::Mat RemapNearest(const ImageT& raw, const cv::Mat& map_x, const cv::Mat& map_y) {
+  ImageT copy = raw;
+  cv::Mat out;
+  cv::remap(AsCvMat(copy), out, map_x, map_y, cv::INTER_NEAREST, cv::BORDER_CONSTANT,
+            cv::Scalar(0));
+  return out;
+}
+
+}  // namespace
+
 Undistorter::Undistorter(const Camera& raw, const Camera& target) : raw_(raw), target_(target) {
   identity_ = raw.IsPinhole() && raw.PinholePart() == target;
   if (identity_) return;
@@ -55,11 +69,14 @@ InstanceMask Undistorter::Mask(const InstanceMask& raw, const std::string& sourc
   Check(raw.width == raw_.width && raw.height == raw_.height, source, ": mask is ", raw.width, "x",
         raw.height, " but its camera is ", raw_.width, "x", raw_.height);
   if (identity_) return raw;
-  InstanceMask copy = raw;
-  cv::Mat out;
-  cv::remap(AsCvMat(copy), out, map_x_, map_y_, cv::INTER_NEAREST, cv::BORDER_CONSTANT,
-            cv::Scalar(0));
-  return MaskFromCvMat(out);
+  return MaskFromCvMat(RemapNearest(raw, map_x_, map_y_));
+}
+
+DepthMap Undistorter::Depth(const DepthMap& raw, const std::string& source) const {
+  Check(raw.width == raw_.width && raw.height == raw_.height, source, ": depth map is ", raw.width,
+        "x", raw.height, " but its camera is ", raw_.width, "x", raw_.height);
+  if (identity_) return raw;
+  return DepthFromCvMat(RemapNearest(raw, map_x_, map_y_));
 }
 
 MaskMode MaskModeFromName(const std::string& name) {

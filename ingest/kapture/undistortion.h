@@ -31,6 +31,9 @@ class Undistorter {
   RgbImage Rgb(const RgbImage& raw, const std::string& source) const;
   // Resamples a mask with the nearest neighbour; throws dnd::Error on a size mismatch.
   InstanceMask Mask(const InstanceMask& raw, const std::string& source) const;
+  // Resamples a z-depth map with the nearest neighbour (the target shares the raw camera's
+  // pose, so z is unchanged); throws dnd::Error on a size mismatch.
+  DepthMap Depth(const DepthMap& raw, const std::string& source) const;
 
  private:
   Camera raw_;
