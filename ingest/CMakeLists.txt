@@ -34,6 +34,10 @@ dnd_folder_benchmarks(${dnd_ingest_test_libs})
 if(TARGET dnd_synth AND TARGET ingest_kapture_synth_quality_slow_test)
   target_compile_definitions(ingest_kapture_synth_quality_slow_test PRIVATE DND_HAVE_SYNTH)
 endif()
+# The ground-truth audit's slow test generates synthetic captures.
+if(TARGET dnd_synth AND TARGET ingest_gt_audit_slow_test)
+  target_compile_definitions(ingest_gt_audit_slow_test PRIVATE DND_HAVE_SYNTH)
+endif()
 # The NYU tests write small HDF5 (.mat v7.3) and MAT v5 files with the real layouts.
 if(TARGET ingest_nyu_mat_test)
   target_include_directories(ingest_nyu_mat_test SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MATIO_INCLUDE_DIR})

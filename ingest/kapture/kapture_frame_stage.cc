@@ -159,7 +159,8 @@ void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only, bool rgb_writt
   if (ctx.gt_options.kind != GroundTruthKind::kNone) {
     int num_records = 0;
     GroundTruthImage gt = ctx.ground_truth->ForImage(c.record->timestamp, *cam_from_world, camera,
-                                                     false, &num_records, &w.gt_records);
+                                                     false, &num_records, &w.gt_records,
+                                                     w.has_mask ? &w.mask : nullptr);
     if (num_records > 0 && gt.num_written > 0) {
       frame.gt = "gt/" + c.id + ctx.depth_ext;
       frame.gt_confidence = "gt_confidence/" + c.id + ctx.depth_ext;

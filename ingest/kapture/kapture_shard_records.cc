@@ -63,6 +63,14 @@ json OptionsFingerprint(const KaptureIngestOptions& o) {
   j["gt_occlusion_tolerance"] = o.gt.projection.occlusion_tolerance;
   j["gt_occlusion_radius_px"] = o.gt.projection.occlusion_radius_px;
   j["gt_occlusion_cell_px"] = o.gt.projection.occlusion_cell_px;
+  j["gt_occlusion"] = o.gt.projection.occlusion;
+  j["gt_edge_angle_deg"] = o.gt.mesh.min_edge_angle_deg;
+  j["gt_near_window_s"] = o.gt.projection.near_window_s;
+  j["depth_window_s"] = o.gt.depth_window_s;
+  j["gt_skirt_fraction"] = o.gt.projection.skirt_fraction;
+  j["gt_person"] = !o.gt.projection.person.enabled ? "none"
+                   : o.gt.projection.person.fill  ? "cluster+fill"
+                                                  : "cluster";
   j["mask_mode"] = static_cast<int>(o.mask_mode);
   j["mask_source"] = o.mask_source;
   j["max_width"] = o.max_width;
