@@ -1,15 +1,13 @@
 #include "ingest/kapture/kapture_ingest_context.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <mutex>
-#include <thread>
 
 #include "core_io/depth_io.h"
 #include "ingest/kapture/kapture_ingest.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/parallel_for.h"
 #include "util/progress.h"
 #include "util/string_util.h"
 
@@ -41,31 +39,16 @@ std::string RelativeOrAbsolute(const fs::path& path, const fs::path& base) {
 void RunParallel(size_t count, int threads, const std::function<void(size_t)>& body,
                  const std::string& label) {
   Progress progress(label, static_cast<int64_t>(count));
-  std::atomic<size_t> next{0};
-  std::mutex error_mutex;
-  std::string first_error;
-  auto worker = [&]() {
-    while (true) {
-      const size_t i = next.fetch_add(1);
-      if (i >= count) return;
-      try {
-        body(i);
-      } catch (const std::exception& error) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (first_error.empty()) first_error = error.what();
-        next = count;
-        return;
-      }
+  try {
+    ParallelFor(count, std::max(1, threads), [&](size_t i) {
+      body(i);
       progress.Advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  const int n = std::max(1, std::min<int>(threads, static_cast<int>(count)));
-  for (int t = 1; t < n; ++t) pool.emplace_back(worker);
-  worker();
-  for (std::thread& thread : pool) thread.join();
+    });
+  } catch (...) {
+    progress.Finish();
+    throw;
+  }
   progress.Finish();
-  if (!first_error.empty()) throw Error(first_error);
 }
 
 double SecondsSince(std::chrono::steady_clock::time_point start) {

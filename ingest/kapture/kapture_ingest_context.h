@@ -67,8 +67,8 @@ struct IngestContext {
 std::string RelativeOrAbsolute(const std::filesystem::path& path,
                                const std::filesystem::path& base);
 
-// Runs body(0 .. count-1) on `threads` threads with a progress bar `label`; rethrows the first
-// error as dnd::Error after the threads stopped.
+// Runs body(0 .. count-1) on `threads` threads (util/parallel_for.h) with a progress bar
+// `label`; rethrows the first exception, with its type, after the threads stopped.
 void RunParallel(size_t count, int threads, const std::function<void(size_t)>& body,
                  const std::string& label);
 
