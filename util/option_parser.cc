@@ -71,11 +71,45 @@ void OptionParser::AddDouble(const std::string& name, double* value, const std::
   option.get = [value] { return FormatDouble(*value); };
 }
 
+void OptionParser::AddChoice(const std::string& name, std::string* value,
+                             const std::vector<std::string>& choices, const std::string& help,
+                             bool required) {
+  Check(!choices.empty(), "--", name, ": a choice option needs at least one choice");
+  Option& option = Add(name, help, required);
+  option.value_name = Join(choices, "|");
+  option.set = [value, name, choices](const std::string& text) {
+    for (const std::string& choice : choices) {
+      if (text == choice) {
+        *value = text;
+        return;
+      }
+    }
+    Fail("--", name, ": '", text, "' is not one of ", Join(choices, ", "));
+  };
+  option.get = [value] { return *value; };
+}
+
 void OptionParser::AddFlag(const std::string& name, bool* value, const std::string& help) {
   Option& option = Add(name, help, false);
   option.is_flag = true;
   option.set = [value](const std::string&) { *value = true; };
   option.get = [value] { return std::string(*value ? "true" : "false"); };
+}
+
+void OptionParser::AddAlias(const std::string& old_name, const std::string& new_name) {
+  Option* option = Find(new_name);
+  Check(option != nullptr, "alias --", old_name, ": no option --", new_name);
+  Check(Find(old_name) == nullptr && aliases_.count(old_name) == 0, "alias --", old_name,
+        ": the name is already taken");
+  aliases_[old_name] = new_name;
+  option->aliases.push_back(old_name);
+}
+
+OptionParser::Option* OptionParser::Find(const std::string& name) {
+  for (Option& candidate : options_) {
+    if (candidate.name == name) return &candidate;
+  }
+  return nullptr;
 }
 
 void OptionParser::AddPositional(const std::string& name, std::string* value,
@@ -113,11 +147,15 @@ bool OptionParser::Parse(const std::vector<std::string>& args) {
         name = name.substr(0, eq);
         has_value = true;
       }
-      Option* option = nullptr;
-      for (Option& candidate : options_) {
-        if (candidate.name == name) option = &candidate;
+      Option* option = Find(name);
+      if (option == nullptr) {
+        const auto alias = aliases_.find(name);
+        if (alias == aliases_.end()) Fail("unknown option --", name, " (see --help)");
+        std::fprintf(stderr, "warning: --%s is deprecated, use --%s\n", name.c_str(),
+                     alias->second.c_str());
+        name = alias->second;
+        option = Find(name);
       }
-      if (option == nullptr) Fail("unknown option --", name, " (see --help)");
       if (option->is_flag) {
         if (has_value) Fail("--", name, " takes no value");
       } else if (!has_value) {
@@ -148,16 +186,21 @@ std::string OptionParser::Help() const {
   if (!positionals_.empty()) {
     out << "\narguments:\n";
     for (const Option& option : positionals_) {
-      out << "  " << option.name << "\n      " << option.help << "\n";
+      out << "  " << option.name << (option.required ? "  (required)" : "  (optional)")
+          << "\n      " << option.help << "\n";
     }
   }
   out << "\noptions:\n";
   for (const Option& option : options_) {
-    out << "  --" << option.name << (option.is_flag ? "" : " VALUE");
+    out << "  --" << option.name;
+    if (!option.is_flag) out << " " << option.value_name;
     if (option.required) out << "  (required)";
+    for (const std::string& alias : option.aliases) out << "  (was --" << alias << ", deprecated)";
     out << "\n      " << option.help;
     const std::string current = option.get();
-    if (!option.is_flag && !current.empty()) out << " [default: " << current << "]";
+    if (!option.is_flag && !option.required && !current.empty()) {
+      out << " [default: " << current << "]";
+    }
     out << "\n";
   }
   out << "  --help\n      Show this help and exit.\n";

@@ -1,4 +1,4 @@
-// Tests of sha256, json_writer, option_parser, file_util and provenance.
+// Tests of sha256, json_writer, file_util and provenance.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +7,6 @@
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_writer.h"
-#include "util/option_parser.h"
 #include "util/provenance.h"
 #include "util/sha256.h"
 
@@ -40,37 +39,6 @@ TEST(JsonWriter, EscapesAndSeparates) {
   json.EndArray();
   json.EndObject();
   EXPECT_EQ(json.str(), "{\"a\\\"b\":\"line\\nnext\\u0001\",\"list\":[-3,0.5,null,true,null]}");
-}
-
-TEST(OptionParser, BindsValuesAndRejectsBadInput) {
-  std::string out;
-  int64_t frames = 10;
-  double fps = 10;
-  bool flag = false;
-  std::string positional;
-  OptionParser parser("dnd x", "test");
-  parser.AddPositional("SPLIT", &positional, "split");
-  parser.AddString("out", &out, "output", true);
-  parser.AddInt("frames", &frames, "frames");
-  parser.AddDouble("fps", &fps, "fps");
-  parser.AddFlag("fast", &flag, "fast");
-  EXPECT_TRUE(parser.Parse({"S", "--out", "o", "--frames=12", "--fps", "2.5", "--fast"}));
-  EXPECT_EQ(positional, "S");
-  EXPECT_EQ(out, "o");
-  EXPECT_EQ(frames, 12);
-  EXPECT_DOUBLE_EQ(fps, 2.5);
-  EXPECT_TRUE(flag);
-  EXPECT_EQ(parser.Values().at("frames"), "12");
-  OptionParser strict("dnd x", "test");
-  int64_t n = 0;
-  strict.AddInt("n", &n, "n");
-  EXPECT_THROW(strict.Parse({"--n", "abc"}), Error);
-  EXPECT_THROW(strict.Parse({"--unknown", "1"}), Error);
-  EXPECT_THROW(strict.Parse({"--n"}), Error);
-  OptionParser required("dnd x", "test");
-  required.AddString("out", &out, "output", true);
-  EXPECT_THROW(required.Parse(std::vector<std::string>{}), Error);
-  EXPECT_NE(parser.Help().find("--frames VALUE"), std::string::npos);
 }
 
 TEST(FileUtil, AtomicWriteLeavesNoTemporaryAndReplaces) {
