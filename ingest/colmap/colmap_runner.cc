@@ -51,12 +51,23 @@ std::string LastLines(const fs::path& path, size_t count) {
   return out.empty() ? "(empty log)" : out;
 }
 
-// Runs argv with stdout and stderr to `log_path`; returns the exit status (127: not found).
+// Returns the last non-empty line of a log, trimmed, for a one-line error.
+std::string LastLine(const fs::path& path) {
+  if (!fs::exists(path)) return "no log written";
+  const std::vector<std::string> lines = ReadLines(path);
+  for (auto line = lines.rbegin(); line != lines.rend(); ++line) {
+    if (!Trim(*line).empty()) return std::string(Trim(*line));
+  }
+  return "empty log";
+}
+
+// Runs argv with stdout and stderr appended to `log_path`; returns the exit status (127: not
+// found).
 int Spawn(const std::vector<std::string>& argv, const fs::path& log_path) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   std::vector<char*> args;
@@ -127,14 +138,15 @@ void RunColmapStep(const std::string& binary, const std::vector<std::string>& ar
   const std::string command_line = Join(quoted, " ");
   if (command_lines != nullptr) command_lines->push_back(command_line);
   CreateDirectories(log_path.parent_path());
+  // The log starts with the command line, so that a failure's one error line can point to it.
+  WriteFileAtomic(log_path, "$ " + command_line + "\n");
   const int status = Spawn(argv, log_path);
   if (verbose)
     std::fprintf(stderr, "%s\n%s\n", command_line.c_str(), LastLines(log_path, 20).c_str());
   if (status == 127) Fail("COLMAP not found: cannot run '", binary, "'");
   if (status != 0) {
-    Fail("COLMAP step '", args.empty() ? "" : args[0], "' failed with exit status ", status,
-         "\n  command: ", command_line, "\n  log: ", log_path.string(),
-         "\n  last lines:", LastLines(log_path, 12));
+    Fail("COLMAP step '", args.empty() ? "" : args[0], "' failed with exit status ", status, ": ",
+         LastLine(log_path), " (command and full output: ", log_path.string(), ")");
   }
 }
 
@@ -198,9 +210,9 @@ ColmapRunResult BuildMetricModel(const fs::path& image_dir, const std::vector<Ca
   const std::map<std::string, int64_t> image_ids = ReadColmapImageIds(database);
   for (const ColmapInputImage& image : images) {
     if (image_ids.count(image.name) == 0) {
-      Fail("COLMAP feature_extractor did not register image ", image.name, " (see ",
-           (logs / "feature_extractor.log").string(), ")",
-           LastLines(logs / "feature_extractor.log", 8));
+      Fail("COLMAP feature_extractor did not register image ", image.name, ": ",
+           LastLine(logs / "feature_extractor.log"), " (see ",
+           (logs / "feature_extractor.log").string(), ")");
     }
   }
   WriteColmapCamerasAndPriors(database, cameras, images);

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "util/error.h"
+#include "util/file_util.h"
 
 namespace dnd {
 namespace {
@@ -24,7 +25,7 @@ TEST(ColmapRunner, MissingBinaryGivesAClearError) {
   EXPECT_THROW(options.Check(), Error);
 }
 
-TEST(ColmapRunner, FailedStepReportsCommandAndLastLogLines) {
+TEST(ColmapRunner, FailedStepIsOneLinePointingToItsLog) {
   ColmapInfo info;
   try {
     info = ProbeColmap("colmap");
@@ -45,7 +46,12 @@ TEST(ColmapRunner, FailedStepReportsCommandAndLastLogLines) {
   } catch (const Error& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find("point_triangulator"), std::string::npos) << message;
-    EXPECT_NE(message.find("last lines"), std::string::npos) << message;
+    // One line that points to the log, which starts with the command line.
+    EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+    const fs::path log = dir / "logs" / "point_triangulator.log";
+    EXPECT_NE(message.find(log.string()), std::string::npos) << message;
+    const std::string text = ReadFileToString(log);
+    EXPECT_EQ(text.rfind("$ colmap point_triangulator", 0), 0u) << text;
   }
   ASSERT_EQ(commands.size(), 1u);
   EXPECT_EQ(commands[0].rfind("colmap point_triangulator", 0), 0u);
