@@ -88,16 +88,16 @@ int RunEvalBench(const std::vector<std::string>& args) {
   OptionParser parser("dnd bench eval [options]",
                       "Measure the metric kernel (Mpixel/s over all pixels), dnd eval end to end "
                       "(images/s incl. reading TIFFs) and a NumPy implementation side by side.");
-  parser.AddInt("width", &options.width, "Image width (default 640).");
-  parser.AddInt("height", &options.height, "Image height (default 480).");
-  parser.AddInt("images", &options.images, "Number of synthetic images (default 32).");
-  parser.AddInt("threads", &options.threads, "Threads over images (default 2).");
-  parser.AddInt("repeat", &options.repeat, "Repetitions; the best time is reported (default 5).");
+  parser.AddInt("width", &options.width, "Image width.");
+  parser.AddInt("height", &options.height, "Image height.");
+  parser.AddInt("images", &options.images, "Number of synthetic images.");
+  parser.AddInt("threads", &options.threads, "Threads over images.");
+  parser.AddInt("repeat", &options.repeat, "Repetitions; the best time is reported.");
   parser.AddString("work", &options.work_dir,
-                   "Scratch folder for the split and stacks (default: a temporary folder).");
-  parser.AddString("python", &options.python, "Python with NumPy (default /usr/bin/python3).");
+                   "Scratch folder for the split and stacks (empty: a temporary folder).");
+  parser.AddString("python", &options.python, "Python with NumPy.");
   parser.AddString("script", &options.script,
-                   "The NumPy script (default benchmark/numpy_metrics.py of the source tree).");
+                   "The NumPy script (empty: benchmark/numpy_metrics.py of the source tree).");
   parser.AddFlag("no-numpy", &options.no_numpy, "Skip the NumPy side by side.");
   parser.AddString("out", &options.out, "Also write the numbers as JSON to this file.");
   if (!parser.Parse(args)) return 0;

@@ -46,10 +46,9 @@ int RunIpBasicBench(const std::vector<std::string>& args) {
   OptionParser parser("dnd bench ipbasic [options]",
                       "Measure IP-Basic's ms/image at 640x480 and 1024x768 on a sparse "
                       "SfM-like input (--points) and a LiDAR-like input (--density).");
-  parser.AddInt("repeat", &options.repeat, "Runs per case; the median is reported (default 5).");
-  parser.AddInt("points", &options.points, "Points of the SfM-like input (default 1000).");
-  parser.AddDouble("density", &options.density,
-                   "Share of pixels of the LiDAR-like input (default 0.05).");
+  parser.AddInt("repeat", &options.repeat, "Runs per case; the median is reported.");
+  parser.AddInt("points", &options.points, "Points of the SfM-like input.");
+  parser.AddDouble("density", &options.density, "Share of pixels of the LiDAR-like input.");
   parser.AddFlag("all-methods", &options.all_methods, "Measure every baseline, not only IP-Basic.");
   parser.AddString("out", &options.out, "Also write the numbers as JSON to this file.");
   if (!parser.Parse(args)) return 0;

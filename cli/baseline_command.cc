@@ -11,21 +11,20 @@ namespace dnd {
 int RunBaselineCommand(const CommandArgs& args) {
   BaselineRunOptions options;
   std::string split, out;
-  std::string names;
-  for (const BaselineMethod& method : BaselineMethods()) {
-    names += (names.empty() ? "" : ", ") + method.name;
-  }
+  std::vector<std::string> names;
+  for (const BaselineMethod& method : BaselineMethods()) names.push_back(method.name);
   OptionParser parser("dnd baseline --method NAME --split SPLIT --out PRED [--partition test]",
                       "Run a classical depth-completion baseline on a split's sparse depth and "
                       "write predictions named by frame id (float32 TIFF, pred.json kind "
                       "metric_depth) for dnd eval.");
-  parser.AddString("method", &options.method, "One of: " + names + ".", true);
+  parser.AddChoice("method", &options.method, names, "The baseline.", true);
   parser.AddString("split", &split, "The split folder.", true);
   parser.AddString("out", &out, "Prediction folder to write.", true);
-  parser.AddString("partition", &options.partition, "test (default), train or all.");
+  parser.AddChoice("partition", &options.partition, {"test", "train", "all"},
+                   "The frames to predict.");
   parser.AddString("sparse-variant", &options.sparse_variant,
                    "Use this sparse variant of split.json instead of the default sparse files.");
-  parser.AddInt("threads", &options.threads, "Threads over frames (default: all cores).");
+  parser.AddInt("threads", &options.threads, "Threads over frames (0: all cores).");
   if (!parser.Parse(args)) return 0;
   options.split_dir = split;
   options.out_dir = out;

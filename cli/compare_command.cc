@@ -19,8 +19,8 @@ int RunCompareCommand(const CommandArgs& args) {
   parser.AddPositional("A", &a_path, "The first RESULT.json (baseline).");
   parser.AddPositional("B", &b_path, "The second RESULT.json (the method compared to A).");
   parser.AddString("out", &out, "Also write the comparison as JSON.");
-  parser.AddInt("bootstrap", &bootstrap, "Bootstrap resamples (default 1000).");
-  parser.AddInt("seed", &seed, "Bootstrap seed (default 0).");
+  parser.AddInt("bootstrap", &bootstrap, "Bootstrap resamples.");
+  parser.AddInt("seed", &seed, "Bootstrap seed.");
   if (!parser.Parse(args)) return 0;
   Check(bootstrap >= 1, "--bootstrap must be >= 1");
   Check(seed >= 0, "--seed must be >= 0");

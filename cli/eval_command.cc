@@ -2,8 +2,10 @@
 
 #include "cli/commands.h"
 #include "metrics/evaluate.h"
+#include "metrics/protocol.h"
 #include "util/error.h"
 #include "util/option_parser.h"
+#include "util/string_util.h"
 
 namespace dnd {
 
@@ -76,30 +78,33 @@ int RunEvalCommand(const CommandArgs& args) {
   parser.AddString("split", &o.split, "The split folder.", true);
   parser.AddString("pred", &o.pred, "Prediction folder or (N, H, W) .npy stack.", true);
   parser.AddString("out", &o.out, "RESULT.json to write.", true);
-  parser.AddString("protocol", &o.protocol,
-                   "Named conventions: dnd (default), monodepth2, bts_nyu, kitti_devkit, void.");
-  parser.AddString("name", &o.name, "Method name for the table (default: pred.json's method).");
+  parser.AddChoice("protocol", &o.protocol, SplitAndTrim(ProtocolNames(), ','),
+                   "Named conventions (the overrides below change single ones).");
+  parser.AddString("name", &o.name, "Method name for the table (empty: pred.json's method).");
   parser.AddString("per-image", &o.per_image, "Also write per-image, per-region metrics as CSV.");
   parser.AddFlag("allow-missing", &o.allow_missing,
                  "Evaluate the frames with predictions and count the missing ones.");
-  parser.AddInt("threads", &o.threads, "Threads over images (default: all cores).");
-  parser.AddInt("bootstrap", &o.bootstrap,
-                "Bootstrap resamples for 95 % intervals (default 1000).");
-  parser.AddInt("seed", &o.seed, "Bootstrap seed (default 0).");
-  parser.AddDouble("gt-min", &o.gt_min, "Override: ground truth valid above this (m).");
-  parser.AddDouble("gt-max", &o.gt_max, "Override: ground truth valid below this (m).");
+  parser.AddInt("threads", &o.threads, "Threads over images (0: all cores).");
+  parser.AddInt("bootstrap", &o.bootstrap, "Bootstrap resamples for 95 % intervals.");
+  parser.AddInt("seed", &o.seed, "Bootstrap seed.");
+  parser.AddDouble("gt-min", &o.gt_min,
+                   "Override: ground truth valid above this (m; -1: the protocol's).");
+  parser.AddDouble("gt-max", &o.gt_max,
+                   "Override: ground truth valid below this (m; -1: the protocol's).");
   parser.AddFlag("gt-inclusive", &o.gt_inclusive, "Override: range bounds are valid values.");
-  parser.AddString("clip", &o.clip, "Override: none | gt_range.");
-  parser.AddString("invalid", &o.invalid,
-                   "Override: NaN/inf/<=0 predictions clamp | exclude | error.");
-  parser.AddString("crop", &o.crop, "Override: none | eigen_matlab | eigen_py | garg.");
-  parser.AddString("sq-rel", &o.sq_rel, "Override: over_gt | over_gt_squared.");
-  parser.AddString("resize", &o.resize,
-                   "Override: none (size mismatch is an error) | nearest | bilinear.");
-  parser.AddString("alignment", &o.alignment,
-                   "Override: auto | none | median | lsq | lsq_inverse.");
+  parser.AddChoice("clip", &o.clip, {"none", "gt_range"}, "Override: clip predictions.");
+  parser.AddChoice("invalid", &o.invalid, {"clamp", "exclude", "error"},
+                   "Override: what NaN/inf/<=0 predictions do.");
+  parser.AddChoice("crop", &o.crop, {"none", "eigen_matlab", "eigen_py", "garg"},
+                   "Override: the evaluation crop.");
+  parser.AddChoice("sq-rel", &o.sq_rel, {"over_gt", "over_gt_squared"},
+                   "Override: the Sq Rel denominator.");
+  parser.AddChoice("resize", &o.resize, {"none", "nearest", "bilinear"},
+                   "Override: predictions of another size (none: an error).");
+  parser.AddChoice("alignment", &o.alignment, {"auto", "none", "median", "lsq", "lsq_inverse"},
+                   "Override: scale alignment of the predictions.");
   parser.AddInt("min-person-pixels", &o.min_person_pixels,
-                "Override: valid person pixels an image needs to enter F (default 20).");
+                "Override: valid person pixels an image needs to enter F (-1: the protocol's).");
   if (!parser.Parse(args)) return 0;
   o.Check();
   const EvaluateOptions options = o.ToEvaluateOptions();

@@ -23,11 +23,12 @@ int RunIngestNyuCommand(const CommandArgs& args) {
   parser.AddString("input", &input, "nyu_depth_v2_labeled.mat, or a raw dump (scene) folder.",
                    true);
   parser.AddString("out", &out, "Output split folder.", true);
-  parser.AddFlag("labeled", &labeled, "Input is the labelled .mat (default for a file).");
-  parser.AddFlag("raw", &raw, "Input is a raw dump folder (default for a folder).");
-  parser.AddString("splits", &splits, "splits.mat (labelled; default: beside the .mat).");
-  parser.AddString("gt", &gt, "Labelled ground truth: filled (depths) or raw (rawDepths).");
-  parser.AddString("partition", &partition, "Raw: partition of every frame (train or test).");
+  parser.AddFlag("labeled", &labeled, "Input is the labelled .mat (assumed for a file).");
+  parser.AddFlag("raw", &raw, "Input is a raw dump folder (assumed for a folder).");
+  parser.AddString("splits", &splits, "splits.mat (labelled; empty: the one beside the .mat).");
+  parser.AddChoice("gt", &gt, {"filled", "raw"},
+                   "Labelled ground truth: filled (depths) or raw (rawDepths).");
+  parser.AddChoice("partition", &partition, {"train", "test"}, "Raw: partition of every frame.");
   parser.AddInt("step", &step, "Raw: keep every k-th synchronised frame (paper: 10).");
   parser.AddString("max-sync-difference", &max_sync,
                    "Raw: largest colour-depth time difference, seconds.");
@@ -35,7 +36,8 @@ int RunIngestNyuCommand(const CommandArgs& args) {
                    "Raw: largest time between temporal neighbours, seconds.");
   parser.AddInt("min-inliers", &min_inliers, "Raw: PnP inliers below this break the chain.");
   parser.AddDouble("reprojection-error", &reprojection, "Raw: PnP RANSAC threshold, pixels.");
-  parser.AddInt("max-frames", &max_frames, "Stop after this many frames (0 = all).");
+  parser.AddInt("limit-frames", &max_frames, "Stop after this many frames (0 = all).");
+  parser.AddAlias("max-frames", "limit-frames");
   parser.AddInt("max-keypoints", &max_keypoints, "SIFT keypoints per frame (sparse input).");
   parser.AddDouble("search-radius", &search_radius,
                    "Largest distance (px) from a keypoint to the valid depth pixel it takes.");

@@ -13,15 +13,16 @@ int RunSparsifyCommand(const CommandArgs& args) {
   std::string format = "tiff";
   double scale = 0.0;
   OptionParser parser(
-      "dnd sparsify --split S --from sparse|gt|VARIANT --uniform N --seed K --variant NAME",
+      "dnd sparsify --split S --from sparse|gt|VARIANT --uniform N --seed K --sparse-variant NAME",
       "Add a named sparse variant of N uniformly chosen points per frame to any split.");
   parser.AddString("split", &split_dir, "The split folder (rewritten in place).", true);
   parser.AddString("from", &options.from, "Source: sparse, gt or an existing variant name.");
   parser.AddInt("uniform", &options.num_points, "Points per frame.", true);
   parser.AddInt("seed", &options.seed, "Seed of the random choice (combined with each frame id).");
-  parser.AddString("variant", &options.variant, "Name of the new variant.", true);
-  parser.AddString("format", &format,
-                   "Depth encoding of the written files: tiff, exr, png16, npy.");
+  parser.AddString("sparse-variant", &options.variant, "Name of the new sparse variant.", true);
+  parser.AddAlias("variant", "sparse-variant");
+  parser.AddChoice("format", &format, {"tiff", "exr", "png16", "npy"},
+                   "Depth encoding of the written files.");
   parser.AddDouble("scale", &scale, "Values per metre for png16 (e.g. 5000).");
   parser.AddFlag("overwrite", &options.overwrite, "Replace a variant of the same name.");
   if (!parser.Parse(args)) return 0;

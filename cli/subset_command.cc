@@ -20,7 +20,7 @@ int RunSubsetCommand(const CommandArgs& args) {
   parser.AddDouble("max-crowd", &options.max_crowd, "Keep frames with crowd density <= this.");
   parser.AddInt("min-people", &options.min_people, "Keep frames with at least N people.");
   parser.AddInt("max-people", &options.max_people, "Keep frames with at most N people.");
-  parser.AddInt("context", &options.context, "Neighbour steps kept as context on each side (1).");
+  parser.AddInt("context", &options.context, "Neighbour steps kept as context on each side.");
   if (!parser.Parse(args)) return 0;
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.options = parser.Values();

@@ -18,11 +18,11 @@ int RunSynthCommand(const CommandArgs& args) {
       "[--depth-sensor [--depth-fps F]]",
       "Generate a synthetic crowded indoor capture: kapture (cameras + 2 LiDARs, as a NAVER "
       "LABS release) and/or TUM RGB-D sequences, with an oracle of exact depth and person masks.");
-  parser.AddString("preset", &options.preset,
+  parser.AddChoice("preset", &options.preset, {"metro", "store"},
                    "Scene: metro (concourse) or store (department store).");
   parser.AddString("out", &out_dir, "Output folder (gets kapture/, tum/, oracle/, scene.ply).",
                    true);
-  parser.AddString("format", &options.format, "kapture, tum or both.");
+  parser.AddChoice("format", &options.format, {"kapture", "tum", "both"}, "Output formats.");
   parser.AddInt("frames", &options.frames, "Frames per camera.");
   parser.AddInt("cameras", &options.cameras, "Cameras on the rig.");
   parser.AddInt("width", &options.width, "Image width in pixels.");
