@@ -1,6 +1,6 @@
 # cli: the `dnd` binary. Its table holds whatever was built: a command is compiled in when its
 # file exists and the libraries it needs were built.
-add_library(dnd_cli STATIC command_table.cc version_command.cc)
+add_library(dnd_cli STATIC command_table.cc dnd_main.cc version_command.cc)
 target_include_directories(dnd_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(dnd_cli PRIVATE ${DND_WARNING_FLAGS})
 target_link_libraries(dnd_cli PUBLIC dnd_util)

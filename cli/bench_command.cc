@@ -17,10 +17,13 @@ int RunBenchCommand(const CommandArgs& args) {
     list();
     return args.empty() ? 1 : 0;
   }
+  if (args[0].rfind("-", 0) == 0) Fail("unknown option ", args[0], " (see --help)");
   const BenchEntry* entry = FindBench(args[0]);
   if (entry == nullptr) {
-    list();
-    Fail("unknown benchmark '", args[0], "'");
+    std::string names;
+    for (const BenchEntry& known : BenchTable())
+      names += (names.empty() ? "" : ", ") + std::string(known.name);
+    Fail("bench: '", args[0], "' is not one of ", names, " (see dnd bench --help)");
   }
   return entry->run(std::vector<std::string>(args.begin() + 1, args.end()));
 }
