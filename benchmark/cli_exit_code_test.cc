@@ -9,7 +9,7 @@
 
 #include "core_io/depth_io.h"
 #include "metrics/prediction.h"
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 #include "util/file_util.h"
 
 namespace dnd {

@@ -10,7 +10,7 @@
 
 #include "benchmark/baselines/completion.h"
 #include "benchmark/bench_registry.h"
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/option_parser.h"

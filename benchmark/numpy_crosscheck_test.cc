@@ -8,7 +8,7 @@
 #include "benchmark/numpy_side_by_side.h"
 #include "core_io/depth_io.h"
 #include "metrics/evaluate.h"
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 #include "util/file_util.h"
 #include "util/progress.h"
 

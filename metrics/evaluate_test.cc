@@ -8,7 +8,7 @@
 
 #include "core_io/depth_io.h"
 #include "metrics/compare.h"
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/progress.h"

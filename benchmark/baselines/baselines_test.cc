@@ -7,7 +7,7 @@
 #include "benchmark/baselines/run_baseline.h"
 #include "core_io/depth_io.h"
 #include "metrics/evaluate.h"
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/progress.h"

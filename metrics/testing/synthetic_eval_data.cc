@@ -1,4 +1,4 @@
-#include "metrics/synthetic_eval_data.h"
+#include "metrics/testing/synthetic_eval_data.h"
 
 #include <algorithm>
 #include <cmath>

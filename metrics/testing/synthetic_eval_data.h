@@ -1,5 +1,6 @@
-// Small synthetic evaluation data with known answers, for tests, benchmarks and the demo:
-// a depth field with closer "people", their mask, and writing it all as a split.
+// Small synthetic evaluation data with known answers, for tests and the workloads of `dnd
+// bench` (library dnd_metrics_testing, not part of dnd_metrics): a depth field with closer
+// "people", their mask, and writing it all as a split.
 #pragma once
 
 #include <array>
