@@ -14,7 +14,8 @@ namespace {
 TEST(RunParallelTest, RunsEveryIndexOnce) {
   for (int threads : {1, 3}) {
     std::vector<std::atomic<int>> calls(97);
-    RunParallel(calls.size(), threads, [&](size_t i) { ++calls[i]; }, "test");
+    RunParallel(
+        calls.size(), threads, [&](size_t i) { ++calls[i]; }, "test");
     for (size_t i = 0; i < calls.size(); ++i) EXPECT_EQ(calls[i].load(), 1) << i;
   }
 }
