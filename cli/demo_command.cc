@@ -33,7 +33,9 @@ struct DemoOptions {
   bool no_train = false;
   std::string model;
   int64_t epochs = 20;
-  int64_t train_minutes = 4;
+  // The training budget in steps (batch 4); the wall-clock minutes are only a safety cap.
+  int64_t max_steps = 400;
+  int64_t train_minutes = 7;
   std::string train_size = "128x96";
 
   void Check() const {
@@ -41,6 +43,8 @@ struct DemoOptions {
     dnd::Check(frames >= 10 && frames <= 2000, "--frames must be in [10, 2000]");
     dnd::Check(cameras >= 1 && cameras <= 6, "--cameras must be in [1, 6]");
     dnd::Check(epochs >= 1, "--epochs must be >= 1");
+    dnd::Check(max_steps >= 1, "--max-steps must be >= 1");
+    dnd::Check(train_minutes >= 1, "--train-minutes must be >= 1");
   }
 };
 
@@ -117,8 +121,10 @@ int RunDemoCommand(const CommandArgs& args) {
   parser.AddFlag("no-train", &options.no_train, "Skip the DnD training run.");
   parser.AddString("model", &options.model, "Use this trained run instead of training.");
   parser.AddInt("epochs", &options.epochs, "Epochs of the short training run (at most).");
+  parser.AddInt("max-steps", &options.max_steps,
+                "Training budget in steps (batch 4); sized for the 10-minute demo on 2 cores.");
   parser.AddInt("train-minutes", &options.train_minutes,
-                "Time limit of the short training run (minutes).");
+                "Safety cap on the training run's wall time (minutes); --max-steps decides.");
   parser.AddString("train-size", &options.train_size, "Training resolution WxH.");
   if (!parser.Parse(args)) return 0;
   options.Check();
@@ -183,10 +189,14 @@ int RunDemoCommand(const CommandArgs& args) {
       StageRunner::Command("pack", {"--split", split.string(), "--size", options.train_size,
                                     "--out", (out / "pack_train").string()});
       run = out / "run";
-      StageRunner::Command("train", {"--pack", (out / "pack_train").string(), "--out", run.string(),
-                                     "--epochs", std::to_string(options.epochs), "--resnet", "18",
-                                     "--max-minutes", std::to_string(options.train_minutes)});
+      StageRunner::Command(
+          "train", {"--pack", (out / "pack_train").string(), "--out", run.string(), "--epochs",
+                    std::to_string(options.epochs), "--resnet", "18", "--max-steps",
+                    std::to_string(options.max_steps), "--max-minutes",
+                    std::to_string(options.train_minutes)});
     }
+    // The network runs at the training size; `dnd predict` upsamples guided by the RGB (at
+    // 640x480 the network did worse: README, "The demo").
     StageRunner::Command("pack", {"--split", split.string(), "--size", options.train_size,
                                   "--partition", "test", "--out", (out / "pack_test").string()});
     StageRunner::Command("predict",

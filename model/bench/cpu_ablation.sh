@@ -5,10 +5,12 @@
 # `dnd compare` (bootstrap intervals); the table goes to WORK/table.md.
 #
 # Usage: model/bench/cpu_ablation.sh DND_BINARY WORK [MINUTES_PER_RUN] [SIZE] [RESNET] [FRAMES]
-#   defaults: 10 minutes per run (the issue's budget: 6 runs in 60 minutes), 128x96,
-#   ResNet18, 120 frames per camera. cam0 of the rig is the train split, cam1 the test split.
-# Environment: THREADS (default 2), EPOCHS (default 20; the time limit usually stops first),
-#   SEEDS (default "0 1"), VARIANTS (default "full no-fsc-nsc ph-only").
+#   defaults: a 10-minute safety cap per run, 128x96, ResNet18, 120 frames per camera. cam0 of
+#   the rig is the train split, cam1 the test split.
+# Environment: THREADS (default 2), EPOCHS (default 20), MAX_STEPS (default 600: the budget that
+#   decides, so that a busy machine does not change the result; 600 steps took 6-8.5 minutes on
+#   the 2-core VM, so 6 runs fit the 60 minutes of training), SEEDS (default "0 1"), VARIANTS
+#   (default "full no-fsc-nsc ph-only").
 set -euo pipefail
 dnd=$(realpath "${1:?usage: cpu_ablation.sh DND_BINARY WORK [MINUTES] [SIZE] [RESNET] [FRAMES]}")
 work=${2:?work folder}
@@ -18,6 +20,7 @@ resnet=${5:-18}
 frames=${6:-120}
 threads=${THREADS:-2}
 epochs=${EPOCHS:-20}
+max_steps=${MAX_STEPS:-600}
 seeds=${SEEDS:-"0 1"}
 variants=${VARIANTS:-"full no-fsc-nsc ph-only"}
 here=$(cd "$(dirname "$0")" && pwd)
@@ -25,7 +28,7 @@ mkdir -p "$work/logs" "$work/results"
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$work/logs/protocol.log"; }
 run() { log "$*"; "$@" >>"$work/logs/commands.log" 2>&1 || { log "FAILED: $*"; tail -20 "$work/logs/commands.log"; exit 1; }; }
 
-log "protocol: ${minutes} min/run, ${size}, ResNet${resnet}, ${frames} frames/camera, seeds ${seeds}, ${threads} threads"
+log "protocol: ${max_steps} steps/run (cap ${minutes} min), ${size}, ResNet${resnet}, ${frames} frames/camera, seeds ${seeds}, ${threads} threads"
 if [ ! -d "$work/synth/tum" ]; then
   run "$dnd" synth --preset metro --format tum --frames "$frames" --cameras 2 --width 256 --height 192 \
       --seed 7 --no-lidar --no-ply --quiet --threads "$threads" --out "$work/synth"
@@ -56,7 +59,7 @@ for variant in $variants; do
     if [ ! -f "$work/runs/$name/model.pt" ]; then
       run "$dnd" train --pack "$work/train_pack" --out "$work/runs/$name" --variant "$variant" \
           --seed "$seed" --resnet "$resnet" --epochs "$epochs" --batch 4 --threads "$threads" \
-          --max-minutes "$minutes" --quiet
+          --max-steps "$max_steps" --max-minutes "$minutes" --quiet
     fi
     run "$dnd" predict --model "$work/runs/$name" --pack "$work/test_pack" --out "$work/preds/$name" \
         --threads "$threads" --quiet
