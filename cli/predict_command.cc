@@ -74,9 +74,9 @@ int RunPredictCommand(const CommandArgs& args) {
   parser.AddString("predict-size", &o.predict_size,
                    "Network input size: pack (the test pack's), train (the training size), full "
                    "(the split's, rounded to multiples of 32) or WxH.");
-  parser.AddString("upsampling", &upsampling,
-                   "joint_bilateral (guided by the split's RGB) | bilinear, when the network runs "
-                   "below the split's size.");
+  parser.AddChoice("upsampling", &upsampling, {"joint_bilateral", "bilinear"},
+                   "When the network runs below the split's size: joint_bilateral (guided by the "
+                   "split's RGB) or bilinear.");
   parser.AddString("split", &split_dir,
                    "The test pack's split, for the RGB guide (default: the manifest's).");
   parser.AddDouble("upsample-sigma-spatial", &sigma_spatial,
@@ -86,8 +86,6 @@ int RunPredictCommand(const CommandArgs& args) {
   parser.AddFlag("quiet", &quiet, "No progress display.");
   if (!parser.Parse(args)) return 0;
   if (quiet) Progress::SetQuiet(true);
-  Check(upsampling == "joint_bilateral" || upsampling == "bilinear",
-        "--upsampling must be joint_bilateral or bilinear, got '", upsampling, "'");
   Check(sigma_spatial > 0 && sigma_colour > 0,
         "--upsample-sigma-spatial and --upsample-sigma-colour must be > 0");
   o.Check();
