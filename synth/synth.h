@@ -58,6 +58,10 @@
 //   provenance.json  in DIR, DIR/kapture, DIR/oracle and every TUM sequence
 // Depth and masks are at the raw images' resolution and distortion. Files are byte-identical
 // for a given seed and options, whatever the thread count (provenance.json excluded).
+//
+// Where it is done: PlanCapture in synth/capture_plan.cc; one writer per output,
+// synth/kapture_capture_writer.h, synth/tum_capture_writer.h and synth/oracle_writer.h;
+// GenerateCapture (synth.cc) renders the frames, sweeps and depth frames in time order.
 #pragma once
 
 #include <cstdint>
