@@ -127,90 +127,89 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddString("masks", &f.masks,
                    "Person masks: <DIR>/<image path relative to records_data>.png, 16-bit, "
                    "0 = background, k = instance (binary masks are split into components).");
-  parser.AddString("mask-kind", &f.mask_kind, "auto | instance | binary (default auto).");
+  parser.AddChoice("mask-kind", &f.mask_kind, {"auto", "instance", "binary"}, "Mask kind.");
   parser.AddString("mask-source", &f.mask_source,
                    "Name recorded as mask_source (default: oracle when the path contains "
                    "'oracle', else external).");
   parser.AddString("dataset", &f.dataset, "Dataset name in split.json (default: folder name).");
   parser.AddString("sensors", &f.sensors, "Comma list of camera ids (default: all cameras).");
-  parser.AddString("timestamp-unit", &f.timestamp_unit,
-                   "us | ns | s | seq: what kapture timestamps are (seq: sequence numbers, no "
-                   "time; default us).");
+  parser.AddChoice("timestamp-unit", &f.timestamp_unit, {"us", "ns", "s", "seq"},
+                   "What kapture timestamps are (seq: sequence numbers, no time).");
   parser.AddString(
       "world-up", &f.world_up,
       "World up vector X,Y,Z (default: oracle/scene.json beside the input, else none).");
   parser.AddDouble("max-pose-gap", &f.max_pose_gap_s,
-                   "Largest gap between trajectory rows that is interpolated, seconds (0.25).");
-  parser.AddString("gt-source", &f.gt_source, "auto | lidar | depth | none (default auto).");
+                   "Largest gap between trajectory rows that is interpolated, seconds.");
+  parser.AddChoice("gt-source", &f.gt_source, {"auto", "lidar", "depth", "none"},
+                   "Where ground truth comes from.");
   parser.AddString("lidar-sensors", &f.lidar_sensors, "Comma list of LiDAR / depth sensor ids.");
   parser.AddDouble("lidar-window", &f.lidar_window_s,
-                   "Total accumulation window around the image time, seconds (0.3).");
-  parser.AddString("gt-occlusion", &f.gt_occlusion,
-                   "surface | disc: hide LiDAR points behind each sweep's triangulated surface "
-                   "as well as the disc z-buffer, or the disc z-buffer and surrounded test only "
-                   "(default surface).");
-  parser.AddString("gt-person", &f.gt_person,
-                   "cluster+fill | cluster | none: with --masks, keep on each person instance "
-                   "only its nearest depth cluster of LiDAR points, and fill its empty pixels "
-                   "from its own surface (default cluster+fill).");
+                   "Total accumulation window around the image time, seconds.");
+  parser.AddChoice("gt-occlusion", &f.gt_occlusion, {"surface", "disc"},
+                   "Hide LiDAR points behind each sweep's triangulated surface as well as the "
+                   "disc z-buffer, or the disc z-buffer and surrounded test only.");
+  parser.AddChoice("gt-person", &f.gt_person, {"cluster+fill", "cluster", "none"},
+                   "With --masks, keep on each person instance only its nearest depth cluster "
+                   "of LiDAR points, and fill its empty pixels from its own surface.");
   parser.AddDouble("gt-near-window", &f.gt_near_window_s,
                    "Total window around the image time, seconds, within which LiDAR points count "
                    "on person pixels and outside which points in front of the near-time surface "
-                   "are dropped as transient (0.1; 0 = off).");
+                   "are dropped as transient (0 = off).");
   parser.AddDouble("gt-skirt", &f.gt_skirt,
                    "How far into the band beside each LiDAR silhouette (between the last "
                    "foreground and first background return) the foreground is assumed to reach "
-                   "when hiding other viewpoints' points, 0-1 (0.5; 0 = off).");
+                   "when hiding other viewpoints' points, 0-1 (0 = off).");
   parser.AddDouble("gt-edge-angle", &f.gt_edge_angle_deg,
                    "Surface mesh: smallest angle between an edge and the farther beam, degrees; "
-                   "smaller angles are depth discontinuities (10).");
+                   "smaller angles are depth discontinuities.");
   parser.AddDouble("depth-window", &f.depth_window_s,
                    "Depth cameras (--gt-source depth): total window around the image time in "
-                   "which each sensor's nearest frame is registered as a surface, seconds (0.1).");
+                   "which each sensor's nearest frame is registered as a surface, seconds.");
   parser.AddDouble("occlusion-tolerance", &f.occlusion_tolerance,
-                   "Relative depth margin of the ground-truth occlusion test (0.03).");
+                   "Relative depth margin of the ground-truth occlusion test.");
   parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,
-                   "Ground-truth z-buffer disc radius in pixels (2).");
-  parser.AddDouble(
-      "occlusion-radius", &f.occlusion_radius_px,
-      "Ground-truth 'surrounded by nearer points' test radius in pixels (8; 0 = off).");
-  parser.AddDouble("min-depth", &f.min_depth_m, "Ground-truth minimum depth, metres (0.1).");
-  parser.AddDouble("max-depth", &f.max_depth_m, "Ground-truth maximum depth, metres (100).");
+                   "Ground-truth z-buffer disc radius in pixels.");
+  parser.AddDouble("occlusion-radius", &f.occlusion_radius_px,
+                   "Ground-truth 'surrounded by nearer points' test radius in pixels (0 = off).");
+  parser.AddDouble("min-depth", &f.min_depth_m, "Ground-truth minimum depth, metres.");
+  parser.AddDouble("max-depth", &f.max_depth_m, "Ground-truth maximum depth, metres.");
   parser.AddInt("max-width", &f.max_width, "Downscale written images to this width (0 = raw).");
-  parser.AddString("sparse", &f.sparse,
-                   "colmap | kapture (the capture's points3d/observations) | none (colmap).");
-  parser.AddString("sparse-points", &f.sparse_points,
-                   "track (points observed in the image) | all (z-buffer + splat) (track).");
-  parser.AddDouble("splat-radius", &f.splat_radius_px, "Splat radius for --sparse-points all (2).");
+  parser.AddChoice("sparse-source", &f.sparse, {"colmap", "kapture", "none"},
+                   "Where sparse input comes from (kapture: the capture's "
+                   "points3d/observations).");
+  parser.AddAlias("sparse", "sparse-source");
+  parser.AddChoice("sparse-points", &f.sparse_points, {"track", "all"},
+                   "Points observed in the image (track) or z-buffer + splat (all).");
+  parser.AddDouble("splat-radius", &f.splat_radius_px, "Splat radius for --sparse-points all.");
   parser.AddFlag("keep-dynamic-points", &f.keep_dynamic_points,
                  "Keep model points that any image observes on a person mask.");
   parser.AddInt("min-track-length", &f.min_track_length,
-                "Drop COLMAP points observed in fewer images (3).");
+                "Drop COLMAP points observed in fewer images.");
   parser.AddDouble("min-tri-angle", &f.min_tri_angle_deg,
-                   "Drop COLMAP points with a smaller largest triangulation angle, degrees (2).");
-  parser.AddString("scale", &f.scale, "metric | relative: the unit of the capture's poses.");
+                   "Drop COLMAP points with a smaller largest triangulation angle, degrees.");
+  parser.AddChoice("scale", &f.scale, {"metric", "relative"}, "The unit of the capture's poses.");
   parser.AddString("colmap-model", &f.colmap_model, "Reuse this COLMAP model folder.");
-  parser.AddString("colmap-binary", &f.colmap_binary, "The COLMAP executable (colmap).");
-  parser.AddString("map-images", &f.map_images, "all | train: images that build the model.");
-  parser.AddString("matcher", &f.matcher,
-                   "sequential | exhaustive | spatial (default: sequential for timed captures).");
-  parser.AddInt("max-features", &f.max_features, "SIFT features per image (2048).");
+  parser.AddString("colmap-binary", &f.colmap_binary, "The COLMAP executable.");
+  parser.AddChoice("map-images", &f.map_images, {"all", "train"}, "Images that build the model.");
+  parser.AddChoice("matcher", &f.matcher, {"sequential", "exhaustive", "spatial"},
+                   "COLMAP matcher (empty: sequential for timed captures).");
+  parser.AddInt("max-features", &f.max_features, "SIFT features per image.");
   parser.AddInt("colmap-max-image-size", &f.colmap_max_image_size,
                 "SiftExtraction.max_image_size (0 = COLMAP's default).");
-  parser.AddInt(
-      "sift-first-octave", &f.sift_first_octave,
-      "SiftExtraction.first_octave (0; -1 = COLMAP's default, 2x upsampled, ~3x slower).");
-  parser.AddInt("sequential-overlap", &f.sequential_overlap, "Sequential matching overlap (5).");
+  parser.AddInt("sift-first-octave", &f.sift_first_octave,
+                "SiftExtraction.first_octave (-1 = COLMAP's default, 2x upsampled, ~3x slower).");
+  parser.AddInt("sequential-overlap", &f.sequential_overlap, "Sequential matching overlap.");
   parser.AddFlag("colmap-verbose", &f.colmap_verbose, "Print the end of every COLMAP log.");
   parser.AddString("test-list", &f.test_list, "File of frame ids or image paths that are test.");
   parser.AddString("test-sequences", &f.test_sequences, "Comma list of sensors that are test.");
   parser.AddString("test-time-range", &f.test_time_range,
                    "START,END raw timestamps (inclusive) that are test.");
-  parser.AddInt("threads", &f.threads, "Worker threads (2).");
-  parser.AddInt("max-frames", &f.max_frames, "Only the first N frames of each camera (0 = all).");
-  parser.AddString("stage", &f.stage,
-                   "all (default: everything in one process) | model | frames | merge: the part "
-                   "of a sharded run.");
+  parser.AddInt("threads", &f.threads, "Worker threads.");
+  parser.AddInt("frames-per-camera", &f.max_frames,
+                "Only the first N frames of each camera (0 = all).");
+  parser.AddAlias("max-frames", "frames-per-camera");
+  parser.AddChoice("stage", &f.stage, {"all", "model", "frames", "merge"},
+                   "The part of a sharded run (all: everything in one process).");
   parser.AddString("shard", &f.shard,
                    "I/N for --stage frames: this job's shard, 0 <= I < N (contiguous blocks of "
                    "the full frame list).");

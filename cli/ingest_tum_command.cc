@@ -39,8 +39,8 @@ int RunIngestTumCommand(const CommandArgs& args) {
       "What made the masks (default: oracle for a path with an 'oracle' folder, else external).");
   parser.AddString("partition-list", &list,
                    "Partition list file (default: the repository's list).");
-  parser.AddString("partition", &options.partition,
-                   "train or test for all frames (overrides the list).");
+  parser.AddChoice("partition", &options.partition, {"train", "test"},
+                   "The partition of all frames (overrides the list).");
   parser.AddString("sequence", &options.sequence, "Sequence name (default: the folder name).");
   parser.AddString("max-difference", &max_difference,
                    "Largest rgb-depth time difference, seconds.");
@@ -50,7 +50,8 @@ int RunIngestTumCommand(const CommandArgs& args) {
   parser.AddString("max-neighbor-dt", &max_neighbor_dt,
                    "Largest time between temporal neighbours, seconds.");
   parser.AddInt("step", &options.frame_step, "Keep every k-th associated frame.");
-  parser.AddInt("max-frames", &options.max_frames, "Stop after this many frames (0 = all).");
+  parser.AddInt("limit-frames", &options.max_frames, "Stop after this many frames (0 = all).");
+  parser.AddAlias("max-frames", "limit-frames");
   parser.AddInt("max-keypoints", &options.sift.max_keypoints,
                 "SIFT keypoints per frame (sparse input).");
   parser.AddDouble("search-radius", &options.sift.search_radius_px,

@@ -15,7 +15,7 @@ int RunPackCommand(const CommandArgs& args) {
   bool no_flow = false;
   bool quiet = false;
   OptionParser parser(
-      "dnd pack --split SPLIT --size WxH [--sparse VARIANT] [--max-frames N] [--partition "
+      "dnd pack --split SPLIT --size WxH [--sparse-variant NAME] [--limit-frames N] [--partition "
       "train|test] [--flow-dir DIR] --out PACK",
       "Resize a split once into a training pack (train centres, train-derived neighbours, poses, "
       "DIS optical flow, or flow imported from .flo files) or a test pack for `dnd predict`; never "
@@ -23,9 +23,12 @@ int RunPackCommand(const CommandArgs& args) {
   parser.AddString("split", &o.split_dir, "The split folder.");
   parser.AddString("out", &o.out_dir, "The pack folder to write.");
   parser.AddString("size", &size, "Pack resolution WxH, multiples of 32 (256x192, 384x288).");
-  parser.AddString("sparse", &o.sparse_variant, "Sparse variant name (default: the sparse files).");
-  parser.AddInt("max-frames", &o.max_frames, "Keep at most N centre frames, evenly spaced.");
-  parser.AddString("partition", &o.partition, "train (default) or test.");
+  parser.AddString("sparse-variant", &o.sparse_variant,
+                   "Sparse variant name (empty: the sparse files).");
+  parser.AddAlias("sparse", "sparse-variant");
+  parser.AddInt("limit-frames", &o.max_frames, "Keep at most N centre frames, evenly spaced.");
+  parser.AddAlias("max-frames", "limit-frames");
+  parser.AddChoice("partition", &o.partition, {"train", "test"}, "The frames to pack.");
   parser.AddInt("frames-per-shard", &o.frames_per_shard, "Frames per .npy shard.");
   parser.AddFlag("no-flow", &no_flow, "Write zero flow instead of computing DIS flow.");
   parser.AddString(
@@ -66,9 +69,8 @@ int RunPackCommand(const CommandArgs& args) {
   std::printf(
       "depth range: split gt_valid_range_m [%g, %g]; sparse depths p1 %.3g, p50 %.3g, p99 %.3g, "
       "max %.3g m (%lld points)\n",
-      s.depth_valid_range_m[0], s.depth_valid_range_m[1], s.sparse_depth_m.p1,
-      s.sparse_depth_m.p50, s.sparse_depth_m.p99, s.sparse_depth_m.p100,
-      static_cast<long long>(s.sparse_depth_m.count));
+      s.depth_valid_range_m[0], s.depth_valid_range_m[1], s.sparse_depth_m.p1, s.sparse_depth_m.p50,
+      s.sparse_depth_m.p99, s.sparse_depth_m.p100, static_cast<long long>(s.sparse_depth_m.count));
   return 0;
 }
 

@@ -39,14 +39,15 @@ int RunTrainCommand(const CommandArgs& args) {
       "config.json, log.csv, checkpoints and model.pt into RUN.");
   parser.AddString("pack", &o.pack_dir, "Training pack from `dnd pack --partition train`.");
   parser.AddString("out", &o.run_dir, "Run folder to write (or to resume with --resume).");
-  parser.AddString("variant", &o.variant, "full | no-fsc | no-nsc | no-fsc-nsc | ph-only.");
+  parser.AddChoice("variant", &o.variant, {"full", "no-fsc", "no-nsc", "no-fsc-nsc", "ph-only"},
+                   "The network variant (ablations of FSC and NSC).");
   parser.AddInt("epochs", &o.epochs, "Epochs (the paper: 20; lr halved at half).");
   parser.AddInt("batch", &o.batch, "Batch size.");
   parser.AddString("device", &o.device, "cpu | cuda | cuda:N.");
   parser.AddInt("seed", &o.seed, "Seed of initialisation, shuffling and NSC sampling.");
   parser.AddDouble("lr", &o.learning_rate, "Initial learning rate.");
   parser.AddInt("resnet", &o.resnet_layers, "RGB encoder: 34 (paper) or 18 (CPU runs).");
-  parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage (64).");
+  parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage.");
   parser.AddString("init-weights", &o.init_weights,
                    "ImageNet weights for the RGB encoder (model/bench/export_resnet_weights.py).");
   parser.AddDouble("min-depth", &o.min_depth_m,
@@ -54,8 +55,8 @@ int RunTrainCommand(const CommandArgs& args) {
                    "model/depth_range.h).");
   parser.AddDouble("max-depth", &o.max_depth_m,
                    "Largest predictable depth in metres (-1: the split's gt_valid_range_m).");
-  parser.AddString("loss-reduction", &o.loss_reduction,
-                   "mean (default) | paper (sums scaled by 1024*768/(W*H)).");
+  parser.AddChoice("loss-reduction", &o.loss_reduction, {"mean", "paper"},
+                   "Loss reduction (paper: sums scaled by 1024*768/(W*H)).");
   parser.AddFlag(
       "paper-weights", &o.paper_weights,
       "Use the paper's weights 0.001, 1, 0.3, 0.1, 0.001 (with --loss-reduction paper).");
@@ -64,8 +65,9 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddDouble("w-smoothness", &o.weights.smoothness, "lambda_s.");
   parser.AddDouble("w-flow-shape", &o.weights.flow_shape, "lambda_f (FSC).");
   parser.AddDouble("w-normal-scale", &o.weights.normal_scale, "lambda_n (NSC).");
-  parser.AddString("nsc-mode", &o.nsc_mode,
-                   "paper (up = -y of the camera, 15 deg) | gravity (world_up, 8 deg).");
+  parser.AddChoice("nsc-mode", &o.nsc_mode, {"paper", "gravity"},
+                   "NSC up direction: paper (-y of the camera, 15 deg) or gravity (world_up, 8 "
+                   "deg).");
   parser.AddDouble("nsc-threshold-deg", &o.nsc_threshold_deg, "Ground threshold S_th.");
   parser.AddInt("workers", &o.workers, "Data loader threads.");
   parser.AddInt("prefetch", &o.prefetch, "Batches prepared ahead.");

@@ -15,7 +15,7 @@ void KaptureIngestOptions::Check() const {
       gt_source == "auto" || gt_source == "lidar" || gt_source == "depth" || gt_source == "none",
       "--gt-source must be auto, lidar, depth or none, got '", gt_source, "'");
   dnd::Check(sparse == "colmap" || sparse == "kapture" || sparse == "none",
-             "--sparse must be colmap, kapture or none, got '", sparse, "'");
+             "--sparse-source must be colmap, kapture or none, got '", sparse, "'");
   dnd::Check(sparse_points == "track" || sparse_points == "all",
              "--sparse-points must be track or all, got '", sparse_points, "'");
   dnd::Check(sparse_splat_radius_px > 0 && sparse_splat_radius_px <= 32,
@@ -31,10 +31,12 @@ void KaptureIngestOptions::Check() const {
              "--min-tri-angle must be in [0, 90) degrees");
   dnd::Check(max_width >= 0, "--max-width must be >= 0");
   dnd::Check(num_threads >= 1 && num_threads <= 256, "--threads must be in [1, 256]");
-  dnd::Check(max_frames_per_sensor >= 0, "--max-frames must be >= 0");
+  dnd::Check(max_frames_per_sensor >= 0, "--frames-per-camera must be >= 0");
   if (world_up) dnd::Check(world_up->norm() > 0, "--world-up must be a non-zero vector");
   gt.Check();
-  if (!colmap_model.empty()) dnd::Check(sparse == "colmap", "--colmap-model needs --sparse colmap");
+  if (!colmap_model.empty()) {
+    dnd::Check(sparse == "colmap", "--colmap-model needs --sparse-source colmap");
+  }
   dnd::Check(stage == "all" || stage == "model" || stage == "frames" || stage == "merge",
              "--stage must be all, model, frames or merge, got '", stage, "'");
   if (stage == "frames") {

@@ -116,7 +116,7 @@ void TracksFromKapture(const IngestContext& ctx,
                        const std::map<std::string, std::string>& name_of_path,
                        SparseInputs* inputs) {
   Check(!ctx.capture.points3d.empty(), ctx.options.input.string(),
-        ": --sparse kapture needs reconstruction/points3d.txt");
+        ": --sparse-source kapture needs reconstruction/points3d.txt");
   for (const KaptureObservation& observation : ctx.capture.observations) {
     for (const auto& [image_path, feature] : observation.features) {
       const auto it = name_of_path.find(image_path);
@@ -241,7 +241,7 @@ StaticModel BuildStaticModel(IngestContext& ctx, KaptureIngestSummary* summary,
   StaticModel result;
   if (options.sparse == "kapture") {
     Check(!ctx.capture.points3d.empty(), options.input.string(),
-          ": --sparse kapture needs reconstruction/points3d.txt");
+          ": --sparse-source kapture needs reconstruction/points3d.txt");
     result.inputs.sparse_source = "kapture_points3d";
     result.inputs.model_kind = "kapture points3d";
   }
@@ -266,7 +266,7 @@ SparseInputs SparseInputsForFrames(const IngestContext& ctx, const ColmapModel* 
                                    int64_t begin, int64_t end) {
   SparseInputs inputs;
   if (ctx.options.sparse == "colmap") {
-    Check(static_model != nullptr, "SparseInputsForFrames: --sparse colmap needs the model");
+    Check(static_model != nullptr, "SparseInputsForFrames: --sparse-source colmap needs the model");
     TracksFromModel(*static_model, {}, &inputs);
   } else if (ctx.options.sparse == "kapture") {
     std::map<std::string, std::string> name_of_path;

@@ -43,7 +43,7 @@ void NyuLabeledIngestOptions::Check() const {
   dnd::Check(!out_dir.empty(), "ingest nyu: --out is required");
   dnd::Check(gt == "filled" || gt == "raw", "ingest nyu: --gt must be filled or raw, got '", gt,
              "'");
-  dnd::Check(max_frames >= 0, "ingest nyu: --max-frames must be >= 0");
+  dnd::Check(max_frames >= 0, "ingest nyu: --limit-frames must be >= 0");
   sift.Check();
 }
 
@@ -158,7 +158,7 @@ void NyuRawIngestOptions::Check() const {
   dnd::Check(partition == "train" || partition == "test",
              "ingest nyu: --partition must be train or test");
   dnd::Check(max_neighbor_dt_ns > 0, "ingest nyu: --max-neighbor-dt must be > 0");
-  dnd::Check(max_frames >= 0, "ingest nyu: --max-frames must be >= 0");
+  dnd::Check(max_frames >= 0, "ingest nyu: --limit-frames must be >= 0");
   sift.Check();
   pnp.Check();
 }

@@ -95,7 +95,7 @@ void PackOptions::Check() const {
   dnd::Check(partition == "train" || partition == "test",
              "--partition must be train or test, got '", partition, "'");
   dnd::Check(frames_per_shard >= 1, "--frames-per-shard must be >= 1");
-  dnd::Check(max_frames == -1 || max_frames >= 1, "--max-frames must be >= 1 (or -1 for all)");
+  dnd::Check(max_frames == -1 || max_frames >= 1, "--limit-frames must be >= 1 (or -1 for all)");
   if (!flow_dir.empty()) {
     dnd::Check(flow, "--flow-dir and --no-flow exclude each other");
     dnd::Check(partition == "train",

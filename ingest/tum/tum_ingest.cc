@@ -34,7 +34,7 @@ void TumIngestOptions::Check() const {
   dnd::Check(max_pose_gap_ns > 0, "ingest tum: --max-pose-gap must be > 0");
   dnd::Check(max_neighbor_dt_ns > 0, "ingest tum: --max-neighbor-dt must be > 0");
   dnd::Check(frame_step >= 1, "ingest tum: --step must be >= 1");
-  dnd::Check(max_frames >= 0, "ingest tum: --max-frames must be >= 0");
+  dnd::Check(max_frames >= 0, "ingest tum: --limit-frames must be >= 0");
   sift.Check();
 }
 
