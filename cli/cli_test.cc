@@ -91,8 +91,8 @@ InProcessResult RunInProcess(const std::vector<std::string>& args) {
   return result;
 }
 
-// Every built command (and every benchmark of `dnd bench`): --help exits 0; a bad flag is
-// exactly one error line and exit 1.
+// Every built command (and every benchmark of `dnd bench`): --help exits 0 and names each default
+// once; a bad flag is exactly one error line and exit 1.
 TEST(Cli, EveryCommandHasHelpAndRejectsABadFlagInOneLine) {
   std::vector<std::string> names;
   for (const dnd::CommandEntry& entry : dnd::CommandTable()) {
@@ -111,6 +111,12 @@ TEST(Cli, EveryCommandHasHelpAndRejectsABadFlagInOneLine) {
     EXPECT_EQ(help.exit_code, 0) << name << ": " << help.err;
     EXPECT_EQ(help.err, "") << name;
     EXPECT_EQ(help.out.rfind("usage: dnd " + name, 0), 0u) << name << ": " << help.out;
+    // The parser prints each default once: no help text repeats it.
+    for (const std::string& line : LinesStartingWith(help.out, "      ")) {
+      EXPECT_FALSE(line.find("[default: ") != std::string::npos &&
+                   line.find("(default") != std::string::npos)
+          << name << ": " << line;
+    }
     args.back() = "--no-such-flag";
     const InProcessResult bad = RunInProcess(args);
     EXPECT_EQ(bad.exit_code, 1) << name;
