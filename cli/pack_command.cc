@@ -20,8 +20,8 @@ int RunPackCommand(const CommandArgs& args) {
       "Resize a split once into a training pack (train centres, train-derived neighbours, poses, "
       "DIS optical flow, or flow imported from .flo files) or a test pack for `dnd predict`; never "
       "reads ground truth.");
-  parser.AddString("split", &o.split_dir, "The split folder.");
-  parser.AddString("out", &o.out_dir, "The pack folder to write.");
+  parser.AddString("split", &o.split_dir, "The split folder.", true);
+  parser.AddString("out", &o.out_dir, "The pack folder to write.", true);
   parser.AddString("size", &size, "Pack resolution WxH, multiples of 32 (256x192, 384x288).");
   parser.AddString("sparse-variant", &o.sparse_variant,
                    "Sparse variant name (empty: the sparse files).");

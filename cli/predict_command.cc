@@ -66,9 +66,10 @@ int RunPredictCommand(const CommandArgs& args) {
       "Predict depth for every frame of a test pack at the network size --predict-size, "
       "upsampled to the split's image size (guided by its RGB, or bilinearly); writes depth.npy "
       "and pred.json for `dnd eval`.");
-  parser.AddString("model", &o.model_dir, "Run folder of `dnd train` (config.json, model.pt).");
-  parser.AddString("pack", &o.pack_dir, "Test pack from `dnd pack --partition test`.");
-  parser.AddString("out", &o.out_dir, "Prediction folder to write.");
+  parser.AddString("model", &o.model_dir, "Run folder of `dnd train` (config.json, model.pt).",
+                   true);
+  parser.AddString("pack", &o.pack_dir, "Test pack from `dnd pack --partition test`.", true);
+  parser.AddString("out", &o.out_dir, "Prediction folder to write.", true);
   parser.AddString("device", &o.device, "cpu | cuda | cuda:N.");
   parser.AddInt("threads", &o.threads, "Torch threads (0: all cores).");
   parser.AddString("predict-size", &o.predict_size,

@@ -37,8 +37,12 @@ int RunTrainCommand(const CommandArgs& args) {
       "[--seed S]",
       "Train the DnD network on a training pack (Adam, lr halved at half the epochs); writes "
       "config.json, log.csv, checkpoints and model.pt into RUN.");
-  parser.AddString("pack", &o.pack_dir, "Training pack from `dnd pack --partition train`.");
-  parser.AddString("out", &o.run_dir, "Run folder to write (or to resume with --resume).");
+  parser.AddString(
+      "pack", &o.pack_dir,
+      "Training pack from `dnd pack --partition train` (required but for --speed-test).");
+  parser.AddString(
+      "out", &o.run_dir,
+      "Run folder to write, or to resume with --resume (required but for --speed-test).");
   parser.AddChoice("variant", &o.variant, {"full", "no-fsc", "no-nsc", "no-fsc-nsc", "ph-only"},
                    "The network variant (ablations of FSC and NSC).");
   parser.AddInt("epochs", &o.epochs, "Epochs (the paper: 20; lr halved at half).");
