@@ -66,8 +66,8 @@ const std::vector<std::string> kInfoKeys = {
 const std::vector<std::string> kFrameKeys = {
     "id",        "sensor_id",  "sequence",      "index",          "timestamp_ns",
     "partition", "context_of", "camera",        "cam_from_world", "rgb",
-    "sparse",    "gt",         "gt_confidence", "mask",           "sparse_variants",
-    "neighbors", "stats"};
+    "sparse",    "gt",         "gt_confidence", "gt_reason",      "mask",
+    "sparse_variants", "neighbors", "stats"};
 
 }  // namespace
 
@@ -276,6 +276,7 @@ json FrameRecordToJson(const FrameRecord& frame) {
   if (!frame.sparse.empty()) out["sparse"] = frame.sparse;
   if (!frame.gt.empty()) out["gt"] = frame.gt;
   if (!frame.gt_confidence.empty()) out["gt_confidence"] = frame.gt_confidence;
+  if (!frame.gt_reason.empty()) out["gt_reason"] = frame.gt_reason;
   if (!frame.mask.empty()) out["mask"] = frame.mask;
   if (!frame.sparse_variants.empty()) out["sparse_variants"] = frame.sparse_variants;
   if (!frame.neighbors.empty()) out["neighbors"] = frame.neighbors;
@@ -320,6 +321,7 @@ FrameRecord FrameRecordFromJson(const json& object, const std::string& source) {
   frame.sparse = GetString(object, "sparse", where, "");
   frame.gt = GetString(object, "gt", where, "");
   frame.gt_confidence = GetString(object, "gt_confidence", where, "");
+  frame.gt_reason = GetString(object, "gt_reason", where, "");
   frame.mask = GetString(object, "mask", where, "");
   const auto variants = object.find("sparse_variants");
   if (variants != object.end() && variants->is_object()) {

@@ -5,7 +5,7 @@
 //   split.json     SplitInfo (dataset-level facts and conventions)
 //   frames.jsonl   one FrameRecord per line
 //   rgb/<id>.png, sparse/<id>.<ext> (variants under sparse/<variant>/), gt/<id>.<ext>,
-//   gt_confidence/<id>.<ext>, mask/<id>.png, provenance.json
+//   gt_confidence/<id>.<ext>, gt_reason/<id>.png, mask/<id>.png, provenance.json
 // Paths in frames.jsonl are relative to the split folder and may point into a parent split
 // ("../parent/rgb/x.png"), so a subset need not copy images.
 #pragma once
@@ -137,6 +137,8 @@ struct FrameRecord {
   std::string sparse;
   std::string gt;
   std::string gt_confidence;
+  // 16-bit PNG of per-pixel bits saying what the ground truth did there (datasets.md).
+  std::string gt_reason;
   std::string mask;
   // Named sparse variants: name -> path.
   std::map<std::string, std::string> sparse_variants;

@@ -25,6 +25,7 @@ FrameRecord MakeFrame(const std::string& id, int64_t index) {
   frame.rgb = "rgb/" + id + ".png";
   frame.sparse = "sparse/" + id + ".tiff";
   frame.gt = "gt/" + id + ".tiff";
+  frame.gt_reason = "gt_reason/" + id + ".png";
   frame.mask = "mask/" + id + ".png";
   frame.sparse_variants["uniform_50_s0"] = "sparse/uniform_50_s0/" + id + ".tiff";
   frame.stats.crowd_density = 0.125;
@@ -84,6 +85,8 @@ TEST(Split, WriteReadRoundTripKeepsEveryField) {
   EXPECT_EQ(split.frames[0].timestamp_ns, 1555399760151000000LL);
   EXPECT_FALSE(split.frames[1].timestamp_ns.has_value());
   EXPECT_EQ(split.frames[1].extra["localization"]["inliers"], 12);
+  EXPECT_EQ(split.frames[0].gt_reason, "gt_reason/cam0_000000.png");
+  EXPECT_FALSE(split.frames[0].extra.contains("gt_reason"));
   EXPECT_EQ(split.info.extra["future_field"], 42);
   EXPECT_EQ(SplitHash(dir).size(), 64u);
   fs::remove_all(dir);

@@ -164,6 +164,9 @@ std::vector<ValidationProblem> ValidateSplit(const fs::path& dir,
     if (!frame.gt_confidence.empty()) {
       checker.CheckDepthFile(frame, "gt_confidence", frame.gt_confidence, options.check_pixels);
     }
+    if (!frame.gt_reason.empty()) {
+      checker.CheckImageSize(frame, "gt_reason", frame.gt_reason, options.check_pixels);
+    }
     for (const auto& [name, path] : frame.sparse_variants) {
       if (split.info.sparse_variants.count(name) == 0) {
         checker.Add(frame.id, StrCat("sparse variant '", name, "' is not described in split.json"));

@@ -77,6 +77,16 @@ bool ReadUndistortedMask(const IngestContext& ctx, const Candidate& c, int width
                          InstanceMask* mask, bool* binary, bool* missing) {
   *missing = false;
   if (ctx.options.masks.empty()) return false;
+  if (ctx.coco_masks) {
+    const std::optional<InstanceMask> coco = ctx.coco_masks->ForImage(c.record->path, width, height);
+    if (!coco) {
+      *missing = true;
+      return false;
+    }
+    *binary = false;
+    *mask = ctx.undistorters.at(c.sensor_id)->Mask(*coco, ctx.options.masks.string());
+    return true;
+  }
   const fs::path mask_path = (ctx.options.masks / c.record->path).replace_extension(".png");
   if (FileSizeOrMinusOne(mask_path) <= 0) {
     *missing = true;
@@ -166,6 +176,8 @@ void IngestFrame(IngestContext& ctx, FrameWork& w, bool rgb_only, bool rgb_writt
       frame.gt_confidence = "gt_confidence/" + c.id + ctx.depth_ext;
       WriteDepth(out / frame.gt, gt.depth, ctx.encoding);
       WriteDepth(out / frame.gt_confidence, gt.confidence, ctx.encoding);
+      frame.gt_reason = "gt_reason/" + c.id + ".png";
+      WriteInstanceMask(out / frame.gt_reason, gt.reason);
       frame.stats.num_gt = gt.num_written;
       ++w.counters.with_gt;
       w.counters.gt_points_projected += gt.num_input;

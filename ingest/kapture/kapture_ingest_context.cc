@@ -146,11 +146,15 @@ IngestContext::IngestContext(const KaptureIngestOptions& options_in)
   for (const std::string& id : sensors) {
     undistorters[id] = std::make_unique<Undistorter>(raw_cameras[id], target_cameras[id]);
   }
+  if (!options.masks.empty() && fs::is_regular_file(options.masks) &&
+      options.masks.extension() == ".json") {
+    coco_masks = std::make_unique<const CocoMasks>(CocoMasks::Read(options.masks));
+  }
   mask_source =
       !options.mask_source.empty() ? options.mask_source
-      : options.masks.empty()
-          ? "none"
-          : (options.masks.string().find("oracle") != std::string::npos ? "oracle" : "external");
+      : options.masks.empty()      ? "none"
+      : coco_masks                 ? "coco_json"
+      : (options.masks.string().find("oracle") != std::string::npos ? "oracle" : "external");
 }
 
 Partition IngestContext::PartitionOf(const Candidate& c) const {
@@ -168,7 +172,7 @@ Partition IngestContext::PartitionOf(const Candidate& c) const {
 
 // Creates the output subfolders of frames.
 void CreateFrameFolders(const fs::path& out) {
-  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "sparse"})
+  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "gt_reason", "sparse"})
     CreateDirectories(out / sub);
 }
 

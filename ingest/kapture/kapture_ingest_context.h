@@ -20,6 +20,7 @@
 #include "ingest/kapture/kapture_ingest_options.h"
 #include "ingest/kapture/kapture_reader.h"
 #include "ingest/kapture/undistortion.h"
+#include "ingest/masks/coco_masks.h"
 
 namespace dnd::kapture {
 
@@ -60,6 +61,8 @@ struct IngestContext {
   std::string depth_ext;
   std::map<std::string, std::unique_ptr<Undistorter>> undistorters;
   std::string mask_source;
+  // Masks from a COCO instance JSON (--masks FILE.json), else null.
+  std::unique_ptr<const CocoMasks> coco_masks;
   std::vector<std::string> notes;
 };
 

@@ -143,7 +143,8 @@ json EntryOfFrame(const IngestContext& ctx, const FrameWork& w, int64_t position
   entry["frame"] = FrameRecordToJson(w.frame);
   json files = json::object();
   for (const std::string* path :
-       {&w.frame.rgb, &w.frame.mask, &w.frame.gt, &w.frame.gt_confidence, &w.frame.sparse}) {
+       {&w.frame.rgb, &w.frame.mask, &w.frame.gt, &w.frame.gt_confidence, &w.frame.gt_reason,
+        &w.frame.sparse}) {
     if (path->empty()) continue;
     const int64_t size = FileSizeOrMinusOne(ctx.options.out / *path);
     Check(size > 0, (ctx.options.out / *path).string(), ": just written but missing or empty");

@@ -99,6 +99,7 @@ CrowdSubsetSummary MakeCrowdSubset(const fs::path& parent_dir, const fs::path& o
     frame.sparse = Rebase(frame.sparse, prefix);
     frame.gt = Rebase(frame.gt, prefix);
     frame.gt_confidence = Rebase(frame.gt_confidence, prefix);
+    frame.gt_reason = Rebase(frame.gt_reason, prefix);
     frame.mask = Rebase(frame.mask, prefix);
     for (auto& [name, path] : frame.sparse_variants) path = Rebase(path, prefix);
     std::vector<std::string> neighbors;
