@@ -6,6 +6,7 @@
 
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "reports/audit_section.h"
 #include "reports/colormap.h"
 #include "reports/html_report.h"
 #include "util/error.h"
@@ -105,6 +106,10 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     report.AddHeading("Terminal table");
     report.AddPreformatted(FormatTable(results));
   }
+
+  // The audits of the split's ground truth and sparse input, when `dnd audit` wrote them there.
+  AddAuditSection(split.dir / kGtAuditFileName, &report);
+  AddAuditSection(split.dir / kSparseAuditFileName, &report);
 
   // Examples: the test frames with ground truth and the most person pixels.
   std::vector<size_t> candidates;
