@@ -168,6 +168,14 @@ int RunDemoCommand(const CommandArgs& args) {
          "--test-time-range", std::to_string(test_start) + "," + std::to_string(test_end)});
     return std::string();
   });
+  // The ground truth measured against the generator's exact depth (the report shows it too).
+  stages.Run("audit (dnd audit gt)", [&] {
+    if (!HasCommand("audit gt")) return std::string(kNotBuilt);
+    if (!have_split) return std::string("no split");
+    StageRunner::Command("audit gt", {"--split", split.string(), "--oracle", synth.string(),
+                                      "--out", (split / "audit_gt.json").string(), "--no-images"});
+    return std::string();
+  });
   stages.Run("classical baselines", [&] {
     if (!HasCommand("baseline")) return std::string(kNotBuilt);
     if (!have_split) return std::string("no split");

@@ -43,6 +43,17 @@ struct Projection {
   std::map<uint16_t, PersonDepthRange> person_ranges;
   GroundTruthImage out;
 
+  Projection(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds_in,
+             const std::vector<const WorldCloud*>& surfaces_in, const Rigid3d& cam_from_world_in,
+             const Camera& camera_in, const GroundTruthProjectionOptions& options_in,
+             const InstanceMask* person_mask_in)
+      : clouds(clouds_in),
+        surfaces(surfaces_in),
+        cam_from_world(cam_from_world_in),
+        camera(camera_in),
+        options(options_in),
+        person_mask(person_mask_in) {}
+
   bool IsNear(const Hit& hit) const {
     return hit.cloud >= near_time.size() || near_time[hit.cloud][hit.index] != 0;
   }
@@ -378,7 +389,7 @@ GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector
                                const InstanceMask* person_mask,
                                std::optional<int64_t> image_time_ns) {
   options.Check();
-  Projection p{clouds, surfaces, cam_from_world, camera, options, person_mask};
+  Projection p(clouds, surfaces, cam_from_world, camera, options, person_mask);
   p.w = camera.width;
   p.h = camera.height;
   p.tolerance = static_cast<float>(1.0 + options.occlusion_tolerance);
