@@ -126,7 +126,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddString("out", &f.out, "The split folder to write.", true);
   parser.AddString("masks", &f.masks,
                    "Person masks: <DIR>/<image path relative to records_data>.png, 16-bit, "
-                   "0 = background, k = instance (binary masks are split into components).");
+                   "0 = background, k = instance (binary masks are split into components); or "
+                   "FILE.json, COCO instance JSON (Detectron2 / MMDetection; persons by category "
+                   "name, images matched by path or file name).");
   parser.AddChoice("mask-kind", &f.mask_kind, {"auto", "instance", "binary"}, "Mask kind.");
   parser.AddString("mask-source", &f.mask_source,
                    "Name recorded as mask_source (default: oracle when the path contains "

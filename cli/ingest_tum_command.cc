@@ -33,7 +33,8 @@ int RunIngestTumCommand(const CommandArgs& args) {
       "camera", &camera,
       "Camera file (calibration.json) instead of the published fr1/fr2/fr3 calibration.");
   parser.AddString("masks", &masks,
-                   "Folder of 16-bit instance PNGs named after the rgb.txt paths.");
+                   "Folder of 16-bit instance PNGs named after the rgb.txt paths, or a COCO "
+                   "instance JSON file (Detectron2 / MMDetection; persons by category name).");
   parser.AddString(
       "mask-source", &options.mask_source,
       "What made the masks (default: oracle for a path with an 'oracle' folder, else external).");

@@ -9,6 +9,7 @@
 #include "core/pose_interpolation.h"
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "ingest/masks/coco_masks.h"
 #include "ingest/sparsify/kinect_frame_writer.h"
 #include "ingest/tum/tum_reader.h"
 #include "util/error.h"
@@ -205,6 +206,12 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
   frame_options.depth_encoding.scale = depth_factor;
 
   std::vector<FrameRecord> frames;
+  // --masks FILE.json: COCO instance JSON (ingest/masks/coco_masks.h) instead of PNGs.
+  std::optional<CocoMasks> coco_masks;
+  if (!options.masks_dir.empty() && fs::is_regular_file(options.masks_dir) &&
+      options.masks_dir.extension() == ".json") {
+    coco_masks = CocoMasks::Read(options.masks_dir);
+  }
   Progress progress("ingest tum " + sequence, static_cast<int64_t>(matches.size()));
   for (size_t m = 0; m < matches.size(); ++m) {
     progress.Advance();
@@ -261,7 +268,16 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
           camera.height);
     InstanceMask mask;
     bool has_mask = false;
-    if (!options.masks_dir.empty()) {
+    if (coco_masks) {
+      std::optional<InstanceMask> coco =
+          coco_masks->ForImage(rgb_entry.path, camera.width, camera.height);
+      if (coco) {
+        mask = std::move(*coco);
+        has_mask = true;
+      } else {
+        ++summary.frames_without_mask;
+      }
+    } else if (!options.masks_dir.empty()) {
       fs::path mask_path = options.masks_dir / rgb_entry.path;
       mask_path.replace_extension(".png");
       if (fs::exists(mask_path)) {
@@ -342,6 +358,7 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
   info.mask_source = "none";
   if (!options.masks_dir.empty()) {
     info.mask_source = options.mask_source;
+    if (info.mask_source.empty() && coco_masks) info.mask_source = "coco_json";
     if (info.mask_source.empty()) {
       info.mask_source = "external";
       for (const fs::path& part : options.masks_dir) {

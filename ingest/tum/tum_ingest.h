@@ -39,7 +39,8 @@ struct TumIngestOptions {
   std::filesystem::path out_dir;
   // Camera file instead of the published calibration ("" = published).
   std::filesystem::path camera_file;
-  // Folder of 16-bit instance PNGs named after the rgb.txt paths ("" = no masks).
+  // Folder of 16-bit instance PNGs named after the rgb.txt paths, or a COCO instance JSON file
+  // (ingest/masks/coco_masks.h; "" = no masks).
   std::filesystem::path masks_dir;
   // What made the masks (split.json mask_source); "" = "oracle" when the masks path has an
   // "oracle" component, else "external" (as `dnd ingest kapture`).

@@ -161,6 +161,27 @@ TEST_F(TumIngestTest, Fr2IsUndistortedAndMasksAreRead) {
   for (const auto& p : problems) ADD_FAILURE() << p.where << ": " << p.message;
 }
 
+TEST_F(TumIngestTest, MasksFromCocoJson) {
+  TumIngestOptions options;
+  options.input_dir = MakeSequence("rgbd_dataset_freiburg2_desk_with_person");
+  options.out_dir = root_ / "split";
+  // One polygon person on the first frame only (the file names as rgb.txt writes them).
+  options.masks_dir = root_ / "masks.json";
+  WriteFileAtomic(options.masks_dir, R"({
+    "images": [{"id": 1, "file_name": "rgb/10.000000.png", "width": 640, "height": 480}],
+    "categories": [{"id": 1, "name": "person"}],
+    "annotations": [{"image_id": 1, "category_id": 1,
+                     "segmentation": [[100, 100, 149, 100, 149, 179, 100, 179]]}]})");
+  const TumIngestSummary summary = IngestTum(options);
+  EXPECT_EQ(summary.frames_written, 3);
+  EXPECT_EQ(summary.frames_without_mask, 2);
+  const Split split = ReadSplit(options.out_dir);
+  EXPECT_EQ(split.info.mask_source, "coco_json");
+  ASSERT_FALSE(split.frames[0].mask.empty());
+  EXPECT_EQ(split.frames[0].stats.num_people, 1);
+  EXPECT_TRUE(split.frames[1].mask.empty());
+}
+
 TEST_F(TumIngestTest, BadInputGivesClearErrors) {
   const fs::path dir = MakeSequence("rgbd_dataset_freiburg3_walking_rpy");
   TumIngestOptions options;
