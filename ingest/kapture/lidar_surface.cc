@@ -344,6 +344,8 @@ SensorRangeImage::SensorRangeImage(const WorldCloud& cloud, const std::vector<ui
   std::vector<ImageVertex> vertices(cloud.points.size());
   const Eigen::Matrix3d r = sensor_from_world_.rotation.toRotationMatrix();
   const Eigen::Vector3d t = sensor_from_world_.translation;
+  // Only the band of rows the allowed vertices span is stored (a sweep covers +-15 degrees).
+  double v_min = std::numeric_limits<double>::infinity(), v_max = -v_min;
   for (size_t i = 0; i < cloud.points.size(); ++i) {
     if (allowed != nullptr && (*allowed)[i] == 0) continue;
     const Eigen::Vector3d p = r * cloud.points[i].cast<double>() + t;
@@ -352,11 +354,19 @@ SensorRangeImage::SensorRangeImage(const WorldCloud& cloud, const std::vector<ui
     const double azimuth = std::atan2(p.y(), p.x()) * 180.0 / kPi;
     const double elevation = std::asin(std::clamp(p.z() / range, -1.0, 1.0)) * 180.0 / kPi;
     vertices[i] = {(azimuth + 180.0) / bin_deg, (45.0 - elevation) / bin_deg, 1.0 / range};
+    v_min = std::min(v_min, vertices[i].v);
+    v_max = std::max(v_max, vertices[i].v);
   }
-  range_m_.assign(static_cast<size_t>(width_) * height_, std::numeric_limits<float>::infinity());
+  if (!(v_max >= 0) || !(v_min < height_)) return;
+  row0_ = std::max(0, static_cast<int>(std::floor(v_min)));
+  const int row1 = std::min(height_ - 1, static_cast<int>(std::ceil(v_max)));
+  band_height_ = row1 - row0_ + 1;
+  for (ImageVertex& vertex : vertices) vertex.v -= row0_;
+  range_m_.assign(static_cast<size_t>(width_) * band_height_,
+                  std::numeric_limits<float>::infinity());
   for (const std::array<uint32_t, 3>& tri : cloud.triangles) {
     const bool drawn = RasterizeTriangle(
-        vertices[tri[0]], vertices[tri[1]], vertices[tri[2]], width_, height_, 64.0,
+        vertices[tri[0]], vertices[tri[1]], vertices[tri[2]], width_, band_height_, 64.0,
         [&](int x, int y, float range) {
           float& target = range_m_[static_cast<size_t>(y) * width_ + x];
           if (range < target) target = range;
@@ -373,8 +383,8 @@ bool SensorRangeImage::SeesBeyond(const Eigen::Vector3f& world_point, double tol
   const double azimuth = std::atan2(p.y(), p.x()) * 180.0 / kPi;
   const double elevation = std::asin(std::clamp(p.z() / range, -1.0, 1.0)) * 180.0 / kPi;
   const int x = static_cast<int>(std::floor((azimuth + 180.0) / bin_deg_));
-  const int y = static_cast<int>(std::floor((45.0 - elevation) / bin_deg_));
-  if (x < 0 || y < 0 || x >= width_ || y >= height_) return false;
+  const int y = static_cast<int>(std::floor((45.0 - elevation) / bin_deg_)) - row0_;
+  if (x < 0 || y < 0 || x >= width_ || y >= band_height_) return false;
   const float seen = range_m_[static_cast<size_t>(y) * width_ + x];
   return std::isfinite(seen) && range * (1.0 + tolerance) < seen;
 }

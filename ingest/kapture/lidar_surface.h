@@ -122,6 +122,7 @@ class SensorRangeImage {
   Rigid3d sensor_from_world_;
   double bin_deg_ = 0.2;
   int width_ = 0, height_ = 0;
+  int row0_ = 0, band_height_ = 0;  // the stored band of rows
   std::vector<float> range_m_;
   bool empty_ = true;
 };
