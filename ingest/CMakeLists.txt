@@ -1,6 +1,7 @@
 # ingest: readers of raw captures (kapture, COLMAP, TUM RGB-D, NYUv2), the COLMAP driver,
 # sparsification, subsets and the training-pack writer. Subfolders: kapture/, colmap/, tum/,
-# nyu/, sparsify/, pack/ (one library; sources and tests are globbed recursively).
+# nyu/, sparsify/, subset/, pack/, masks/ (COCO person masks), audit/ (ground truth against a
+# synthetic oracle) (one library; sources and tests are globbed recursively).
 find_package(PCL 1.10 QUIET COMPONENTS common io)
 find_package(SQLite3 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
