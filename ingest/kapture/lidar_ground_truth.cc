@@ -4,7 +4,6 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -14,7 +13,6 @@
 #include <pcl/io/pcd_io.h>
 #endif
 
-#include "ingest/kapture/lidar_surface.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/string_util.h"
