@@ -1,4 +1,5 @@
 #include <cstdio>
+#include <optional>
 
 #include "cli/commands.h"
 #include "metrics/evaluate.h"
@@ -33,6 +34,7 @@ struct EvalCommandOptions {
   std::string resize;
   std::string alignment;
   int64_t min_person_pixels = -1;
+  std::string depth_bins = "0,5,10,20";
 
   void Check() const {
     dnd::Check(!split.empty() && !pred.empty() && !out.empty(),
@@ -60,6 +62,12 @@ struct EvalCommandOptions {
     options.threads = threads;
     options.bootstrap.samples = bootstrap;
     options.bootstrap.seed = static_cast<uint64_t>(seed);
+    options.depth_bin_edges_m.clear();
+    for (const std::string& part : SplitAndTrim(depth_bins, ',')) {
+      const std::optional<double> edge = ParseDouble(part);
+      dnd::Check(edge.has_value(), "--depth-bins: '", part, "' is not a number");
+      options.depth_bin_edges_m.push_back(*edge);
+    }
     options.Check();
     return options;
   }
@@ -105,6 +113,9 @@ int RunEvalCommand(const CommandArgs& args) {
                    "Override: scale alignment of the predictions.");
   parser.AddInt("min-person-pixels", &o.min_person_pixels,
                 "Override: valid person pixels an image needs to enter F (-1: the protocol's).");
+  parser.AddString("depth-bins", &o.depth_bins,
+                   "Lower edges of the ground-truth depth bins in metres (last bin open) for the "
+                   "per-bin metrics in RESULT.json; empty: none.");
   if (!parser.Parse(args)) return 0;
   o.Check();
   const EvaluateOptions options = o.ToEvaluateOptions();

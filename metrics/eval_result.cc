@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "metrics/depth_bins.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -22,6 +23,8 @@ double NumberFromJson(const nlohmann::json& value) {
   return value.is_null() ? kNaN : value.get<double>();
 }
 
+}  // namespace
+
 nlohmann::json MetricsToJson(const DepthMetrics& m) {
   nlohmann::json j;
   for (const MetricField& field : MetricFields()) j[field.name] = NumberOrNull(m.*field.member);
@@ -34,8 +37,6 @@ DepthMetrics MetricsFromJson(const nlohmann::json& j) {
     m.*field.member = NumberFromJson(j.at(field.name));
   return m;
 }
-
-}  // namespace
 
 const char* RegionName(int region) {
   switch (region) {
@@ -103,9 +104,11 @@ nlohmann::json ResultToJson(const EvaluationResult& result) {
       m["in_average"] = image.in_average[r];
       ij[RegionName(r)] = m;
     }
+    if (!result.depth_bin_edges_m.empty()) ij["depth_bins"] = ImageDepthBinsToJson(image);
     images[image.frame_id] = ij;
   }
   j["images"] = images;
+  if (!result.depth_bin_edges_m.empty()) j["depth_bins"] = DepthBinsToJson(result);
   nlohmann::json order = nlohmann::json::array();
   for (const ImageResult& image : result.images) order.push_back(image.frame_id);
   j["frame_ids"] = order;
@@ -182,6 +185,7 @@ EvaluationResult ResultFromJson(const nlohmann::json& j, const std::string& sour
       }
       result.images.push_back(image);
     }
+    DepthBinsFromJson(j, source, &result);
     if (j.contains("provenance")) result.provenance = j.at("provenance");
   } catch (const nlohmann::json::exception& e) {
     Fail(source, ": malformed evaluation result: ", e.what());

@@ -27,6 +27,7 @@
 //                           pred_nan, pred_inf, pred_nonpositive,
 //                           "FB"|"F"|"B": {num_pixels, in_average, metric: value...}}}
 
+//   depth_bins, images.<id>.depth_bins   per-image metrics per depth bin (metrics/depth_bins.h)
 //   provenance             the provenance record (util/provenance.h)
 // Metric names are those of MetricFields(); values that are undefined are null.
 #pragma once
@@ -65,6 +66,8 @@ struct ImageResult {
   std::array<DepthMetrics, kNumRegions> metrics;
   std::array<bool, kNumRegions> in_average = {false, false, false};
   std::array<MetricSums, kNumRegions> sums;
+  // Per depth bin of EvaluationResult::depth_bin_edges_m: the metrics of each region.
+  std::vector<std::array<DepthMetrics, kNumRegions>> depth_bins;
 };
 
 // Aggregates of one region.
@@ -113,6 +116,8 @@ struct EvaluationResult {
   std::array<RegionSummary, kNumRegions> regions;
   // In split order.
   std::vector<ImageResult> images;
+  // Lower edges of the depth bins (metres, the last bin open); empty: no per-bin metrics.
+  std::vector<double> depth_bin_edges_m;
   nlohmann::json provenance = nlohmann::json::object();
 };
 
@@ -120,6 +125,10 @@ struct EvaluationResult {
 // `source` for missing or mistyped fields).
 nlohmann::json ResultToJson(const EvaluationResult& result);
 EvaluationResult ResultFromJson(const nlohmann::json& json, const std::string& source);
+
+// Converts one set of metrics to {metric: value} (null where undefined) and back.
+nlohmann::json MetricsToJson(const DepthMetrics& metrics);
+DepthMetrics MetricsFromJson(const nlohmann::json& json);
 
 // Writes RESULT.json atomically; reads one.
 void WriteResult(const std::filesystem::path& path, const EvaluationResult& result);

@@ -7,6 +7,7 @@
 
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
+#include "metrics/depth_bins.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/parallel_for.h"
@@ -30,7 +31,8 @@ DepthMap ResizeDepth(DepthMap& depth, int width, int height, const std::string& 
 // Evaluates one frame (thread-safe).
 ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
                           const PredictionSource& pred, const ResolvedProtocol& protocol,
-                          AlignmentMode mode, bool* resized) {
+                          AlignmentMode mode, const std::vector<double>& bin_edges_m,
+                          bool* resized) {
   ImageResult image;
   image.frame_id = frame.id;
   DepthEncoding gt_encoding;
@@ -80,6 +82,10 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   image.sums[kRegionFB].Add(sums.b);
   const SqRelVariant variant = SqRelVariantOf(protocol.protocol);
   for (int r = 0; r < kNumRegions; ++r) image.metrics[r] = FinalizeMetrics(image.sums[r], variant);
+  if (!bin_edges_m.empty()) {
+    image.depth_bins = ComputeDepthBinMetrics(
+        depth, gt, image.has_mask ? mask.data.data() : nullptr, kernel, bin_edges_m, variant);
+  }
   const EvalProtocol& p = protocol.protocol;
   image.in_average[kRegionFB] = image.sums[kRegionFB].n >= p.min_valid_pixels;
   image.in_average[kRegionF] = image.has_mask && image.sums[kRegionF].n >= p.min_person_pixels;
@@ -98,6 +104,7 @@ std::string ListIds(const std::vector<std::string>& ids, size_t limit) {
 
 void EvaluateOptions::Check() const {
   protocol.Check();
+  CheckDepthBinEdges(depth_bin_edges_m);
   dnd::Check(threads >= 0, "--threads must be >= 0, got ", threads);
   dnd::Check(bootstrap.samples >= 0, "--bootstrap must be >= 0, got ", bootstrap.samples);
   dnd::Check(bootstrap.confidence > 0 && bootstrap.confidence < 1,
@@ -115,6 +122,7 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   result.prediction_kind = PredictionKindName(pred.info().kind);
   result.protocol = ResolveProtocol(options.protocol, split.info.gt_valid_range_m);
   result.bootstrap = options.bootstrap;
+  result.depth_bin_edges_m = options.depth_bin_edges_m;
   const AlignmentMode mode = ResolveAlignmentMode(options.protocol.alignment, pred.info().kind);
   result.alignment = AlignmentModeName(mode);
   result.method = options.method_name;
@@ -163,8 +171,8 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   Progress progress("eval " + result.method, static_cast<int64_t>(todo.size()));
   ParallelFor(todo.size(), options.threads, [&](size_t k) {
     bool was_resized = false;
-    result.images[k] =
-        EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode, &was_resized);
+    result.images[k] = EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode,
+                                     options.depth_bin_edges_m, &was_resized);
     resized[k] = was_resized ? 1 : 0;
     progress.Advance();
   });

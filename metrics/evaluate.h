@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "core/split.h"
 #include "metrics/bootstrap.h"
@@ -30,6 +31,8 @@ struct EvaluateOptions {
   // Worker threads over images (0: hardware concurrency).
   int threads = 0;
   BootstrapOptions bootstrap;
+  // Lower edges of the depth bins for per-bin metrics (metrics/depth_bins.h); empty: none.
+  std::vector<double> depth_bin_edges_m = {0, 5, 10, 20};
 
   // Throws dnd::Error naming the first bad option.
   void Check() const;
