@@ -11,7 +11,7 @@
 namespace dnd {
 
 int RunReportCommand(const CommandArgs& args) {
-  std::string split_dir, results, preds, out, title = "dnd evaluation";
+  std::string split_dir, results, preds, out, title = "dnd evaluation", reference;
   int examples = 3;
   OptionParser parser("dnd report --split SPLIT --results A.json,B.json [--preds PA,PB] --out DIR",
                       "Write an HTML page with the paper's table (F+B / F), the conventions and "
@@ -24,6 +24,8 @@ int RunReportCommand(const CommandArgs& args) {
   parser.AddString("out", &out, "Output folder (index.html, examples/).", true);
   parser.AddString("title", &title, "Page title.");
   parser.AddInt("examples", &examples, "Number of example frames.");
+  parser.AddString("reference", &reference,
+                   "Method the paired differences are taken against (empty: the first result).");
   if (!parser.Parse(args)) return 0;
   const std::vector<std::string> result_list = SplitAndTrim(results, ',');
   const std::vector<std::string> pred_list =
@@ -38,6 +40,7 @@ int RunReportCommand(const CommandArgs& args) {
   EvaluationReportOptions options;
   options.title = title;
   options.num_examples = examples;
+  options.reference = reference;
   WriteEvaluationReport(ReadSplit(split_dir), methods, options, out);
   std::printf("report: %s\n", (std::filesystem::path(out) / "index.html").string().c_str());
   return 0;

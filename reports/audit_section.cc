@@ -46,8 +46,8 @@ bool AddAuditSection(const std::filesystem::path& path, HtmlReport* report) {
   report->AddParagraph(
       "F = person pixels, B = the rest; relative error = (value - exact) / exact; frames: " +
       (audit.contains("frames") ? audit["frames"].dump() : std::string("?")) + ".");
-  const std::vector<std::string> header = {"region",      "bin",         "coverage",
-                                           "within 5 %",  "within 10 %", "> 10 % too far",
+  const std::vector<std::string> header = {"region",          "bin",         "coverage",
+                                           "within 5 %",      "within 10 %", "> 10 % too far",
                                            "> 10 % too near", "median |rel|"};
   std::vector<std::vector<std::string>> rows;
   for (const nlohmann::json& bucket : audit["buckets"]) {
@@ -57,11 +57,12 @@ bool AddAuditSection(const std::filesystem::path& path, HtmlReport* report) {
     }
     const std::string bin_kind = bucket.value("bin_kind", std::string());
     const std::string bin = bucket.value("bin", std::string());
-    rows.push_back({bucket.value("region", std::string()),
-                    bin_kind == "all" ? "all" : bin_kind + " " + bin + (bin_kind == "depth" ? " m" : " m/s"),
-                    Percent(bucket, "coverage"), Percent(bucket, "within_5"),
-                    Percent(bucket, "within_10"), Percent(bucket, "far_10"),
-                    Percent(bucket, "near_10"), Number(bucket, "median_rel_abs", "%.4f")});
+    rows.push_back(
+        {bucket.value("region", std::string()),
+         bin_kind == "all" ? "all" : bin_kind + " " + bin + (bin_kind == "depth" ? " m" : " m/s"),
+         Percent(bucket, "coverage"), Percent(bucket, "within_5"), Percent(bucket, "within_10"),
+         Percent(bucket, "far_10"), Percent(bucket, "near_10"),
+         Number(bucket, "median_rel_abs", "%.4f")});
   }
   report->AddTable(header, rows);
   return true;

@@ -9,9 +9,12 @@
 #include "reports/audit_section.h"
 #include "reports/colormap.h"
 #include "reports/html_report.h"
+#include "reports/report_plots.h"
+#include "reports/report_tables.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/provenance.h"
+#include "util/version.h"
 
 namespace dnd {
 
@@ -22,19 +25,6 @@ void EvaluationReportOptions::Check() const {
 }
 
 namespace {
-
-std::string Cell(const EvaluationResult& result, double DepthMetrics::*member, bool percent) {
-  const RegionSummary& fb = result.regions[kRegionFB];
-  const RegionSummary& f = result.regions[kRegionF];
-  char buffer[64];
-  auto format = [&](const RegionSummary& region) {
-    if (region.num_images == 0) return std::string("-");
-    const double v = region.mean.*member;
-    std::snprintf(buffer, sizeof(buffer), percent ? "%.3f" : "%.3f", v);
-    return std::string(buffer);
-  };
-  return format(fb) + " / " + format(f);
-}
 
 DepthMap LoadDepthOrEmpty(const Split& split, const FrameRecord& frame, const std::string& kind,
                           const std::string& relative) {
@@ -67,6 +57,37 @@ DepthMap DilateForDisplay(const DepthMap& depth) {
   return shown;
 }
 
+// The conventions of the first result (and a warning when others differ), then the provenance:
+// this report's command and inputs, and the command that made each RESULT.
+void AddConventionsAndProvenance(const std::vector<EvaluationResult>& results,
+                                 const Provenance& provenance, HtmlReport* report) {
+  report->AddHtml("<a id=\"conventions\"></a>");
+  if (!results.empty()) {
+    report->AddHeading("Conventions");
+    report->AddPreformatted(DescribeProtocol(results.front().protocol));
+    for (const EvaluationResult& result : results) {
+      if (ResolvedProtocolToJson(result.protocol) != ResolvedProtocolToJson(results[0].protocol)) {
+        report->AddParagraph("warning: " + result.method + " was evaluated with other conventions");
+      }
+    }
+  }
+  report->AddHtml("<a id=\"provenance\"></a>");
+  report->AddHeading("Provenance");
+  std::string text = "report: " + provenance.command_line + "\ndnd " + DndVersion() + " (git " +
+                     DndGitHash() + ")\n";
+  for (const auto& [name, input] : provenance.inputs) {
+    text += name + ": " + input.first + " sha256 " + input.second + "\n";
+  }
+  for (const EvaluationResult& result : results) {
+    text += "\n" + result.method + ": " + result.prediction_path + " (" + result.prediction_kind +
+            ", alignment " + result.alignment +
+            ")\n  evaluated by: " + result.provenance.value("command_line", std::string("?")) +
+            "\n  dnd " + result.provenance.value("version", std::string("?")) + " (git " +
+            result.provenance.value("git_hash", std::string("?")) + ")\n";
+  }
+  report->AddPreformatted(text);
+}
+
 }  // namespace
 
 void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& methods,
@@ -82,34 +103,75 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     }
   }
   CreateDirectories(out_dir / "examples");
+  size_t reference = 0;
+  if (!options.reference.empty()) {
+    reference = results.size();
+    for (size_t m = 0; m < results.size(); ++m) {
+      if (results[m].method == options.reference) reference = m;
+    }
+    Check(reference < results.size(), "report: --reference ", options.reference,
+          " is not one of the methods");
+  }
   HtmlReport report(options.title);
   for (const std::string& note : options.notes) report.AddParagraph(note);
+  const bool has_audit =
+      fs::exists(split.dir / kGtAuditFileName) || fs::exists(split.dir / kSparseAuditFileName);
+  std::string nav =
+      "<nav><a href=\"#results\">results</a><a href=\"#compare\">paired "
+      "differences</a><a href=\"#plots\">plots</a><a href=\"#examples\">"
+      "examples</a><a href=\"#conventions\">conventions</a><a "
+      "href=\"#provenance\">provenance</a>";
+  if (has_audit) nav += "<a href=\"audit.html\">ground-truth audit</a>";
+  report.AddHtml(nav + "</nav>");
 
-  report.AddHeading("Results (each cell: F+B / F, per-image mean)");
-  const std::vector<std::string> header = {"method",   "Abs Rel",  "Sq Rel",
-                                           "RMSE (m)", "RMSE log", "δ<1.25",
-                                           "δ<1.25²",  "δ<1.25³",  "images F+B / F"};
-  std::vector<std::vector<std::string>> rows;
+  // One table per dataset (results of one split share it; kept in the given order).
+  std::vector<std::string> datasets;
   for (const EvaluationResult& result : results) {
-    rows.push_back(
-        {result.method, Cell(result, &DepthMetrics::abs_rel, false),
-         Cell(result, &DepthMetrics::sq_rel, false), Cell(result, &DepthMetrics::rmse_m, false),
-         Cell(result, &DepthMetrics::rmse_log, false), Cell(result, &DepthMetrics::delta1, true),
-         Cell(result, &DepthMetrics::delta2, true), Cell(result, &DepthMetrics::delta3, true),
-         std::to_string(result.regions[kRegionFB].num_images) + " / " +
-             std::to_string(result.regions[kRegionF].num_images)});
+    if (std::find(datasets.begin(), datasets.end(), result.dataset) == datasets.end()) {
+      datasets.push_back(result.dataset);
+    }
   }
-  report.AddTable(header, rows, {0, 1, 1, 1, 1, -1, -1, -1, 0});
-  if (!results.empty()) {
-    report.AddHeading("Conventions");
-    report.AddPreformatted(DescribeProtocol(results.front().protocol));
-    report.AddHeading("Terminal table");
-    report.AddPreformatted(FormatTable(results));
+  report.AddHtml("<a id=\"results\"></a>");
+  for (const std::string& dataset : datasets) {
+    std::vector<EvaluationResult> rows;
+    for (const EvaluationResult& result : results) {
+      if (result.dataset == dataset) rows.push_back(result);
+    }
+    report.AddHeading("Results" + (dataset.empty() ? std::string() : " on " + dataset) +
+                      " (each cell: F+B / F, per-image mean; second line: 95 % bootstrap "
+                      "interval; best in bold; click a heading to sort)");
+    AddResultsTable(rows, &report);
   }
+  if (results.size() > 1) {
+    report.AddHtml("<a id=\"compare\"></a>");
+    report.AddHeading("Paired differences against " + results[reference].method +
+                      " (dnd compare: method - reference, F+B / F; green: better, red: worse, "
+                      "95 % paired bootstrap interval excludes 0)");
+    AddComparisonMatrix(results, reference, &report);
+  }
+  report.AddHtml("<a id=\"plots\"></a>");
+  const std::string bins = DepthBinPlotsHtml(results);
+  report.AddHeading("Error per ground-truth depth bin");
+  if (bins.empty()) {
+    report.AddParagraph(
+        "No depth bins in these RESULT files (evaluate with dnd eval --depth-bins).");
+  } else {
+    report.AddHtml(bins);
+  }
+  report.AddHeading("Error against crowd density");
+  report.AddHtml(CrowdDensityPlotHtml(results, split));
+  report.AddHeading("Per-image Abs Rel (F+B)");
+  report.AddHtml(AbsRelHistogramsHtml(results));
 
-  // The audits of the split's ground truth and sparse input, when `dnd audit` wrote them there.
-  AddAuditSection(split.dir / kGtAuditFileName, &report);
-  AddAuditSection(split.dir / kSparseAuditFileName, &report);
+  // The audits of the split's ground truth and sparse input, when `dnd audit` wrote them there,
+  // on a page of their own.
+  if (has_audit) {
+    HtmlReport audit(options.title + ": ground-truth audit");
+    audit.AddHtml("<nav><a href=\"index.html\">back to the report</a></nav>");
+    AddAuditSection(split.dir / kGtAuditFileName, &audit);
+    AddAuditSection(split.dir / kSparseAuditFileName, &audit);
+    audit.Write(out_dir / "audit.html");
+  }
 
   // Examples: the test frames with ground truth and the most person pixels.
   std::vector<size_t> candidates;
@@ -130,6 +192,7 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     sources.push_back(PredictionSource::Open(methods[m].prediction_path));
     names.push_back(results[m].method);
   }
+  report.AddHtml("<a id=\"examples\"></a>");
   if (!candidates.empty()) {
     report.AddHeading("Examples (jet: near = red, far = blue; grey = no value)");
   }
@@ -173,11 +236,13 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     }
     if (!row.empty()) report.AddImageRow(row);
   }
-  report.Write(out_dir / "index.html");
   Provenance provenance = Provenance::ForCurrentProcess();
   for (size_t m = 0; m < methods.size(); ++m) {
     provenance.AddInputFile("result_" + std::to_string(m), methods[m].result_path);
   }
+  provenance.AddInputHash("split", split.dir.string(), SplitHash(split.dir));
+  AddConventionsAndProvenance(results, provenance, &report);
+  report.Write(out_dir / "index.html");
   provenance.WriteToDirectory(out_dir);
 }
 

@@ -2,7 +2,9 @@
 // image counts, and colour-mapped examples (jet, grey where there is no value).
 //
 // Output folder layout:
-//   index.html                 the page
+//   index.html                 the page: tables, paired differences, plots, examples,
+//                              conventions, provenance
+//   audit.html                 the split's audit_gt.json / audit_sparse.json, when there
 //   examples/<id>_<what>.png   rgb (person outlines in white), sparse, gt, one per method, and
 //                              the abs-rel error map of each method
 //   provenance.json
@@ -31,6 +33,8 @@ struct EvaluationReportOptions {
   int num_examples = 3;
   // Free-form lines shown under the title (e.g. the demo's stage times).
   std::vector<std::string> notes;
+  // Method the paired differences are taken against (empty: the first result).
+  std::string reference;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;

@@ -1,5 +1,6 @@
 #include "reports/html_report.h"
 
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 
@@ -8,6 +9,12 @@
 #include "util/version.h"
 
 namespace dnd {
+
+HtmlCell TextCell(const std::string& text) {
+  HtmlCell cell;
+  cell.html = HtmlReport::Escape(text);
+  return cell;
+}
 
 HtmlReport::HtmlReport(const std::string& title) : title_(title) {
   body_ += "<h1>" + Escape(title) + "</h1>\n";
@@ -84,6 +91,34 @@ void HtmlReport::AddTable(const std::vector<std::string>& header,
   body_ += "</table>\n";
 }
 
+void HtmlReport::AddSortableTable(const std::vector<std::string>& header,
+                                  const std::vector<std::vector<HtmlCell>>& rows) {
+  sortable_ = true;
+  body_ += "<table class=\"sortable\">\n<thead><tr>";
+  for (const std::string& cell : header) {
+    body_ += "<th title=\"click to sort\">" + Escape(cell) + "</th>";
+  }
+  body_ += "</tr></thead>\n<tbody>\n";
+  for (const auto& row : rows) {
+    body_ += "<tr>";
+    for (const HtmlCell& cell : row) {
+      body_ += "<td";
+      if (!cell.css_class.empty()) body_ += " class=\"" + Escape(cell.css_class) + "\"";
+      if (cell.sort_value == cell.sort_value) {
+        char value[40];
+        std::snprintf(value, sizeof(value), "%.9g", cell.sort_value);
+        body_ += std::string(" data-v=\"") + value + "\"";
+      }
+      if (!cell.tooltip.empty()) body_ += " title=\"" + Escape(cell.tooltip) + "\"";
+      body_ += ">" + cell.html + "</td>";
+    }
+    body_ += "</tr>\n";
+  }
+  body_ += "</tbody></table>\n";
+}
+
+void HtmlReport::AddHtml(const std::string& html) { body_ += html + "\n"; }
+
 void HtmlReport::AddImageRow(
     const std::vector<std::pair<std::string, std::string>>& images_and_captions) {
   body_ += "<div class=\"row\">";
@@ -93,6 +128,27 @@ void HtmlReport::AddImageRow(
   }
   body_ += "</div>\n";
 }
+
+namespace {
+
+// Sorts a table.sortable by the clicked column (data-v numbers, else text), toggling the order.
+std::string SortScript() {
+  return "<script>\n"
+         "document.querySelectorAll('table.sortable th').forEach(function(th){"
+         "th.addEventListener('click',function(){"
+         "var table=th.closest('table'),body=table.tBodies[0];"
+         "var col=Array.prototype.indexOf.call(th.parentNode.children,th);"
+         "var up=th.getAttribute('data-dir')!=='up';th.setAttribute('data-dir',up?'up':'down');"
+         "var rows=Array.prototype.slice.call(body.rows);"
+         "rows.sort(function(a,b){var p=a.cells[col],q=b.cells[col];"
+         "var x=parseFloat(p.getAttribute('data-v')),y=parseFloat(q.getAttribute('data-v'));"
+         "var c=(isNaN(x)||isNaN(y))?p.textContent.localeCompare(q.textContent):x-y;"
+         "return up?c:-c;});"
+         "rows.forEach(function(r){body.appendChild(r);});});});\n"
+         "</script>\n";
+}
+
+}  // namespace
 
 std::string HtmlReport::Html() const {
   return "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
@@ -109,9 +165,13 @@ std::string HtmlReport::Html() const {
          "figure{margin:0}img{width:280px;image-rendering:pixelated;border:1px solid #ccc}"
          "figcaption{font-size:0.8em;color:#555;text-align:center}\n"
          "footer{margin-top:3em;font-size:0.8em;color:#777}\n"
+         "table.sortable th{cursor:pointer}.ci{display:block;font-size:0.75em;color:#666}"
+         ".best{font-weight:bold}.better{background:#d8f0d8}.worse{background:#f6d6d6}"
+         "td.better,td.worse{font-weight:bold}nav a{margin-right:1.2em}"
+         ".plots{display:flex;flex-wrap:wrap;gap:10px}svg.plot{border:1px solid #eee}\n"
          "</style>\n</head>\n<body>\n" +
-         body_ + "<footer>dnd " + Escape(DndVersion()) + " (git " + Escape(DndGitHash()) +
-         ")</footer>\n</body>\n</html>\n";
+         body_ + (sortable_ ? SortScript() : std::string()) + "<footer>dnd " +
+         Escape(DndVersion()) + " (git " + Escape(DndGitHash()) + ")</footer>\n</body>\n</html>\n";
 }
 
 void HtmlReport::Write(const std::filesystem::path& path) const { WriteFileAtomic(path, Html()); }

@@ -3,10 +3,24 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
 namespace dnd {
+
+// One cell of a sortable table: HTML the caller built with Escape(), the value the column sorts
+// by (NaN: the cell's text), and a tooltip (plain text, escaped here).
+struct HtmlCell {
+  std::string html;
+  double sort_value = std::numeric_limits<double>::quiet_NaN();
+  std::string tooltip;
+  // Extra CSS class of the <td> (e.g. "better" or "worse"); empty for none.
+  std::string css_class;
+};
+
+// Returns a cell showing `text` (escaped), sorted as text.
+HtmlCell TextCell(const std::string& text);
 
 // Builds an HTML page section by section; Write() saves it atomically.
 class HtmlReport {
@@ -26,6 +40,13 @@ class HtmlReport {
   void AddTable(const std::vector<std::string>& header,
                 const std::vector<std::vector<std::string>>& rows,
                 const std::vector<int>& lower_is_better = {});
+  // Adds a table whose columns sort on a click on their heading (a few lines of inline script);
+  // `header` is plain text (escaped).
+  void AddSortableTable(const std::vector<std::string>& header,
+                        const std::vector<std::vector<HtmlCell>>& rows);
+  // Adds an HTML fragment as is: only for markup the report code built itself with Escape()
+  // (links, SVG plots), never for text from an input file.
+  void AddHtml(const std::string& html);
   // Adds a row of captioned images (paths relative to the page).
   void AddImageRow(const std::vector<std::pair<std::string, std::string>>& images_and_captions);
 
@@ -40,6 +61,7 @@ class HtmlReport {
  private:
   std::string title_;
   std::string body_;
+  bool sortable_ = false;
 };
 
 }  // namespace dnd

@@ -291,13 +291,18 @@ std::string HistogramSvg(const PlotOptions& options, const std::vector<PlotSerie
   o.y_from_zero = true;
   Frame frame(o, !series.empty());
   auto [lo, hi] = Range(series, false);
+  if (!std::isnan(lo) && std::isfinite(options.x_min) && std::isfinite(options.x_max)) {
+    lo = options.x_min;
+    hi = options.x_max;
+  }
   if (!std::isnan(lo) && hi <= lo) hi = lo + 1;
   std::vector<std::vector<int>> counts(series.size(), std::vector<int>(num_bins, 0));
   int max_count = 0;
   for (size_t k = 0; k < series.size(); ++k) {
     for (double v : series[k].y) {
       if (!std::isfinite(v)) continue;
-      const int b = std::min(num_bins - 1, static_cast<int>((v - lo) / (hi - lo) * num_bins));
+      const int b = std::clamp(static_cast<int>(std::floor((v - lo) / (hi - lo) * num_bins)), 0,
+                               num_bins - 1);
       max_count = std::max(max_count, ++counts[k][b]);
     }
   }

@@ -4,6 +4,7 @@
 // that can be pasted into a page (no scripts, no external fonts).
 #pragma once
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -20,6 +21,9 @@ struct PlotOptions {
   int height = 300;
   // Lower end of the y axis forced to 0 (bars, histograms and errors always start at 0).
   bool y_from_zero = false;
+  // Fixed range of a histogram's bins (values outside fall into the end bins); NaN: the data's.
+  double x_min = std::numeric_limits<double>::quiet_NaN();
+  double x_max = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One named series of (x, y) points, or of y values over categories (x ignored).

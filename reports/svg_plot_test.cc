@@ -111,6 +111,14 @@ TEST(SvgPlot, HistogramBarHeightsFollowTheCounts) {
   const auto heights = Attribute(bars, "height");
   ASSERT_EQ(heights.size(), 2u);  // three values in the first bin, one in the second
   EXPECT_NEAR(heights[0], 3 * heights[1], 0.2);
+  // A fixed range: values beyond it count in the end bins.
+  options.x_min = 0;
+  options.x_max = 0.5;
+  const std::string fixed = HistogramSvg(options, {{"m", {}, {0.1, 0.2, 0.3, 7.0}}}, 2);
+  const size_t g2 = fixed.find("class=\"series\"");
+  const auto h2 = Attribute(fixed.substr(g2, fixed.find("</g>", g2) - g2), "height");
+  ASSERT_EQ(h2.size(), 2u);
+  EXPECT_NEAR(h2[0], h2[1], 0.2);  // 0.1, 0.2 | 0.3, 7.0
 }
 
 TEST(SvgPlot, GroupedBarsOnePerFiniteValue) {

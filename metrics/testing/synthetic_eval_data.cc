@@ -134,6 +134,9 @@ void WriteSyntheticSplit(const fs::path& dir, const std::vector<SyntheticSplitFr
       CreateDirectories(dir / "mask");
       record.mask = "mask/" + frame.id + ".png";
       WriteInstanceMask(dir / record.mask, frame.mask);
+      int64_t person = 0;
+      for (uint16_t id : frame.mask.data) person += id > 0 ? 1 : 0;
+      record.stats.crowd_density = static_cast<double>(person) / frame.mask.data.size();
     }
     if (!frame.sparse.empty()) {
       CreateDirectories(dir / "sparse");

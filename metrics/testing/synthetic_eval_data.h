@@ -44,7 +44,8 @@ struct SyntheticSplitFrame {
 };
 
 // Writes a split folder (rgb/, gt/ as float TIFF, mask/, sparse/ as float TIFF, split.json,
-// frames.jsonl) with PINHOLE cameras of the images' size and `gt_valid_range_m`.
+// frames.jsonl) with PINHOLE cameras of the images' size and `gt_valid_range_m`; stats carry
+// num_gt, num_sparse and crowd_density (share of mask pixels).
 void WriteSyntheticSplit(const std::filesystem::path& dir,
                          const std::vector<SyntheticSplitFrame>& frames,
                          const std::array<double, 2>& gt_valid_range_m);
