@@ -12,10 +12,13 @@ namespace dnd {
 
 int RunReportCommand(const CommandArgs& args) {
   std::string split_dir, results, preds, out, title = "dnd evaluation", reference;
-  int examples = 3;
+  int examples = 3, worst = 20, threads = 0;
+  std::string grid_frames;
+  bool no_frame_pages = false;
   OptionParser parser("dnd report --split SPLIT --results A.json,B.json [--preds PA,PB] --out DIR",
-                      "Write an HTML page with the paper's table (F+B / F), the conventions and "
-                      "colour-mapped examples.");
+                      "Write an HTML report: the paper's table (F+B / F) with intervals, paired "
+                      "differences, plots, a qualitative grid, a page per frame, conventions and "
+                      "provenance.");
   parser.AddString("split", &split_dir, "The split the results were evaluated on.", true);
   parser.AddString("results", &results, "Comma list of RESULT.json files (one row each).", true);
   parser.AddString("preds", &preds,
@@ -23,7 +26,14 @@ int RunReportCommand(const CommandArgs& args) {
                    "(same order; empty entries for none).");
   parser.AddString("out", &out, "Output folder (index.html, examples/).", true);
   parser.AddString("title", &title, "Page title.");
-  parser.AddInt("examples", &examples, "Number of example frames.");
+  parser.AddInt("examples", &examples,
+                "Rows of the qualitative grid (frames with the largest spread between methods).");
+  parser.AddString("grid-frames", &grid_frames,
+                   "File of frame ids for the grid instead (one per line, as the report's "
+                   "qualitative_frames.txt).");
+  parser.AddFlag("no-frame-pages", &no_frame_pages, "Skip the per-frame drill-down pages.");
+  parser.AddInt("worst", &worst, "Worst frames per method linked from the index.");
+  parser.AddInt("threads", &threads, "Threads over frames (0: all cores).");
   parser.AddString("reference", &reference,
                    "Method the paired differences are taken against (empty: the first result).");
   if (!parser.Parse(args)) return 0;
@@ -41,6 +51,10 @@ int RunReportCommand(const CommandArgs& args) {
   options.title = title;
   options.num_examples = examples;
   options.reference = reference;
+  options.grid_frames_file = grid_frames;
+  options.frame_pages = !no_frame_pages;
+  options.worst_frames = worst;
+  options.threads = threads;
   WriteEvaluationReport(ReadSplit(split_dir), methods, options, out);
   std::printf("report: %s\n", (std::filesystem::path(out) / "index.html").string().c_str());
   return 0;

@@ -18,6 +18,14 @@ std::array<uint8_t, 3> JetColor(double t) {
   return {channel(0.75), channel(0.5), channel(0.25)};
 }
 
+std::array<uint8_t, 3> ErrorColor(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  // Black -> red -> yellow -> white.
+  return {static_cast<uint8_t>(std::lround(255 * std::min(1.0, 3 * t))),
+          static_cast<uint8_t>(std::lround(255 * std::clamp(3 * t - 1, 0.0, 1.0))),
+          static_cast<uint8_t>(std::lround(255 * std::clamp(3 * t - 2, 0.0, 1.0)))};
+}
+
 RgbImage ColorizeDepth(const DepthMap& depth, double min_m, double max_m) {
   Check(max_m > min_m, "ColorizeDepth: empty range [", min_m, ", ", max_m, "]");
   RgbImage out(depth.width, depth.height, 3, 0);
@@ -57,11 +65,7 @@ RgbImage ColorizeError(const DepthMap& prediction, const DepthMap& ground_truth,
     const float g = ground_truth.data[i];
     std::array<uint8_t, 3> colour = kNoValueGrey;
     if (d > 0 && g > 0 && std::isfinite(d) && std::isfinite(g)) {
-      const double t = std::min(1.0, std::abs(d - g) / g / max_error);
-      // Black -> red -> yellow -> white.
-      colour = {static_cast<uint8_t>(std::lround(255 * std::min(1.0, 3 * t))),
-                static_cast<uint8_t>(std::lround(255 * std::clamp(3 * t - 1, 0.0, 1.0))),
-                static_cast<uint8_t>(std::lround(255 * std::clamp(3 * t - 2, 0.0, 1.0)))};
+      colour = ErrorColor(std::abs(d - g) / g / max_error);
     }
     std::copy(colour.begin(), colour.end(), out.data.begin() + static_cast<std::ptrdiff_t>(3 * i));
   }

@@ -12,6 +12,9 @@ namespace dnd {
 // dark red.
 std::array<uint8_t, 3> JetColor(double t);
 
+// Returns the error colour of `t` in [0, 1] (clamped): black, red, yellow, white.
+std::array<uint8_t, 3> ErrorColor(double t);
+
 // Colour used where a depth map has no value.
 inline constexpr std::array<uint8_t, 3> kNoValueGrey = {128, 128, 128};
 

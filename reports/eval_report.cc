@@ -8,12 +8,15 @@
 #include "core_io/image_io.h"
 #include "reports/audit_section.h"
 #include "reports/colormap.h"
+#include "reports/frame_pages.h"
 #include "reports/html_report.h"
+#include "reports/qualitative_grid.h"
 #include "reports/report_plots.h"
 #include "reports/report_tables.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/provenance.h"
+#include "util/string_util.h"
 #include "util/version.h"
 
 namespace dnd {
@@ -22,40 +25,13 @@ namespace fs = std::filesystem;
 
 void EvaluationReportOptions::Check() const {
   dnd::Check(num_examples >= 0 && num_examples <= 50, "report: num_examples must be in [0, 50]");
+  dnd::Check(worst_frames >= 0, "report: worst_frames must be >= 0");
+  dnd::Check(threads >= 0, "report: threads must be >= 0");
+  dnd::Check(grid_frames_file.empty() || std::filesystem::exists(grid_frames_file),
+             "report: ", grid_frames_file, ": no such file");
 }
 
 namespace {
-
-DepthMap LoadDepthOrEmpty(const Split& split, const FrameRecord& frame, const std::string& kind,
-                          const std::string& relative) {
-  if (relative.empty()) return DepthMap();
-  DepthEncoding encoding;
-  const auto it = split.info.encodings.find(kind);
-  encoding = it != split.info.encodings.end() ? it->second : DepthEncoding{"auto", 0};
-  return ReadDepth(split.Resolve(relative), encoding, frame.camera.width, frame.camera.height);
-}
-
-// Returns `depth` with every valid pixel spread over its 3x3 neighbourhood where that has no
-// value, so that single-pixel samples are visible in a figure (display only).
-DepthMap DilateForDisplay(const DepthMap& depth) {
-  DepthMap shown = depth;
-  for (int y = 0; y < depth.height; ++y) {
-    for (int x = 0; x < depth.width; ++x) {
-      const float d = depth.at(x, y);
-      if (d <= 0) continue;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int nx = x + dx, ny = y + dy;
-          if (nx >= 0 && ny >= 0 && nx < depth.width && ny < depth.height &&
-              depth.at(nx, ny) <= 0) {
-            shown.at(nx, ny) = d;
-          }
-        }
-      }
-    }
-  }
-  return shown;
-}
 
 // The conventions of the first result (and a warning when others differ), then the provenance:
 // this report's command and inputs, and the command that made each RESULT.
@@ -119,7 +95,7 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
   std::string nav =
       "<nav><a href=\"#results\">results</a><a href=\"#compare\">paired "
       "differences</a><a href=\"#plots\">plots</a><a href=\"#examples\">"
-      "examples</a><a href=\"#conventions\">conventions</a><a "
+      "examples</a><a href=\"#worst\">worst frames</a><a href=\"#conventions\">conventions</a><a "
       "href=\"#provenance\">provenance</a>";
   if (has_audit) nav += "<a href=\"audit.html\">ground-truth audit</a>";
   report.AddHtml(nav + "</nav>");
@@ -173,69 +149,47 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     audit.Write(out_dir / "audit.html");
   }
 
-  // Examples: the test frames with ground truth and the most person pixels.
-  std::vector<size_t> candidates;
-  for (size_t i = 0; i < split.frames.size(); ++i) {
-    const FrameRecord& frame = split.frames[i];
-    if (frame.partition == Partition::kTest && !frame.gt.empty()) candidates.push_back(i);
-  }
-  std::stable_sort(candidates.begin(), candidates.end(), [&](size_t a, size_t b) {
-    return split.frames[a].stats.crowd_density > split.frames[b].stats.crowd_density;
-  });
-  if (candidates.size() > static_cast<size_t>(options.num_examples)) {
-    candidates.resize(static_cast<size_t>(options.num_examples));
-  }
+  // Figures: predictions opened once for the qualitative grid and the frame pages.
   std::vector<PredictionSource> sources;
-  std::vector<std::string> names;
+  sources.reserve(methods.size());
+  std::vector<FigureMethod> figure_methods;
   for (size_t m = 0; m < methods.size(); ++m) {
-    if (methods[m].prediction_path.empty()) continue;
-    sources.push_back(PredictionSource::Open(methods[m].prediction_path));
-    names.push_back(results[m].method);
+    if (!methods[m].prediction_path.empty()) {
+      sources.push_back(PredictionSource::Open(methods[m].prediction_path));
+    }
+    figure_methods.push_back(
+        {&results[m], methods[m].prediction_path.empty() ? nullptr : &sources.back()});
+  }
+  std::map<std::string, std::string> pages;
+  if (options.frame_pages) {
+    FramePageOptions page_options;
+    page_options.threads = options.threads;
+    page_options.title = options.title;
+    pages = WriteFramePages(split, results, figure_methods, page_options, out_dir);
+    report.AddHtml("<a id=\"worst\"></a>");
+    report.AddHeading("Worst " + std::to_string(options.worst_frames) +
+                      " frames per method (F+B Abs Rel; each links to its page)");
+    report.AddHtml(WorstFramesHtml(results, pages, static_cast<size_t>(options.worst_frames)));
+  }
+
+  // The qualitative grid: the frames of the given list, else those with the largest spread.
+  std::vector<FrameSpread> rows;
+  if (!options.grid_frames_file.empty()) {
+    for (const std::string& line : ReadLines(options.grid_frames_file)) {
+      const std::vector<std::string> fields = SplitAndTrim(line, '\t');
+      if (fields.empty() || fields[0].empty() || fields[0][0] == '#') continue;
+      rows.push_back({fields[0], 0.0});
+    }
+  } else {
+    rows = LargestSpreadFrames(results, static_cast<size_t>(options.num_examples));
   }
   report.AddHtml("<a id=\"examples\"></a>");
-  if (!candidates.empty()) {
-    report.AddHeading("Examples (jet: near = red, far = blue; grey = no value)");
+  if (!rows.empty()) {
+    report.AddHeading(
+        "Qualitative grid: frames with the largest spread between methods (listed "
+        "in qualitative_frames.txt; jet: near = red, far = blue; grey = no value)");
   }
-  for (size_t i : candidates) {
-    const FrameRecord& frame = split.frames[i];
-    const DepthMap gt = LoadDepthOrEmpty(split, frame, "gt", frame.gt);
-    const auto range = DepthPercentiles(gt, 2, 98);
-    std::vector<std::pair<std::string, std::string>> row;
-    auto save = [&](const std::string& what, const RgbImage& image, const std::string& caption) {
-      const std::string relative = "examples/" + frame.id + "_" + what + ".png";
-      WriteRgb(out_dir / relative, image);
-      row.emplace_back(relative, caption);
-    };
-    RgbImage rgb = ReadRgb(split.Resolve(frame.rgb));
-    if (!frame.mask.empty()) OverlayMaskOutline(ReadInstanceMask(split.Resolve(frame.mask)), &rgb);
-    char caption[128];
-    std::snprintf(caption, sizeof(caption), "%s (%.1f %% person pixels)", frame.id.c_str(),
-                  100.0 * std::max(0.0, frame.stats.crowd_density));
-    save("rgb", rgb, caption);
-    if (!frame.sparse.empty()) {
-      // Sparse points are single pixels: dilate them for display only.
-      const DepthMap sparse = LoadDepthOrEmpty(split, frame, "sparse", frame.sparse);
-      const DepthMap shown = DilateForDisplay(sparse);
-      save("sparse", ColorizeDepth(shown, range[0], range[1]),
-           "sparse input (" + std::to_string(CountValidDepth(sparse)) + " px)");
-    }
-    save("gt", ColorizeDepth(DilateForDisplay(gt), range[0], range[1]),
-         "ground truth (LiDAR; dilated for display)");
-    report.AddImageRow(row);
-    row.clear();
-    for (size_t m = 0; m < sources.size(); ++m) {
-      if (!sources[m].Has(frame.id)) continue;
-      DepthMap pred = sources[m].Load(frame.id, frame.camera.width, frame.camera.height);
-      if (pred.width != gt.width || pred.height != gt.height) continue;
-      std::string safe = names[m];
-      for (char& c : safe) {
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      }
-      save(safe, ColorizeDepth(pred, range[0], range[1]), names[m]);
-      save(safe + "_err", ColorizeError(pred, gt, 0.3), names[m] + " |d-d*|/d* (0..0.3)");
-    }
-    if (!row.empty()) report.AddImageRow(row);
-  }
+  AddQualitativeGrid(split, rows, figure_methods, out_dir, &report);
   Provenance provenance = Provenance::ForCurrentProcess();
   for (size_t m = 0; m < methods.size(); ++m) {
     provenance.AddInputFile("result_" + std::to_string(m), methods[m].result_path);

@@ -5,8 +5,10 @@
 //   index.html                 the page: tables, paired differences, plots, examples,
 //                              conventions, provenance
 //   audit.html                 the split's audit_gt.json / audit_sparse.json, when there
-//   examples/<id>_<what>.png   rgb (person outlines in white), sparse, gt, one per method, and
-//                              the abs-rel error map of each method
+//   examples/<id>_<what>.png   the qualitative grid at full size: rgb (person outlines in
+//                              white), sparse, gt, per method m<k> and its error map m<k>_err
+//   qualitative_frames.txt     the grid's frames (reports/qualitative_grid.h)
+//   frames/<id>.html, .jpg     a drill-down page and composite per frame (reports/frame_pages.h)
 //   provenance.json
 #pragma once
 
@@ -29,8 +31,16 @@ struct ReportMethod {
 // Options of WriteEvaluationReport().
 struct EvaluationReportOptions {
   std::string title = "dnd evaluation";
-  // Number of example frames (test frames with the most person pixels first).
+  // Rows of the qualitative grid (frames with the largest spread between methods first).
   int num_examples = 3;
+  // A file listing the grid's frame ids instead (one per line, as qualitative_frames.txt);
+  // empty: the largest spread.
+  std::string grid_frames_file;
+  // Write a drill-down page per frame, and link each method's worst frames from the index.
+  bool frame_pages = true;
+  int worst_frames = 20;
+  // Worker threads over frames (0: hardware concurrency).
+  int threads = 0;
   // Free-form lines shown under the title (e.g. the demo's stage times).
   std::vector<std::string> notes;
   // Method the paired differences are taken against (empty: the first result).

@@ -6,6 +6,7 @@
 #include <regex>
 
 #include "core_io/depth_io.h"
+#include "core_io/image_io.h"
 #include "metrics/testing/synthetic_eval_data.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -86,13 +87,55 @@ TEST(EvalReport, IndexHasTablesPlotsAndPairedDifferencesAndEscapesEverything) {
   EXPECT_GE(Count(html, "<span class=\"worse\">"), 7);
   EXPECT_EQ(Count(html, "<span class=\"better\">"), 0);
   // Plots: 4 depth-bin panels, 1 scatter, 3 histograms.
-  EXPECT_EQ(Count(html, "<svg "), 8);
+  EXPECT_EQ(Count(html, "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"plot\""), 8);
   EXPECT_GE(Count(html, "class=\"trend\""), 3);
   EXPECT_NE(html.find("20+ m"), std::string::npos);
   EXPECT_NE(html.find("Provenance"), std::string::npos);
   EXPECT_NE(html.find("evaluated by"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "report" / "audit.html"));
   EXPECT_TRUE(fs::exists(dir / "report" / "provenance.json"));
+
+  // Qualitative grid: 3 rows of the largest spread, listed in a file, one pair of colour bars
+  // per row; every image it names exists.
+  const std::vector<std::string> listed = ReadLines(dir / "report" / "qualitative_frames.txt");
+  ASSERT_EQ(listed.size(), 4u);
+  EXPECT_EQ(Count(html, "class=\"colorbar\""), 6);
+  const std::regex src("src=\"([^\"]+)\"");
+  int images = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), src); it != std::sregex_iterator();
+       ++it, ++images) {
+    EXPECT_TRUE(fs::exists(dir / "report" / (*it)[1].str())) << (*it)[1];
+  }
+  EXPECT_EQ(images, 3 * (3 + 2 * 3));
+  // Drill-down: a page and a composite per frame, the worst 20 (here all 8) per method linked
+  // from the index, prev/next links between pages, the frame id escaped.
+  EXPECT_EQ(Count(html, "<a href=\"frames/"), 3 * 8);
+  const std::string page = ReadFileToString(dir / "report" / "frames" / "f__1_.html");
+  EXPECT_NE(page.find("frame f&amp;&lt;1&gt;"), std::string::npos);
+  EXPECT_NE(page.find("href=\"f0.html\" rel=\"prev\""), std::string::npos);
+  EXPECT_NE(page.find("href=\"f2.html\" rel=\"next\""), std::string::npos);
+  EXPECT_EQ(Count(page, "<table class=\"sortable\">"), 3);
+  EXPECT_EQ(page.find("<script>alert"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "report" / "frames" / "f__1_.jpg"));
+  const auto [w, h] = ReadImageSize(dir / "report" / "frames" / "f__1_.jpg");
+  EXPECT_EQ(w, 4 * 128);  // 4 tiles of 128x96 per row (64x48 frames grow to the tile)
+  EXPECT_EQ(h, 3 * 96);   // rgb/sparse/gt, then two methods per row
+}
+
+TEST(EvalReport, GridFramesFromAFile) {
+  const fs::path dir = fs::path(DND_BINARY_DIR) / "test_tmp" / "reports_grid_file";
+  const std::vector<ReportMethod> methods = MakeEvaluatedSplit(dir, 4);
+  WriteFileAtomic(dir / "rows.txt", "# chosen\nf3\nnot_a_frame\n");
+  EvaluationReportOptions options;
+  options.grid_frames_file = (dir / "rows.txt").string();
+  options.frame_pages = false;
+  WriteEvaluationReport(ReadSplit(dir / "split"), methods, options, dir / "report");
+  const std::string html = ReadFileToString(dir / "report" / "index.html");
+  EXPECT_TRUE(fs::exists(dir / "report" / "examples" / "f3_rgb.png"));
+  EXPECT_NE(html.find("frame not_a_frame is not in the split"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "report" / "frames"));
+  options.grid_frames_file = (dir / "missing.txt").string();
+  EXPECT_THROW(options.Check(), Error);
 }
 
 TEST(EvalReport, ReferenceMethodAndBadReference) {

@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 
+#include "reports/colormap.h"
 #include "reports/html_report.h"
 
 namespace dnd {
@@ -25,6 +27,16 @@ std::string Num(double v) {
 }
 
 std::string Esc(const std::string& text) { return HtmlReport::Escape(text); }
+
+// Cuts `text` to at most `max_chars` UTF-8 characters, ending in an ellipsis when cut.
+std::string Shorten(const std::string& text, size_t max_chars) {
+  std::vector<size_t> starts;  // byte offset of every character
+  for (size_t i = 0; i < text.size(); ++i) {
+    if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) starts.push_back(i);
+  }
+  if (starts.size() <= max_chars || max_chars == 0) return text;
+  return text.substr(0, starts[max_chars - 1]) + "\u2026";
+}
 
 // The plotting area of one chart: data ranges, pixel mapping, axes, legend.
 class Frame {
@@ -121,7 +133,8 @@ class Frame {
         const double ly = y0_ + 4 + 16.0 * i;
         s += "<g class=\"legend\"><rect x=\"" + Num(lx) + "\" y=\"" + Num(ly) +
              "\" width=\"10\" height=\"10\" fill=\"" + SeriesColor(i) + "\"/><text x=\"" +
-             Num(lx + 14) + "\" y=\"" + Num(ly + 9) + "\">" + Esc(names[i]) + "</text></g>";
+             Num(lx + 14) + "\" y=\"" + Num(ly + 9) + "\">" + Esc(Shorten(names[i], 20)) +
+             "<title>" + Esc(names[i]) + "</title></text></g>";
       }
     }
     return s + "</svg>";
@@ -289,7 +302,7 @@ std::string HistogramSvg(const PlotOptions& options, const std::vector<PlotSerie
   num_bins = std::max(1, num_bins);
   PlotOptions o = options;
   o.y_from_zero = true;
-  Frame frame(o, !series.empty());
+  Frame frame(o, series.size() > 1);
   auto [lo, hi] = Range(series, false);
   if (!std::isnan(lo) && std::isfinite(options.x_min) && std::isfinite(options.x_max)) {
     lo = options.x_min;
@@ -354,6 +367,58 @@ std::string GroupedBarSvg(const PlotOptions& options, const std::vector<std::str
     s += "</g>";
   }
   return s + frame.End(Names(series));
+}
+
+namespace {
+
+std::string Hex(const std::array<uint8_t, 3>& c) {
+  char buffer[8];
+  std::snprintf(buffer, sizeof(buffer), "#%02x%02x%02x", c[0], c[1], c[2]);
+  return buffer;
+}
+
+// A 300 px bar of `colour(t)`, t in [0, 1] left to right, ticks over [lo, hi] with `unit`.
+std::string ColorBar(const std::function<std::array<uint8_t, 3>(double)>& colour, double lo,
+                     double hi, const std::string& unit, const std::string& id) {
+  constexpr double kX = 8, kWidth = 300;
+  std::string s =
+      "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"colorbar\" width=\"440\" "
+      "height=\"40\" font-family=\"sans-serif\" font-size=\"10\"><defs><linearGradient id=\"" +
+      id + "\">";
+  for (int k = 0; k <= 10; ++k) {
+    s += "<stop offset=\"" + Num(k * 10.0) + "%\" stop-color=\"" + Hex(colour(k / 10.0)) + "\"/>";
+  }
+  s += "</linearGradient></defs><rect x=\"" + Num(kX) + "\" y=\"2\" width=\"" + Num(kWidth) +
+       "\" height=\"14\" fill=\"url(#" + id + ")\"/>";
+  const std::vector<double> ticks = NiceTicks(lo, hi, 5);
+  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1;
+  for (double t : ticks) {
+    if (t < lo - 1e-9 || t > hi + 1e-9) continue;
+    const double x = kX + (t - lo) / (hi - lo) * kWidth;
+    s += "<line x1=\"" + Num(x) + "\" x2=\"" + Num(x) +
+         "\" y1=\"16\" y2=\"20\" stroke=\"#333\"/>"
+         "<text x=\"" +
+         Num(x) + "\" y=\"31\" text-anchor=\"middle\">" + FormatTick(t, step) + "</text>";
+  }
+  s += "<text x=\"" + Num(kX + kWidth + 6) + "\" y=\"13\">" + Esc(unit) + "</text>";
+  s += "<rect x=\"" + Num(kX + kWidth + 70) + "\" y=\"2\" width=\"14\" height=\"14\" fill=\"" +
+       Hex(kNoValueGrey) + "\"/><text x=\"" + Num(kX + kWidth + 70) +
+       "\" y=\"31\">no value</text></svg>";
+  return s;
+}
+
+}  // namespace
+
+std::string DepthColorBarSvg(double min_m, double max_m) {
+  if (!(max_m > min_m)) max_m = min_m + 1;
+  char id[64];
+  std::snprintf(id, sizeof(id), "jet_%.0f_%.0f", min_m * 1000, max_m * 1000);
+  return ColorBar([](double t) { return JetColor(1.0 - t); }, min_m, max_m, "m", id);
+}
+
+std::string ErrorColorBarSvg(double max_error) {
+  if (!(max_error > 0)) max_error = 1;
+  return ColorBar(ErrorColor, 0, max_error, "|d-d*|/d*", "error_bar");
 }
 
 }  // namespace dnd

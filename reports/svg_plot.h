@@ -64,4 +64,11 @@ std::string HistogramSvg(const PlotOptions& options, const std::vector<PlotSerie
 std::string GroupedBarSvg(const PlotOptions& options, const std::vector<std::string>& categories,
                           const std::vector<PlotSeries>& series);
 
+// A horizontal colour bar for depth maps on [min_m, max_m] (jet, near = red) with ticks in
+// metres and a grey "no value" swatch.
+std::string DepthColorBarSvg(double min_m, double max_m);
+
+// A horizontal colour bar for |d - d*| / d* error maps on [0, max_error].
+std::string ErrorColorBarSvg(double max_error);
+
 }  // namespace dnd
