@@ -84,7 +84,10 @@ int RunEvalCommand(const CommandArgs& args) {
       "(N, H, W) .npy with its frame_ids) on the test frames of a split, in the regions F "
       "(people), B and F+B; print the paper's table and every convention.");
   parser.AddString("split", &o.split, "The split folder.", true);
-  parser.AddString("pred", &o.pred, "Prediction folder or (N, H, W) .npy stack.", true);
+  parser.AddString("pred", &o.pred,
+                   "Prediction folder (depth files, or pred.json naming a stack in `file`) or "
+                   "(N, H, W) .npy stack.",
+                   true);
   parser.AddString("out", &o.out, "RESULT.json to write.", true);
   parser.AddChoice("protocol", &o.protocol, SplitAndTrim(ProtocolNames(), ','),
                    "Named conventions (the overrides below change single ones).");

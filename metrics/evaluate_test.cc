@@ -82,6 +82,43 @@ TEST(Evaluate, MatchesPredictionsByIdNotByOrder) {
   EXPECT_NEAR(from_stack.regions[kRegionFB].mean.abs_rel, 0.0, 1e-7);
   EXPECT_EQ(from_stack.method, "stack");
 
+  // A folder whose pred.json names the stack in `file` (what `dnd predict --out` writes)
+  // evaluates as that stack; loose files in it are ignored.
+  CreateDirectories(dir / "predicted");
+  WriteDepthStack(dir / "predicted" / "depth.npy", stack);
+  WritePrediction(dir / "predicted", "a", DepthMap(10, 8, 1, 1.0f));
+  info.file = "depth.npy";
+  WritePredictionInfo(dir / "predicted", info);
+  const EvaluationResult from_folder = Evaluate(dir / "split", dir / "predicted", QuietOptions());
+  ASSERT_EQ(from_folder.images.size(), 3u);
+  EXPECT_NEAR(from_folder.regions[kRegionFB].mean.abs_rel, 0.0, 1e-7);
+  EXPECT_EQ(from_folder.method, "predicted");
+  // The stack itself, with that pred.json beside it, evaluates too.
+  EXPECT_NEAR(Evaluate(dir / "split", dir / "predicted" / "depth.npy", QuietOptions())
+                  .regions[kRegionFB]
+                  .mean.abs_rel,
+              0.0, 1e-7);
+  // A `file` that is missing, not a stack, or not the stack being opened is refused by name.
+  const auto error_of = [&](const fs::path& pred) -> std::string {
+    try {
+      Evaluate(dir / "split", pred, QuietOptions());
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  info.file = "missing.npy";
+  WritePredictionInfo(dir / "predicted", info);
+  EXPECT_NE(error_of(dir / "predicted").find("missing.npy"), std::string::npos);
+  info.file = "a.tiff";
+  WritePredictionInfo(dir / "predicted", info);
+  EXPECT_NE(error_of(dir / "predicted").find(".npy stack"), std::string::npos);
+  info.file = "other.npy";
+  WritePredictionInfo(dir / "predicted", info);
+  EXPECT_NE(error_of(dir / "predicted" / "depth.npy").find("'other.npy', not depth.npy"),
+            std::string::npos);
+  info.file.clear();
+
   // A stack whose frame_ids disagree with its length is refused.
   info.frame_ids = {"c", "b"};
   WriteFileAtomic(dir / "stack.json", PredictionInfoToJson(info).dump());

@@ -39,6 +39,7 @@ nlohmann::json PredictionInfoToJson(const PredictionInfo& info) {
   if (!info.method.empty()) j["method"] = info.method;
   if (!info.frame_ids.empty()) j["frame_ids"] = info.frame_ids;
   if (!info.split_hash.empty()) j["split_hash"] = info.split_hash;
+  if (!info.file.empty()) j["file"] = info.file;
   return j;
 }
 
@@ -57,6 +58,7 @@ PredictionInfo PredictionInfoFromJson(const nlohmann::json& j, const std::string
     if (j.contains("method")) info.method = j.at("method").get<std::string>();
     if (j.contains("frame_ids")) info.frame_ids = j.at("frame_ids").get<std::vector<std::string>>();
     if (j.contains("split_hash")) info.split_hash = j.at("split_hash").get<std::string>();
+    if (j.contains("file")) info.file = j.at("file").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     Fail(source, ": mistyped field: ", e.what());
   }
@@ -90,8 +92,6 @@ bool IsDepthExtension(const std::string& ext) {
 }  // namespace
 
 PredictionSource PredictionSource::Open(const fs::path& path) {
-  PredictionSource source;
-  source.path_ = path;
   if (fs::is_directory(path)) {
     const fs::path info_path = path / kPredictionInfoFileName;
     if (!fs::exists(info_path)) {
@@ -99,7 +99,24 @@ PredictionSource PredictionSource::Open(const fs::path& path) {
            " (write {\"kind\": \"metric_depth\"} or relative_depth / relative_inverse_depth, "
            "and \"scale\" for PNG)");
     }
-    source.info_ = ReadInfoFile(info_path);
+    PredictionInfo info = ReadInfoFile(info_path);
+    if (!info.file.empty()) {
+      const fs::path stack_path = path / info.file;
+      if (ToLower(stack_path.extension().string()) != ".npy") {
+        Fail(info_path.string(), ": file '", info.file,
+             "' must name an (N, H, W) .npy stack in the folder");
+      }
+      if (!fs::is_regular_file(stack_path)) {
+        Fail(info_path.string(), ": file '", info.file, "' names ", stack_path.string(),
+             ", which does not exist");
+      }
+      PredictionSource source = OpenStack(stack_path, std::move(info), info_path);
+      source.path_ = path;
+      return source;
+    }
+    PredictionSource source;
+    source.path_ = path;
+    source.info_ = std::move(info);
     for (const fs::directory_entry& entry : fs::directory_iterator(path)) {
       if (!entry.is_regular_file()) continue;
       const std::string ext = ToLower(entry.path().extension().string());
@@ -121,12 +138,25 @@ PredictionSource PredictionSource::Open(const fs::path& path) {
          fs::path(path).replace_extension(".json").string(), " or ",
          (path.parent_path() / kPredictionInfoFileName).string(), " (kind, frame_ids, split_hash)");
   }
-  source.info_ = ReadInfoFile(info_path);
+  PredictionInfo info = ReadInfoFile(info_path);
+  if (!info.file.empty() && fs::path(info.file).filename() != path.filename()) {
+    Fail(info_path.string(), ": describes the stack '", info.file, "', not ",
+         path.filename().string(), " (its frame_ids would not be this stack's)");
+  }
+  PredictionSource source = OpenStack(path, std::move(info), info_path);
+  source.path_ = path;
+  return source;
+}
+
+PredictionSource PredictionSource::OpenStack(const fs::path& stack_path, PredictionInfo info,
+                                             const fs::path& info_path) {
+  PredictionSource source;
+  source.info_ = std::move(info);
   source.is_stack_ = true;
-  source.stack_ = ReadDepthStack(path, source.info_.scale);
+  source.stack_ = ReadDepthStack(stack_path, source.info_.scale);
   const std::vector<std::string>& ids = source.info_.frame_ids;
   if (ids.size() != source.stack_.size()) {
-    Fail(info_path.string(), ": frame_ids lists ", ids.size(), " ids but ", path.string(),
+    Fail(info_path.string(), ": frame_ids lists ", ids.size(), " ids but ", stack_path.string(),
          " holds ", source.stack_.size(), " slices");
   }
   for (size_t i = 0; i < ids.size(); ++i) {

@@ -4,7 +4,9 @@
 //   a folder of depth files named by frame id (<id>.tiff, .exr, .png, .npy or .depth, any
 //   format core_io reads) with a `pred.json`, or
 //   one .npy of shape (N, H, W) with its metadata in `<stem>.json` beside it (or, if that does
-//   not exist, `pred.json` in the same folder); `frame_ids` gives the id of each slice.
+//   not exist, `pred.json` in the same folder); `frame_ids` gives the id of each slice, or
+//   a folder whose `pred.json` names such a stack in `file` (what `dnd predict --out` writes);
+//   the folder then evaluates as that stack, and other depth files in it are ignored.
 // Predictions are always matched to frames by id, never by file order.
 //
 // pred.json fields:
@@ -16,6 +18,8 @@
 //   frame_ids     for a stack: the frame id of each of the N slices, in order (required there)
 //   split_hash    for a stack: SplitHash() of the split it was made for (informative: a subset
 //                 of that split can be evaluated; ids decide)
+//   file          for a folder: the (N, H, W) .npy stack inside it that holds the predictions,
+//                 relative to the folder ("depth.npy"); for a stack: its own file name
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -45,6 +49,7 @@ struct PredictionInfo {
   std::string method;
   std::vector<std::string> frame_ids;
   std::string split_hash;
+  std::string file;
 };
 
 // Converts pred.json contents to and from JSON (FromJson throws dnd::Error naming `source`).
@@ -60,8 +65,9 @@ inline constexpr const char* kPredictionInfoFileName = "pred.json";
 // An opened prediction folder or stack: which ids it has, and their raw values on demand.
 class PredictionSource {
  public:
-  // Opens a folder or an (N, H, W) .npy; throws dnd::Error naming the path when pred.json is
-  // missing or malformed, or a stack's frame_ids disagree with its shape or repeat an id.
+  // Opens a folder (with `file`: the stack it names) or an (N, H, W) .npy; throws dnd::Error
+  // naming the path when pred.json is missing or malformed, `file` names no .npy in the folder,
+  // or a stack's frame_ids disagree with its shape or repeat an id.
   static PredictionSource Open(const std::filesystem::path& path);
 
   // Returns the metadata.
@@ -78,6 +84,10 @@ class PredictionSource {
   std::vector<std::string> Ids() const;
 
  private:
+  // Reads the stack at `stack_path` described by `info` (read from `info_path`).
+  static PredictionSource OpenStack(const std::filesystem::path& stack_path, PredictionInfo info,
+                                    const std::filesystem::path& info_path);
+
   std::filesystem::path path_;
   PredictionInfo info_;
   bool is_stack_ = false;
