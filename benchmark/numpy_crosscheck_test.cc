@@ -1,5 +1,8 @@
 // Cross-check of dnd eval's metrics against the independent NumPy implementation
-// (benchmark/numpy_metrics.py) on images with holes, people and clipping.
+// (benchmark/numpy_metrics.py) on images with holes, people and clipping, and on quantised
+// TUM-like images (PNG / 5000) whose predictions copy neighbouring quantised values, where
+// many ratios are exactly 5/4: delta must then agree exactly (NumPy's float64 ratio of the
+// float32 values decides ties as exact arithmetic does).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -27,10 +30,27 @@ TEST(NumpyCrossCheck, EvaluateAgreesWithNumpy) {
   std::vector<DepthMap> gts, preds;
   std::vector<InstanceMask> masks;
   CreateDirectories(dir / "pred");
-  for (int i = 0; i < 4; ++i) {
-    const SyntheticEvalImage image = MakeSyntheticEvalImage(53, 41, 3, 0.15, 40 + i);
+  constexpr int kImages = 6;
+  for (int i = 0; i < kImages; ++i) {
+    SyntheticEvalImage image = MakeSyntheticEvalImage(53, 41, 3, 0.15, 40 + i);
     DepthMap pred = MakeNoisyPrediction(image.gt, 0.3, 50 + i);
     pred.data[5] = 200.0f;  // clipped to 100 m
+    if (i >= 4) {
+      // TUM-like: depth stored as PNG / 5000, decoded as core_io does; the prediction copies
+      // the quantised value 1..3 pixels to the left, or a value exactly 5/4 or 4/5 of it.
+      for (float& g : image.gt.data) {
+        g = static_cast<float>(std::round(g * 5000.0) / 5000.0);
+      }
+      const int w = image.gt.width;
+      for (size_t p = 0; p < pred.data.size(); ++p) {
+        const double v = std::round(image.gt.data[p - p % w + (p % w) / 4 * 4] * 5000.0);
+        const int pick = static_cast<int>(p % 3);
+        const double stored = pick == 0   ? v
+                              : pick == 1 ? std::round(v / 4) * 5
+                                          : std::round(v / 5) * 4;
+        pred.data[p] = stored > 0 ? static_cast<float>(stored / 5000.0) : 1.0f;
+      }
+    }
     SyntheticSplitFrame frame;
     frame.id = "n" + std::to_string(i);
     frame.gt = image.gt;
@@ -60,13 +80,16 @@ TEST(NumpyCrossCheck, EvaluateAgreesWithNumpy) {
           EXPECT_TRUE(std::isnan(ours));
           continue;
         }
-        EXPECT_NEAR(ours, theirs, 2e-5 * std::abs(theirs) + 1e-6)
+        // Shares of pixel counts agree exactly; sums of float terms to float rounding.
+        const double tolerance =
+            fields[f].higher_is_better ? 1e-12 : 2e-5 * std::abs(theirs) + 1e-6;
+        EXPECT_NEAR(ours, theirs, tolerance)
             << result.images[i].frame_id << " " << RegionName(r) << " " << fields[f].name;
         ++compared;
       }
     }
   }
-  EXPECT_EQ(compared, 4 * 3 * 12);
+  EXPECT_EQ(compared, kImages * 3 * 12);
 }
 
 }  // namespace

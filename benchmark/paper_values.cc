@@ -31,7 +31,9 @@ const PaperValue* PaperRow::Find(const std::string& region, const std::string& m
   return m == r->second.end() ? nullptr : &m->second;
 }
 
-std::string PaperRow::Label() const { return variant.empty() ? method : method + " [" + variant + "]"; }
+std::string PaperRow::Label() const {
+  return variant.empty() ? method : method + " [" + variant + "]";
+}
 
 const std::vector<std::string>& PaperMetricNames() {
   static const std::vector<std::string> names = {"abs_rel", "sq_rel", "rmse_m", "rmse_log",
@@ -192,7 +194,8 @@ std::vector<PaperTable> ReadPaperTables(const fs::path& dir) {
   if (!fs::is_directory(dir)) Fail(dir.string(), ": paper_values folder does not exist");
   std::vector<fs::path> files;
   for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".json") files.push_back(entry.path());
+    if (entry.is_regular_file() && entry.path().extension() == ".json")
+      files.push_back(entry.path());
   }
   if (files.empty()) Fail(dir.string(), ": holds no paper_values *.json");
   std::sort(files.begin(), files.end());

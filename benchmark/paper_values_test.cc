@@ -95,13 +95,14 @@ class PaperValuesErrors : public ::testing::Test {
   // Writes a one-row table whose row `values` text is `values` and returns the error message.
   std::string ErrorOf(const std::string& values, const std::string& metrics = "[\"abs_rel\"]") {
     const fs::path file = dir_ / "t.json";
-    WriteFileAtomic(file, "{\"schema\": \"dnd.paper_values\", \"version\": 1, \"paper\": \"p\", "
-                          "\"table\": \"T\", \"experiment\": \"e\", \"dataset\": \"MS\", "
-                          "\"data\": \"real\", \"regions\": [\"F+B\"], \"metrics\": " +
-                              metrics +
-                              ", \"rows\": [{\"method\": \"M\", \"key\": \"m\", "
-                              "\"scaling\": \"none\", \"values\": " +
-                              values + "}]}");
+    WriteFileAtomic(file,
+                    "{\"schema\": \"dnd.paper_values\", \"version\": 1, \"paper\": \"p\", "
+                    "\"table\": \"T\", \"experiment\": \"e\", \"dataset\": \"MS\", "
+                    "\"data\": \"real\", \"regions\": [\"F+B\"], \"metrics\": " +
+                        metrics +
+                        ", \"rows\": [{\"method\": \"M\", \"key\": \"m\", "
+                        "\"scaling\": \"none\", \"values\": " +
+                        values + "}]}");
     try {
       ReadPaperTable(file);
     } catch (const Error& e) {

@@ -19,6 +19,11 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kLn10 = 2.302585092994045684;
+// The delta thresholds 1.25, 1.25^2 and 1.25^3: exact in binary (5^k / 4^k), and their product
+// with a float is exact in double (at most 24 + 7 significant bits).
+constexpr double kDelta1 = 1.25;
+constexpr double kDelta2 = 1.5625;
+constexpr double kDelta3 = 1.953125;
 
 }  // namespace
 
@@ -84,7 +89,8 @@ DepthMetrics FinalizeMetrics(const MetricSums& s, SqRelVariant sq_rel) {
 void AddPixelReference(double d, double g, MetricSums* s) {
   const double diff = d - g;
   const double e = std::log(d) - std::log(g);
-  const double ratio = std::max(d / g, g / d);
+  const double hi = std::max(d, g);
+  const double lo = std::min(d, g);
   s->n += 1;
   s->abs_rel += std::abs(diff) / g;
   s->sq_rel_gt += diff * diff / g;
@@ -96,9 +102,9 @@ void AddPixelReference(double d, double g, MetricSums* s) {
   s->abs_err += std::abs(diff);
   s->inv_abs += std::abs(1.0 / d - 1.0 / g);
   s->inv_sq += (1.0 / d - 1.0 / g) * (1.0 / d - 1.0 / g);
-  s->delta1 += ratio < 1.25 ? 1 : 0;
-  s->delta2 += ratio < 1.25 * 1.25 ? 1 : 0;
-  s->delta3 += ratio < 1.25 * 1.25 * 1.25 ? 1 : 0;
+  s->delta1 += hi < kDelta1 * lo ? 1 : 0;
+  s->delta2 += hi < kDelta2 * lo ? 1 : 0;
+  s->delta3 += hi < kDelta3 * lo ? 1 : 0;
 }
 
 namespace {
@@ -154,6 +160,34 @@ DND_INLINE typename Vec<N>::F LogN(typename Vec<N>::F x) {
   F r = y * z * p - SplatN<N>(0.5f) * z;
   r = r + e * SplatN<N>(-2.12194440e-4f);
   return y + r + e * SplatN<N>(0.693359375f);
+}
+
+// delta masks: -1 where max(d, g) < 1.25^k * min(d, g), k = 1, 2, 3, decided exactly for float
+// d and g, so that a ratio of exactly 1.25^k is never counted and float rounding of a ratio
+// cannot move a near-tie across the threshold. With hi = max, lo = min and 1.25^k = num / den
+// (5/4, 25/16, 125/64) the sign of den * hi - num * lo is computed without rounding error:
+// den * hi is exact (a power of two); lo = lo_h + lo_l with lo_h its top 12 significant bits
+// (a bit mask, exact) and lo_l the rest (exact), so num * lo_h and num * lo_l (<= 19 bits) are
+// exact; t = den * hi - num * lo_h is exact when the two are within a factor 2 (Sterbenz) and
+// otherwise far from 0 with the right sign; and t - num * lo_l rounds to a number of the sign
+// of the exact result (0 only for an exact tie). Fused multiply-adds change nothing here, as
+// every product is exact.
+template <int N>
+DND_INLINE void DeltaMasks(typename Vec<N>::F d, typename Vec<N>::F g,
+                           typename Vec<N>::I (&masks)[3]) {
+  typedef typename Vec<N>::F F;
+  typedef typename Vec<N>::I I;
+  const I d_above = d > g;
+  const F hi = (F)(((I)d & d_above) | ((I)g & ~d_above));
+  const F lo = (F)(((I)g & d_above) | ((I)d & ~d_above));
+  const F lo_h = (F)((I)lo & SplatNi<N>(static_cast<int32_t>(0xfffff000u)));
+  const F lo_l = lo - lo_h;
+  const float num[3] = {5.0f, 25.0f, 125.0f};
+  const float den[3] = {4.0f, 16.0f, 64.0f};
+  for (int k = 0; k < 3; ++k) {
+    const F t = hi * SplatN<N>(den[k]) - lo_h * SplatN<N>(num[k]);
+    masks[k] = (t - lo_l * SplatN<N>(num[k])) < SplatN<N>(0.0f);
+  }
 }
 
 // Sums per region: |rel|, rel*diff, rel^2, diff^2, e^2, e, |e|, |diff|, |inv|, inv^2,
@@ -269,9 +303,9 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
       part[0][k] += (F)((I)terms[k] & fm);
       part[1][k] += (F)((I)terms[k] & bm);
     }
-    const I c1 = (ratio < SplatN<N>(1.25f)) & (ratio > SplatN<N>(1.0f / 1.25f)) & one_bits;
-    const I c2 = (ratio < SplatN<N>(1.5625f)) & (ratio > SplatN<N>(1.0f / 1.5625f)) & one_bits;
-    const I c3 = (ratio < SplatN<N>(1.953125f)) & (ratio > SplatN<N>(1.0f / 1.953125f)) & one_bits;
+    I c[3];
+    DeltaMasks<N>(d, g, c);
+    const I c1 = c[0] & one_bits, c2 = c[1] & one_bits, c3 = c[2] & one_bits;
     part[0][10] += (F)(c1 & fm);
     part[1][10] += (F)(c1 & bm);
     part[0][11] += (F)(c2 & fm);

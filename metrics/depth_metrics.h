@@ -7,14 +7,20 @@
 //                 mean((d - g)^2 / g^2) (SqRelVariant::kOverGtSquared, the KITTI devkit)
 //   rmse_m        sqrt(mean((d - g)^2)), metres
 //   rmse_log      sqrt(mean(e^2))
-//   delta1/2/3    share of pixels with max(d / g, g / d) < 1.25^k, k = 1, 2, 3 (strict)
+//   delta1/2/3    share of pixels with max(d / g, g / d) < 1.25^k, k = 1, 2, 3, strict as
+//                 Eigen et al. and monodepth2 write it, and decided exactly on the values as
+//                 evaluated (float): max(d, g) < 1.25^k min(d, g) as in exact (or double)
+//                 arithmetic, so a ratio of exactly 1.25^k (quantised depth such as TUM's
+//                 PNG / 5000, with predictions that copy quantised values) is never counted and
+//                 float rounding of a ratio cannot move a near-tie across the threshold. This
+//                 agrees with a float64 NumPy evaluation of the same float32 arrays
 //   mae_m         mean(|d - g|), metres
 //   imae_per_km   1000 * mean(|1/d - 1/g|), 1/km
 //   irmse_per_km  1000 * sqrt(mean((1/d - 1/g)^2)), 1/km
 //   silog         100 * sqrt(mean(e^2) - mean(e)^2) (lambda = 1, x100 as BTS and DDAD)
 //   log10         mean(|log10 d - log10 g|)
-// Terms are computed per pixel in float; sums are kept in double precision (float partial sums
-// over at most 16 pixels per SIMD lane, then added to double accumulators).
+// Other terms are computed per pixel in float; sums are kept in double precision (float partial
+// sums over at most 16 pixels per SIMD lane, then added to double accumulators).
 #pragma once
 
 #include <cstdint>

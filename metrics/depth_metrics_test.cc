@@ -269,6 +269,121 @@ TEST_P(FusedKernel, HandComputedValuesOnBothKernels) {
   EXPECT_DOUBLE_EQ(m.delta1, 0.6);
 }
 
+// Exact rational test of max(a, b) < (num / den) * min(a, b) for positive floats: both are
+// m * 2^e with 24-bit integer m, compared as integers at a common exponent.
+bool ExactlyWithin(float a, float b, uint64_t num, uint64_t den) {
+  const float hi = std::max(a, b), lo = std::min(a, b);
+  int e_hi = 0, e_lo = 0;
+  const uint64_t m_hi = static_cast<uint64_t>(std::ldexp(std::frexp(hi, &e_hi), 24));
+  const uint64_t m_lo = static_cast<uint64_t>(std::ldexp(std::frexp(lo, &e_lo), 24));
+  const int shift = e_hi - e_lo;  // >= 0 since hi >= lo; the values here are within 2^3
+  EXPECT_LT(shift, 8);
+  return (den * m_hi) << shift < num * m_lo;
+}
+
+// Quantised depth as on TUM (PNG / 5000) with nearest-fill-like predictions that copy other
+// quantised values: many ratios are 5/4 (and 25/16, 125/64) of the stored integers. The count
+// must be the exact one on the decoded floats, on both kernels; a float ratio rounds many
+// near-ties onto 1.25f and drops or keeps them by accident.
+TEST_P(FusedKernel, DeltaIsExactOnQuantisedTumDepth) {
+  SCOPED_TRACE(KernelInstructionSet());
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> base(400, 3000), pick(0, 6);  // values <= 46875
+  std::vector<float> g, d;
+  int exact_ties = 0;
+  for (int i = 0; i < 3001; ++i) {  // odd: the row tail is exercised too
+    const int k = base(rng);
+    int vg = 0, vd = 0;
+    switch (pick(rng)) {
+      case 0:
+        vg = 4 * k, vd = 5 * k;
+        break;  // d / g = 5/4
+      case 1:
+        vg = 5 * k, vd = 4 * k;
+        break;  // g / d = 5/4
+      case 2:
+        vg = 16 * k / 4, vd = 25 * k / 4;
+        break;
+      case 3:
+        vg = 64 * k / 8, vd = 125 * k / 8;
+        break;
+      case 4:
+        vg = 4 * k, vd = 5 * k - 1;
+        break;  // just inside
+      case 5:
+        vg = 4 * k, vd = 5 * k + 1;
+        break;  // just outside
+      default:
+        vg = 4 * k, vd = 4 * k + pick(rng);
+        break;
+    }
+    // Decoded as core_io decodes png16: float(value / 5000.0).
+    g.push_back(static_cast<float>(vg / 5000.0));
+    d.push_back(static_cast<float>(vd / 5000.0));
+    exact_ties +=
+        4.0 * std::max<double>(g.back(), d.back()) == 5.0 * std::min<double>(g.back(), d.back());
+  }
+  EXPECT_GT(exact_ties, 50);  // the decoded floats themselves are often exactly 5/4 apart
+  int64_t want1 = 0, want2 = 0, want3 = 0;
+  for (size_t i = 0; i < g.size(); ++i) {
+    want1 += ExactlyWithin(d[i], g[i], 5, 4);
+    want2 += ExactlyWithin(d[i], g[i], 25, 16);
+    want3 += ExactlyWithin(d[i], g[i], 125, 64);
+  }
+  const KernelOptions k = PlainOptions();
+  const ImageSums sums =
+      AccumulateImage(d.data(), g.data(), nullptr, static_cast<int>(g.size()), 1, k);
+  EXPECT_EQ(sums.b.n, static_cast<int64_t>(g.size()));
+  EXPECT_EQ(sums.b.delta1, want1);
+  EXPECT_EQ(sums.b.delta2, want2);
+  EXPECT_EQ(sums.b.delta3, want3);
+  MetricSums reference;
+  for (size_t i = 0; i < g.size(); ++i) AddPixelReference(d[i], g[i], &reference);
+  EXPECT_EQ(reference.delta1, want1);
+  EXPECT_EQ(reference.delta2, want2);
+  EXPECT_EQ(reference.delta3, want3);
+  // Exact ties are outside: d = 1.25 g and g = 1.25 d, and 1.25^2, 1.25^3, on both kernels.
+  const DepthMetrics m =
+      Eval({1.25f, 1.0f, 2.0f, 1.5625f, 1.953125f, 1.0f}, {1.0f, 1.25f, 2.5f, 1.0f, 1.0f, 1.0f});
+  EXPECT_DOUBLE_EQ(m.delta1, 1.0 / 6);  // only 1 / 1
+  EXPECT_DOUBLE_EQ(m.delta2, 4.0 / 6);  // not 1.5625 and 1.953125
+  EXPECT_DOUBLE_EQ(m.delta3, 5.0 / 6);  // not 1.953125
+}
+
+// Floats a few ulps either side of each threshold, over many magnitudes: the kernel's count is
+// the exact one.
+TEST_P(FusedKernel, DeltaIsExactNearEveryThreshold) {
+  SCOPED_TRACE(KernelInstructionSet());
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> depth(0.11f, 70.0f);
+  std::uniform_int_distribution<int> ulps(-3, 3), which(0, 5);
+  const double thresholds[3] = {1.25, 1.5625, 1.953125};
+  std::vector<float> g, d;
+  for (int i = 0; i < 4099; ++i) {
+    const float base = depth(rng);
+    const int w = which(rng);
+    float other = static_cast<float>(base * thresholds[w % 3]);
+    for (int u = ulps(rng); u != 0; u += u > 0 ? -1 : 1) {
+      other = std::nextafter(other, u > 0 ? 1e9f : 0.0f);
+    }
+    if (other >= 99.0f) other = base;
+    (w < 3 ? g : d).push_back(base);
+    (w < 3 ? d : g).push_back(other);
+  }
+  int64_t want[3] = {0, 0, 0};
+  for (size_t i = 0; i < g.size(); ++i) {
+    want[0] += ExactlyWithin(d[i], g[i], 5, 4);
+    want[1] += ExactlyWithin(d[i], g[i], 25, 16);
+    want[2] += ExactlyWithin(d[i], g[i], 125, 64);
+  }
+  const ImageSums sums =
+      AccumulateImage(d.data(), g.data(), nullptr, static_cast<int>(g.size()), 1, PlainOptions());
+  ASSERT_EQ(sums.b.n, static_cast<int64_t>(g.size()));
+  EXPECT_EQ(sums.b.delta1, want[0]);
+  EXPECT_EQ(sums.b.delta2, want[1]);
+  EXPECT_EQ(sums.b.delta3, want[2]);
+}
+
 TEST_P(FusedKernel, DoubleSumsStayAccurateOverManyPixels) {
   // 4 Mpixel of constant error: float accumulation would drift by ~1e-2 relative.
   const int w = 2048, h = 2048;
