@@ -15,8 +15,9 @@ option(DND_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer"
 option(DND_WERROR "Treat compiler warnings in project code as errors" OFF)
 option(DND_BUILD_TESTS "Build the GoogleTest tests" ON)
 option(DND_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(DND_VENDORED_JSON "Use third_party/nlohmann_json even when the system has nlohmann-json" OFF)
 # Folders to build (all by default); a subset speeds up work on one layer, e.g. "util;core;core_io".
-set(DND_FOLDERS "util;core;core_io;synth;ingest;metrics;benchmark;reports;model" CACHE STRING
+set(DND_FOLDERS "util;pack;core;core_io;synth;ingest;metrics;benchmark;reports;model" CACHE STRING
     "Library folders to build")
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -61,13 +62,25 @@ endif()
 
 find_package(Threads REQUIRED)
 
+# nlohmann-json, the one JSON library (util, pack and model use it too): the system package, or
+# the vendored copy of the same version (third_party/nlohmann_json/README.md).
+if(NOT DND_VENDORED_JSON)
+  find_package(nlohmann_json 3 QUIET)
+endif()
+if(NOT TARGET nlohmann_json::nlohmann_json)
+  add_library(dnd_vendored_nlohmann_json INTERFACE)
+  target_include_directories(dnd_vendored_nlohmann_json SYSTEM INTERFACE
+    ${PROJECT_SOURCE_DIR}/third_party/nlohmann_json/include)
+  add_library(nlohmann_json::nlohmann_json ALIAS dnd_vendored_nlohmann_json)
+  message(STATUS "nlohmann-json: vendored copy in third_party/nlohmann_json")
+endif()
+
 if(DND_MODEL_ONLY)
-  set(DND_FOLDERS "util;model")
+  set(DND_FOLDERS "util;pack;model")
   set(DND_BUILD_TESTS OFF)
   set(DND_BUILD_BENCHMARKS OFF)
 else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-  find_package(nlohmann_json 3 REQUIRED)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d video)
   find_package(OpenImageIO CONFIG REQUIRED)
 endif()
@@ -84,7 +97,7 @@ endif()
 include(cmake/dnd_helpers.cmake)
 
 # Library folders, bottom to top.
-foreach(folder util core core_io synth ingest metrics benchmark reports)
+foreach(folder util pack core core_io synth ingest metrics benchmark reports)
   if(folder IN_LIST DND_FOLDERS AND EXISTS ${PROJECT_SOURCE_DIR}/${folder}/CMakeLists.txt)
     add_subdirectory(${folder})
   endif()

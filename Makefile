@@ -3,7 +3,7 @@ BUILD_DIR ?= build
 BUILD_TYPE ?= Release
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
-DND_FOLDERS ?= util;core;core_io;synth;ingest;metrics;benchmark;reports;model
+DND_FOLDERS ?= util;pack;core;core_io;synth;ingest;metrics;benchmark;reports;model
 CTEST_FLAGS ?=
 
 .PHONY: all deps configure build demo test test-fast format lint clean

@@ -4,7 +4,7 @@
 #include <memory>
 
 #include "cli/commands.h"
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 #include "model/trainer.h"
 #include "util/error.h"
 #include "util/file_util.h"

@@ -16,7 +16,7 @@ dnd_library(dnd_ingest ${sources})
 # Where the TUM partition list lives (ingest/tum/lists/), for the default of `dnd ingest tum`.
 target_compile_definitions(dnd_ingest PRIVATE DND_INGEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(dnd_ingest
-  PUBLIC dnd_core_io
+  PUBLIC dnd_core_io dnd_pack
   PRIVATE ${OpenCV_LIBS} SQLite::SQLite3 ${HDF5_C_LIBRARIES} ${MATIO_LIBRARY})
 target_include_directories(dnd_ingest SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MATIO_INCLUDE_DIR})
 if(PCL_FOUND)

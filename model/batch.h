@@ -12,7 +12,7 @@
 #include <thread>
 #include <vector>
 
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 
 namespace dnd {
 

@@ -2,7 +2,7 @@
 //
 // The network maps its sigmoid to inverse depth in [1 / max_depth_m, 1 / min_depth_m], so the
 // range bounds every prediction. When `dnd train` is not given --min-depth / --max-depth, it
-// derives them from the training pack's manifest (model/pack_format.h):
+// derives them from the training pack's manifest (pack/pack_format.h):
 //   max_depth_m = depth_valid_range_m[1], split.json's gt_valid_range_m: the range in which the
 //                 dataset's depth sensor measures and `dnd eval` scores predictions;
 //   min_depth_m = max(depth_valid_range_m[0], kMinDepthShareOfSparseP1 x the sparse depths' p1)
@@ -13,7 +13,7 @@
 
 #include <string>
 
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 
 namespace dnd {
 

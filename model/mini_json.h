@@ -1,5 +1,5 @@
 // A small JSON reader for model/, which may not depend on a JSON library: it reads the pack
-// manifest (model/pack_format.h) and a run's config.json (model/trainer.h). Writing uses
+// manifest (pack/pack_format.h) and a run's config.json (model/trainer.h). Writing uses
 // util/json_writer.h.
 #pragma once
 

@@ -18,7 +18,7 @@
 #include "model/losses.h"
 #include "model/mini_json.h"
 #include "model/network.h"
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/json_writer.h"

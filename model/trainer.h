@@ -108,7 +108,7 @@ struct TrainSummary {
 };
 
 // Trains on a pack and writes RUN (see above). Throws dnd::Error for a bad pack or options,
-// and refuses a pack with ground truth (model/pack_format.h ReadPack).
+// and refuses a pack with ground truth (pack/pack_format.h ReadPack).
 TrainSummary RunTraining(const TrainOptions& options);
 
 // Upsamples one predicted map from the network's size to the split's: `inverse_depth_in`

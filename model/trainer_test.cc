@@ -9,7 +9,8 @@
 
 #include "model/depth_range.h"
 #include "model/mini_json.h"
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
+#include "pack/pack_shard_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -50,85 +51,55 @@ void WriteTinyPack(const fs::path& dir, const std::string& partition, int n, int
   auto sparse_depth = [&](int x) {
     return static_cast<float>(far_m > 0 ? 4.0 + (far_m - 4.0) * x / (w - 1) : 4.0);
   };
-  if (far_m > 0) {
-    m.depth_valid_range_m = std::array<double, 2>{0.1, 80.0};
-    std::vector<float> depths;
-    for (int i = 0; i < n; ++i) {
-      for (int k = 0; k < 40; ++k) depths.push_back(sparse_depth((k * 7) % w));
-    }
-    m.sparse_depth_m = ComputeSparseDepthStats(depths);
-  }
-  WriteFileAtomic(dir / kPackManifestFileName, PackManifestToJson(m));
-  NpyArray is_centre = MakeNpyArray(NpyDtype::kUint8, {n});
-  NpyArray intrinsics = MakeNpyArray(NpyDtype::kFloat64, {n, 4});
-  NpyArray source_size = MakeNpyArray(NpyDtype::kInt32, {n, 2});
-  NpyArray neighbors = MakeNpyArray(NpyDtype::kInt32, {n, 2});
-  NpyArray tp_from_t = MakeNpyArray(NpyDtype::kFloat64, {n, 2, 4, 4});
-  NpyArray cam_up = MakeNpyArray(NpyDtype::kFloat64, {n, 3});
+  PackShardWriter writer(dir, w, h, n, m.frames_per_shard);
   const double f = 0.9 * w;
   for (int i = 0; i < n; ++i) {
-    is_centre.MutableAs<uint8_t>()[i] = 1;
-    double* k = intrinsics.MutableAs<double>() + 4 * i;
-    k[0] = f;
-    k[1] = f;
-    k[2] = w / 2.0;
-    k[3] = h / 2.0;
-    source_size.MutableAs<int32_t>()[2 * i] = source_w;
-    source_size.MutableAs<int32_t>()[2 * i + 1] = source_h;
+    PackFrameInfo info;
+    info.is_centre = true;
+    info.intrinsics = {f, f, w / 2.0, h / 2.0};
+    info.source_size = {source_w, source_h};
     const bool train = partition == "train";
-    neighbors.MutableAs<int32_t>()[2 * i] = train && i > 0 ? i - 1 : -1;
-    neighbors.MutableAs<int32_t>()[2 * i + 1] = train && i + 1 < n ? i + 1 : -1;
+    info.neighbors = {train && i > 0 ? i - 1 : -1, train && i + 1 < n ? i + 1 : -1};
     for (int s = 0; s < 2; ++s) {
-      double* pose = tp_from_t.MutableAs<double>() + (i * 2 + s) * 16;
-      for (int d = 0; d < 4; ++d) pose[5 * d] = 1.0;
-      if (neighbors.As<int32_t>()[2 * i + s] >= 0) pose[3] = s == 0 ? 0.1 : -0.1;
+      if (info.neighbors[s] >= 0) info.tp_from_t[s][3] = s == 0 ? 0.1 : -0.1;
     }
-    cam_up.MutableAs<double>()[3 * i + 1] = -1.0;
+    info.cam_up = {0, -1, 0};
+    writer.SetFrameInfo(i, info);
   }
-  WriteNpy(dir / "is_centre.npy", is_centre);
-  WriteNpy(dir / "intrinsics.npy", intrinsics);
-  WriteNpy(dir / "source_size.npy", source_size);
-  WriteNpy(dir / "neighbors.npy", neighbors);
-  WriteNpy(dir / "tp_from_t.npy", tp_from_t);
-  WriteNpy(dir / "cam_up.npy", cam_up);
-  for (int64_t shard = 0; shard < m.NumShards(); ++shard) {
-    const int first = static_cast<int>(shard * m.frames_per_shard);
-    const int count = std::min<int>(static_cast<int>(m.frames_per_shard), n - first);
-    NpyArray rgb = MakeNpyArray(NpyDtype::kUint8, {count, h, w, 3});
-    NpyArray mask = MakeNpyArray(NpyDtype::kUint8, {count, h, w});
-    NpyArray flow = MakeNpyArray(NpyDtype::kFloat16, {count, 2, h, w, 2});
-    NpyArray offsets = MakeNpyArray(NpyDtype::kInt64, {count + 1});
+  std::vector<uint8_t> rgb(static_cast<size_t>(h) * w * 3);
+  std::vector<uint8_t> mask(static_cast<size_t>(h) * w);
+  for (int i = 0; i < n; ++i) {
+    const double cx = 0.1 * i;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const double wx = cx + (x + 0.5 - w / 2.0) / f * 4.0;
+        const double wy = (y + 0.5 - h / 2.0) / f * 4.0;
+        uint8_t* p = rgb.data() + (static_cast<size_t>(y) * w + x) * 3;
+        p[0] = static_cast<uint8_t>(128 + 100 * std::sin(6 * wx) * std::cos(5 * wy));
+        p[1] = static_cast<uint8_t>(128 + 80 * std::sin(4 * wx + 3 * wy));
+        p[2] = static_cast<uint8_t>(128 + 60 * std::cos(7 * wy));
+        const bool person = y >= h / 4 && y < h / 2 && x >= w / 3 && x < w / 2;
+        mask[static_cast<size_t>(y) * w + x] = person ? 1 : 0;
+      }
+    }
     std::vector<float> points;
-    for (int c = 0; c < count; ++c) {
-      const double cx = 0.1 * (first + c);
-      for (int y = 0; y < h; ++y) {
-        for (int x = 0; x < w; ++x) {
-          const double wx = cx + (x + 0.5 - w / 2.0) / f * 4.0;
-          const double wy = (y + 0.5 - h / 2.0) / f * 4.0;
-          uint8_t* p = rgb.MutableAs<uint8_t>() + ((static_cast<int64_t>(c) * h + y) * w + x) * 3;
-          p[0] = static_cast<uint8_t>(128 + 100 * std::sin(6 * wx) * std::cos(5 * wy));
-          p[1] = static_cast<uint8_t>(128 + 80 * std::sin(4 * wx + 3 * wy));
-          p[2] = static_cast<uint8_t>(128 + 60 * std::cos(7 * wy));
-          const bool person = y >= h / 4 && y < h / 2 && x >= w / 3 && x < w / 2;
-          mask.MutableAs<uint8_t>()[(static_cast<int64_t>(c) * h + y) * w + x] = person ? 1 : 0;
-        }
-      }
-      for (int k = 0; k < 40; ++k) {
-        points.push_back(static_cast<float>((k * 7) % w));
-        points.push_back(static_cast<float>((k * 13) % h));
-        points.push_back(sparse_depth((k * 7) % w));
-      }
-      offsets.MutableAs<int64_t>()[c + 1] = static_cast<int64_t>(points.size() / 3);
+    for (int k = 0; k < 40; ++k) {
+      points.push_back(static_cast<float>((k * 7) % w));
+      points.push_back(static_cast<float>((k * 13) % h));
+      points.push_back(sparse_depth((k * 7) % w));
     }
-    NpyArray sparse_points =
-        MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(points.size() / 3), 3});
-    std::copy(points.begin(), points.end(), sparse_points.MutableAs<float>());
-    WriteNpy(dir / PackShardFileName("rgb", shard), rgb);
-    WriteNpy(dir / PackShardFileName("mask", shard), mask);
-    WriteNpy(dir / PackShardFileName("flow", shard), flow);
-    WriteNpy(dir / PackShardFileName("sparse_offsets", shard), offsets);
-    WriteNpy(dir / PackShardFileName("sparse_points", shard), sparse_points);
+    PackFrameArrays arrays;
+    arrays.rgb = rgb.data();
+    arrays.mask = mask.data();
+    arrays.sparse_points = &points;
+    writer.AddFrame(arrays);
   }
+  const SparseDepthStats stats = writer.Finish();
+  if (far_m > 0) {
+    m.depth_valid_range_m = std::array<double, 2>{0.1, 80.0};
+    m.sparse_depth_m = stats;
+  }
+  WriteFileAtomic(dir / kPackManifestFileName, PackManifestToJson(m));
 }
 
 TrainOptions TinyOptions(const fs::path& pack, const fs::path& run) {
@@ -166,35 +137,6 @@ class TrainerTest : public ::testing::Test {
  protected:
   void SetUp() override { Progress::SetQuiet(true); }
 };
-
-TEST_F(TrainerTest, PackManifestRoundTrips) {
-  PackManifest m;
-  m.width = 64;
-  m.height = 32;
-  m.split_sha256 = "abc";
-  m.world_up = std::array<double, 3>{0, -1, 0};
-  m.frame_ids = {"a", "b\"c"};
-  m.centre_count = 2;
-  const PackManifest back = PackManifestFromJson(PackManifestToJson(m), "test");
-  EXPECT_EQ(back.width, 64);
-  EXPECT_EQ(back.frame_ids, m.frame_ids);
-  ASSERT_TRUE(back.world_up.has_value());
-  EXPECT_EQ((*back.world_up)[1], -1.0);
-  EXPECT_THROW(PackManifestFromJson("{\"format\": \"dnd_pack\"", "broken"), Error);
-  EXPECT_FALSE(back.depth_valid_range_m.has_value());  // older packs have no depth fields
-  // Numpy's linear percentiles: rank p / 100 * (n - 1) between order statistics.
-  m.sparse_depth_m = ComputeSparseDepthStats({5, 1, 4, 2, 3});
-  m.depth_valid_range_m = std::array<double, 2>{0.5, 60};
-  const PackManifest with = PackManifestFromJson(PackManifestToJson(m), "test");
-  ASSERT_TRUE(with.sparse_depth_m.has_value());
-  EXPECT_EQ(with.sparse_depth_m->count, 5);
-  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p0, 1.0);
-  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p5, 1.2);
-  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p50, 3.0);
-  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p99, 4.96);
-  EXPECT_DOUBLE_EQ(with.sparse_depth_m->p100, 5.0);
-  EXPECT_EQ((*with.depth_valid_range_m)[1], 60.0);
-}
 
 // Flags win; otherwise the far end is the split's gt_valid_range_m and the near end a quarter
 // of the sparse p1 (never below the valid range's minimum); old packs fall back to 0.1 .. 20 m.

@@ -1,5 +1,6 @@
 // `dnd pack`: resizes a split's frames once into a training or test pack (the format is defined
-// and documented in model/pack_format.h; this writer needs OpenCV, the reader does not).
+// and documented in pack/pack_format.h; this writer resizes with OpenCV and hands the frames to
+// pack/pack_shard_writer.h, which, like the reader, needs util alone).
 //
 // Optical flow of a training pack: by default OpenCV DIS (PRESET_MEDIUM) on grey images at the
 // pack resolution (manifest flow_method "dis_medium"). With PackOptions::flow_dir it is imported
@@ -20,7 +21,7 @@
 #include <cstdint>
 #include <string>
 
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 
 namespace dnd {
 
@@ -66,7 +67,7 @@ struct PackSummary {
   int64_t flo_files = 0;
   int64_t flo_unknown_vectors = 0;
   // The depth range recorded in the manifest: split.json's gt_valid_range_m and the packed
-  // sparse depths (model/pack_format.h).
+  // sparse depths (pack/pack_format.h).
   std::array<double, 2> depth_valid_range_m = {0, 0};
   SparseDepthStats sparse_depth_m;
 };

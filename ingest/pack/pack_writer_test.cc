@@ -11,7 +11,7 @@
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
 #include "ingest/pack/flo_io.h"
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"

@@ -1,11 +1,13 @@
-// The training-pack format: what `dnd pack` (ingest/pack/) writes and model/ reads.
+// The training-pack format: what `dnd pack` (ingest/pack/) writes and model/ reads. It is its
+// own library, on util alone (util <- pack <- {ingest, model}), so that the model-only build
+// reads packs without the ingest stack; pack/pack_shard_writer.h writes the arrays.
 //
 // A pack holds a split's frames resized once to the training resolution, so that the trainer
 // and predictor need nothing but LibTorch and util. It never holds ground truth: ReadPack()
 // refuses a pack with any "gt" field or file (the trainer never sees gt or oracle depth).
 //
 // A pack is a folder with (N pack frames, S frames per shard, H x W the pack resolution):
-//   manifest.json         PackManifest (below), written with util/json_writer.h; it also
+//   manifest.json         PackManifest (below), written by PackManifestToJson(); it also
 //                         carries the depth range of the data (depth_valid_range_m,
 //                         sparse_depth_m), from which `dnd train` derives its output range
 //   provenance.json       how it was made (util/provenance.h)
@@ -41,18 +43,13 @@
 //                         (dx, dy), so that I_t(p) ~ I_t'(p + flow); 0 where missing
 #pragma once
 
-#include <algorithm>
 #include <array>
-#include <cmath>
 #include <cstdint>
-#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <string>
-#include <utility>
 #include <vector>
 
-#include "util/json_writer.h"
 #include "util/npy.h"
 
 namespace dnd {
@@ -72,29 +69,8 @@ struct SparseDepthStats {
   double p0 = 0, p1 = 0, p5 = 0, p50 = 0, p95 = 0, p99 = 0, p100 = 0;
 };
 
-// Returns the statistics of `depths_m` (unsorted; count 0 and zeros when empty). Inline, like
-// the manifest writer, so that the pack writer in ingest/ needs only util.
-inline SparseDepthStats ComputeSparseDepthStats(std::vector<float> depths_m) {
-  SparseDepthStats stats;
-  stats.count = static_cast<int64_t>(depths_m.size());
-  if (depths_m.empty()) return stats;
-  std::sort(depths_m.begin(), depths_m.end());
-  auto at = [&](double percent) {
-    const double rank = percent / 100.0 * static_cast<double>(depths_m.size() - 1);
-    const size_t below = static_cast<size_t>(std::floor(rank));
-    const size_t above = std::min(below + 1, depths_m.size() - 1);
-    const double t = rank - static_cast<double>(below);
-    return (1.0 - t) * depths_m[below] + t * depths_m[above];
-  };
-  stats.p0 = at(0);
-  stats.p1 = at(1);
-  stats.p5 = at(5);
-  stats.p50 = at(50);
-  stats.p95 = at(95);
-  stats.p99 = at(99);
-  stats.p100 = at(100);
-  return stats;
-}
+// Returns the statistics of `depths_m` (unsorted; count 0 and zeros when empty).
+SparseDepthStats ComputeSparseDepthStats(std::vector<float> depths_m);
 
 // manifest.json, field by field.
 struct PackManifest {
@@ -149,87 +125,12 @@ struct PackManifest {
 
 // Returns the file name of shard `shard` of array `kind` ("rgb", "mask", ...), e.g.
 // "rgb_00003.npy".
-inline std::string PackShardFileName(const std::string& kind, int64_t shard) {
-  char number[16];
-  std::snprintf(number, sizeof(number), "%05lld", static_cast<long long>(shard));
-  return kind + "_" + number + ".npy";
-}
+std::string PackShardFileName(const std::string& kind, int64_t shard);
 
-// Returns manifest.json's text (header-only so that the writer in ingest/ needs only util).
-inline std::string PackManifestToJson(const PackManifest& manifest) {
-  JsonWriter json;
-  json.BeginObject();
-  json.Key("format");
-  json.String(manifest.format);
-  json.Key("version");
-  json.Int(manifest.version);
-  json.Key("partition");
-  json.String(manifest.partition);
-  json.Key("width");
-  json.Int(manifest.width);
-  json.Key("height");
-  json.Int(manifest.height);
-  json.Key("dataset");
-  json.String(manifest.dataset);
-  json.Key("split_dir");
-  json.String(manifest.split_dir);
-  json.Key("split_sha256");
-  json.String(manifest.split_sha256);
-  json.Key("sparse_variant");
-  json.String(manifest.sparse_variant);
-  json.Key("sparse_scale");
-  json.String(manifest.sparse_scale);
-  json.Key("mask_kind");
-  json.String(manifest.mask_kind);
-  json.Key("mask_source");
-  json.String(manifest.mask_source);
-  json.Key("flow_method");
-  json.String(manifest.flow_method);
-  json.Key("world_up");
-  if (manifest.world_up) {
-    json.BeginArray();
-    for (double v : *manifest.world_up) json.Double(v);
-    json.EndArray();
-  } else {
-    json.Null();
-  }
-  if (manifest.depth_valid_range_m) {
-    json.Key("depth_valid_range_m");
-    json.BeginArray();
-    for (double v : *manifest.depth_valid_range_m) json.Double(v);
-    json.EndArray();
-  }
-  if (manifest.sparse_depth_m) {
-    const SparseDepthStats& s = *manifest.sparse_depth_m;
-    json.Key("sparse_depth_m");
-    json.BeginObject();
-    json.Key("count");
-    json.Int(s.count);
-    const std::pair<const char*, double> values[] = {{"p0", s.p0},   {"p1", s.p1},
-                                                     {"p5", s.p5},   {"p50", s.p50},
-                                                     {"p95", s.p95}, {"p99", s.p99},
-                                                     {"p100", s.p100}};
-    for (const auto& [key, value] : values) {
-      json.Key(key);
-      json.Double(value);
-    }
-    json.EndObject();
-  }
-  json.Key("frames_per_shard");
-  json.Int(manifest.frames_per_shard);
-  json.Key("frame_count");
-  json.Int(static_cast<int64_t>(manifest.frame_ids.size()));
-  json.Key("centre_count");
-  json.Int(manifest.centre_count);
-  json.Key("frame_ids");
-  json.BeginArray();
-  for (const std::string& id : manifest.frame_ids) json.String(id);
-  json.EndArray();
-  json.EndObject();
-  return json.str() + "\n";
-}
+// Returns manifest.json's text: one line of compact JSON, keys in the order above, and a newline.
+std::string PackManifestToJson(const PackManifest& manifest);
 
-// A whole pack in memory, shards concatenated (defined in model/; the trainer's input).
+// A whole pack in memory, shards concatenated (the trainer's and the predictor's input).
 struct PackData {
   std::filesystem::path dir;
   PackManifest manifest;
@@ -249,6 +150,10 @@ struct PackData {
   // Returns the pack indices of the centre frames in pack order.
   std::vector<int64_t> CentreIndices() const;
 };
+
+// Returns true when a manifest key or a file name refers to ground truth ("gt", "gt_*",
+// "gt.*", "gt-*", any case); a pack never holds one.
+bool PackNameMentionsGt(const std::string& name);
 
 // Parses manifest.json text; throws dnd::Error naming `source` for a missing or mistyped field,
 // another format or version, or any field about ground truth.

@@ -1,9 +1,8 @@
-#include "model/pack_format.h"
+#include "pack/pack_format.h"
 
 #include <cmath>
 #include <cstring>
 
-#include "model/mini_json.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/string_util.h"
@@ -32,12 +31,6 @@ NpyArray ReadChecked(const std::filesystem::path& path, NpyDtype dtype,
   return array;
 }
 
-bool MentionsGt(const std::string& name) {
-  const std::string lower = ToLower(name);
-  return lower == "gt" || StartsWith(lower, "gt_") || StartsWith(lower, "gt.") ||
-         StartsWith(lower, "gt-");
-}
-
 }  // namespace
 
 std::vector<int64_t> PackData::CentreIndices() const {
@@ -49,77 +42,6 @@ std::vector<int64_t> PackData::CentreIndices() const {
   return indices;
 }
 
-PackManifest PackManifestFromJson(const std::string& text, const std::string& source) {
-  const MiniJson json = ParseMiniJson(text, source);
-  Check(json.type == MiniJson::Type::kObject, source, ": the manifest must be a JSON object");
-  for (const auto& [key, value] : json.object) {
-    Check(!MentionsGt(key), source, ": field '", key,
-          "' refers to ground truth; a pack never holds gt (the trainer must not read it)");
-  }
-  PackManifest manifest;
-  manifest.format = json.At("format", source).AsString(source, "format");
-  Check(manifest.format == "dnd_pack", source, ": format '", manifest.format,
-        "', expected 'dnd_pack'");
-  manifest.version = static_cast<int>(json.At("version", source).AsInt(source, "version"));
-  Check(manifest.version == kPackFormatVersion, source, ": pack format version ", manifest.version,
-        ", this build reads version ", kPackFormatVersion);
-  manifest.partition = json.At("partition", source).AsString(source, "partition");
-  Check(manifest.partition == "train" || manifest.partition == "test", source, ": partition '",
-        manifest.partition, "' must be train or test");
-  manifest.width = static_cast<int>(json.At("width", source).AsInt(source, "width"));
-  manifest.height = static_cast<int>(json.At("height", source).AsInt(source, "height"));
-  Check(manifest.width > 0 && manifest.height > 0, source, ": width and height must be > 0");
-  manifest.dataset = json.At("dataset", source).AsString(source, "dataset");
-  manifest.split_dir = json.At("split_dir", source).AsString(source, "split_dir");
-  manifest.split_sha256 = json.At("split_sha256", source).AsString(source, "split_sha256");
-  manifest.sparse_variant = json.At("sparse_variant", source).AsString(source, "sparse_variant");
-  manifest.sparse_scale = json.At("sparse_scale", source).AsString(source, "sparse_scale");
-  manifest.mask_kind = json.At("mask_kind", source).AsString(source, "mask_kind");
-  manifest.mask_source = json.At("mask_source", source).AsString(source, "mask_source");
-  manifest.flow_method = json.At("flow_method", source).AsString(source, "flow_method");
-  const MiniJson& up = json.At("world_up", source);
-  if (!up.IsNull()) {
-    Check(up.type == MiniJson::Type::kArray && up.array.size() == 3, source,
-          ": world_up must be null or an array of 3 numbers");
-    std::array<double, 3> v{};
-    for (int i = 0; i < 3; ++i) v[i] = up.array[i].AsDouble(source, "world_up");
-    manifest.world_up = v;
-  }
-  if (const MiniJson* range = json.Find("depth_valid_range_m")) {
-    Check(range->type == MiniJson::Type::kArray && range->array.size() == 2, source,
-          ": depth_valid_range_m must be [min, max]");
-    const std::array<double, 2> r = {range->array[0].AsDouble(source, "depth_valid_range_m"),
-                                     range->array[1].AsDouble(source, "depth_valid_range_m")};
-    Check(r[0] >= 0 && r[1] > r[0], source, ": depth_valid_range_m must satisfy 0 <= min < max");
-    manifest.depth_valid_range_m = r;
-  }
-  if (const MiniJson* sparse = json.Find("sparse_depth_m")) {
-    SparseDepthStats s;
-    s.count = sparse->At("count", source).AsInt(source, "sparse_depth_m.count");
-    double* fields[] = {&s.p0, &s.p1, &s.p5, &s.p50, &s.p95, &s.p99, &s.p100};
-    const char* names[] = {"p0", "p1", "p5", "p50", "p95", "p99", "p100"};
-    for (int i = 0; i < 7; ++i) {
-      *fields[i] = sparse->At(names[i], source).AsDouble(source, std::string("sparse_depth_m.") +
-                                                                    names[i]);
-      Check(i == 0 || *fields[i] >= *fields[i - 1], source,
-            ": sparse_depth_m percentiles must not decrease (", names[i], ")");
-    }
-    Check(s.count >= 0 && s.p0 >= 0, source, ": sparse_depth_m must hold a count and depths >= 0");
-    manifest.sparse_depth_m = s;
-  }
-  manifest.frames_per_shard = json.At("frames_per_shard", source).AsInt(source, "frames_per_shard");
-  Check(manifest.frames_per_shard > 0, source, ": frames_per_shard must be > 0");
-  manifest.centre_count = json.At("centre_count", source).AsInt(source, "centre_count");
-  const MiniJson& ids = json.At("frame_ids", source);
-  Check(ids.type == MiniJson::Type::kArray, source, ": frame_ids must be an array");
-  for (const MiniJson& id : ids.array)
-    manifest.frame_ids.push_back(id.AsString(source, "frame_ids"));
-  const int64_t frame_count = json.At("frame_count", source).AsInt(source, "frame_count");
-  Check(frame_count == static_cast<int64_t>(manifest.frame_ids.size()), source, ": frame_count ",
-        frame_count, " but ", manifest.frame_ids.size(), " frame_ids");
-  return manifest;
-}
-
 PackData ReadPack(const std::filesystem::path& dir) {
   const std::filesystem::path manifest_path = dir / kPackManifestFileName;
   Check(std::filesystem::is_regular_file(manifest_path), dir.string(),
@@ -127,7 +49,7 @@ PackData ReadPack(const std::filesystem::path& dir) {
   std::error_code error;
   for (const auto& entry : std::filesystem::directory_iterator(dir, error)) {
     const std::string name = entry.path().filename().string();
-    Check(!MentionsGt(name) && !StartsWith(ToLower(name), "gt"), entry.path().string(),
+    Check(!PackNameMentionsGt(name) && !StartsWith(ToLower(name), "gt"), entry.path().string(),
           ": a pack never holds ground truth; refusing to read a pack with gt files");
   }
   PackData pack;
