@@ -3,16 +3,18 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli/command_table.h"
 #include "cli/dnd_main.h"
-#ifdef DND_HAVE_CMD_BENCH
+#ifdef DND_CLI_TEST_HAS_BENCH
 #include "benchmark/bench_registry.h"
 #endif
 #include "util/string_util.h"
@@ -98,7 +100,7 @@ TEST(Cli, EveryCommandHasHelpAndRejectsABadFlagInOneLine) {
   for (const dnd::CommandEntry& entry : dnd::CommandTable()) {
     if (entry.run != nullptr) names.push_back(entry.name);
   }
-#ifdef DND_HAVE_CMD_BENCH
+#ifdef DND_CLI_TEST_HAS_BENCH
   for (const dnd::BenchEntry& entry : dnd::BenchTable()) {
     names.push_back(std::string("bench ") + entry.name);
   }
@@ -122,6 +124,26 @@ TEST(Cli, EveryCommandHasHelpAndRejectsABadFlagInOneLine) {
     EXPECT_EQ(bad.exit_code, 1) << name;
     EXPECT_EQ(bad.out, "") << name;
     EXPECT_EQ(bad.err, "error: unknown option --no-such-flag (see --help)\n") << name;
+  }
+}
+
+// cli/commands.table is the one list of commands: the reserved names are exactly its names, in
+// its order, and every built command (help and version aside) is one of them.
+TEST(Cli, CommandTableFileIsTheListOfCommands) {
+  std::ifstream table(std::string(DND_SOURCE_DIR) + "/cli/commands.table");
+  ASSERT_TRUE(table.good());
+  std::vector<std::string> names;
+  std::string line;
+  while (std::getline(table, line)) {
+    const std::string trimmed(dnd::Trim(line));
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    names.emplace_back(dnd::Trim(trimmed.substr(0, trimmed.find('|'))));
+  }
+  EXPECT_EQ(names, dnd::ReservedCommandNames());
+  for (const dnd::CommandEntry& entry : dnd::CommandTable()) {
+    const std::string name = entry.name;
+    if (name == "help" || name == "version") continue;
+    EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
   }
 }
 

@@ -2,8 +2,8 @@
 // "dnd NAME") and returns the process exit code; bad input throws dnd::Error, which main()
 // prints as one line "error: <message>" with exit code 1.
 //
-// A command is compiled in only when its file and the libraries it needs are built (see
-// cli/CMakeLists.txt); main() then defines DND_HAVE_CMD_<NAME>.
+// Adding a command: write cli/NAME_command.cc and add one line to cli/commands.table. A command
+// is compiled in only when its file and the libraries it names are built (cli/CMakeLists.txt).
 #pragma once
 
 #include <string>
@@ -13,25 +13,10 @@ namespace dnd {
 
 using CommandArgs = std::vector<std::string>;
 
+// `dnd version`, always built.
 int RunVersionCommand(const CommandArgs& args);
-int RunValidateCommand(const CommandArgs& args);
-int RunSynthCommand(const CommandArgs& args);
-int RunIngestKaptureCommand(const CommandArgs& args);
-int RunIngestTumCommand(const CommandArgs& args);
-int RunIngestNyuCommand(const CommandArgs& args);
-int RunSubsetCommand(const CommandArgs& args);
-int RunSparsifyCommand(const CommandArgs& args);
-int RunPackCommand(const CommandArgs& args);
-int RunBaselineCommand(const CommandArgs& args);
-int RunEvalCommand(const CommandArgs& args);
-int RunCompareCommand(const CommandArgs& args);
-int RunTrainCommand(const CommandArgs& args);
-int RunPredictCommand(const CommandArgs& args);
-int RunBenchCommand(const CommandArgs& args);
-int RunReportCommand(const CommandArgs& args);
-int RunDemoCommand(const CommandArgs& args);
-int RunAuditGtCommand(const CommandArgs& args);
-int RunAuditSparseCommand(const CommandArgs& args);
+// The commands of cli/commands.table (declared whether built or not).
+#include "cli/generated/command_declarations.inc"
 
 // Runs another subcommand by name in this process (the demo chains stages this way).
 // Returns its exit code; throws dnd::Error when the command is not in this build.
