@@ -11,13 +11,12 @@
 
 #include "model/batch.h"
 #include "model/losses.h"
-#include "model/mini_json.h"
 #include "model/network.h"
 #include "pack/pack_format.h"
 #include "model/trainer.h"
 #include "util/error.h"
 #include "util/file_util.h"
-#include "util/json_writer.h"
+#include "util/json_fields.h"
 #include "util/progress.h"
 #include "util/provenance.h"
 #include "util/string_util.h"
@@ -107,26 +106,24 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const fs::path config_path = run / "config.json";
   Check(fs::exists(config_path), run.string(), ": not a run folder (no config.json)");
   const std::string source = config_path.string();
-  const MiniJson config = ParseMiniJson(ReadFileToString(config_path), source);
-  const MiniJson& nj = config.At("network", source);
+  const nlohmann::json config = ParseJsonText(ReadFileToString(config_path), source);
+  const nlohmann::json& nj = RequireField(config, "network", source);
+  const std::string network_source = source + ": network";
   NetworkOptions network;
-  network.resnet_layers =
-      static_cast<int>(nj.At("resnet_layers", source).AsInt(source, "resnet_layers"));
-  network.base_channels =
-      static_cast<int>(nj.At("base_channels", source).AsInt(source, "base_channels"));
-  network.use_depth_encoder =
-      nj.At("use_depth_encoder", source).AsBool(source, "use_depth_encoder");
-  network.min_depth_m = nj.At("min_depth_m", source).AsDouble(source, "min_depth_m");
-  network.max_depth_m = nj.At("max_depth_m", source).AsDouble(source, "max_depth_m");
-  const std::string kind = config.At("kind", source).AsString(source, "kind");
-  const std::string variant = config.At("variant", source).AsString(source, "variant");
+  network.resnet_layers = static_cast<int>(RequireInt(nj, "resnet_layers", network_source));
+  network.base_channels = static_cast<int>(RequireInt(nj, "base_channels", network_source));
+  network.use_depth_encoder = RequireBool(nj, "use_depth_encoder", network_source);
+  network.min_depth_m = RequireDouble(nj, "min_depth_m", network_source);
+  network.max_depth_m = RequireDouble(nj, "max_depth_m", network_source);
+  const std::string kind = RequireString(config, "kind", source);
+  const std::string variant = RequireString(config, "variant", source);
 
   const PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
   Check(m.partition == "test", options.pack_dir, ": a ", m.partition,
         " pack; `dnd predict` needs a test pack (dnd pack --partition test)");
-  const int64_t trained_w = config.At("width", source).AsInt(source, "width");
-  const int64_t trained_h = config.At("height", source).AsInt(source, "height");
+  const int64_t trained_w = RequireInt(config, "width", source);
+  const int64_t trained_h = RequireInt(config, "height", source);
   DndNet net(network);
   try {
     torch::load(net, (run / "model.pt").string(), device);
@@ -211,50 +208,25 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const fs::path out(options.out_dir);
   CreateDirectories(out);
   WriteNpy(out / "depth.npy", stack);
-  JsonWriter json;
-  json.BeginObject();
-  json.Key("kind");
-  json.String(kind);
-  json.Key("format");
-  json.String("npy");
-  json.Key("method");
-  json.String("dnd-" + variant);
-  json.Key("file");
-  json.String("depth.npy");
-  json.Key("frame_ids");
-  json.BeginArray();
-  for (int64_t i : centres) json.String(m.frame_ids[i]);
-  json.EndArray();
-  json.Key("split_hash");
-  json.String(m.split_sha256);
-  json.Key("split_sha256");
-  json.String(m.split_sha256);
-  json.Key("width");
-  json.Int(out_w);
-  json.Key("height");
-  json.Int(out_h);
-  json.Key("variant");
-  json.String(variant);
-  json.Key("model");
-  json.String(options.model_dir);
-  json.Key("depth_range_m");
-  json.BeginArray();
-  json.Double(network.min_depth_m);
-  json.Double(network.max_depth_m);
-  json.EndArray();
-  json.Key("share_at_min_depth");
-  json.Double(share_at_min);
-  json.Key("share_at_max_depth");
-  json.Double(share_at_max);
-  json.Key("network_size");
-  json.BeginArray();
-  json.Int(net_w);
-  json.Int(net_h);
-  json.EndArray();
-  json.Key("upsampling");
-  json.String(upsampling);
-  json.EndObject();
-  WriteFileAtomic(out / "pred.json", json.str() + "\n");
+  nlohmann::ordered_json json;
+  json["kind"] = kind;
+  json["format"] = "npy";
+  json["method"] = "dnd-" + variant;
+  json["file"] = "depth.npy";
+  json["frame_ids"] = nlohmann::ordered_json::array();
+  for (int64_t i : centres) json["frame_ids"].push_back(m.frame_ids[i]);
+  json["split_hash"] = m.split_sha256;
+  json["split_sha256"] = m.split_sha256;
+  json["width"] = out_w;
+  json["height"] = out_h;
+  json["variant"] = variant;
+  json["model"] = options.model_dir;
+  json["depth_range_m"] = {network.min_depth_m, network.max_depth_m};
+  json["share_at_min_depth"] = share_at_min;
+  json["share_at_max_depth"] = share_at_max;
+  json["network_size"] = {net_w, net_h};
+  json["upsampling"] = upsampling;
+  WriteFileAtomic(out / "pred.json", DumpJsonLine(json));
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.AddInputFile("model", run / "model.pt");
   provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);

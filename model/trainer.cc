@@ -16,12 +16,11 @@
 #include "model/batch.h"
 #include "model/depth_range.h"
 #include "model/losses.h"
-#include "model/mini_json.h"
 #include "model/network.h"
 #include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
-#include "util/json_writer.h"
+#include "util/json_fields.h"
 #include "util/progress.h"
 #include "util/provenance.h"
 #include "util/version.h"
@@ -62,38 +61,20 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   return r;
 }
 
-void WriteNetworkJson(JsonWriter* json, const NetworkOptions& n) {
-  json->Key("network");
-  json->BeginObject();
-  json->Key("resnet_layers");
-  json->Int(n.resnet_layers);
-  json->Key("base_channels");
-  json->Int(n.base_channels);
-  json->Key("use_depth_encoder");
-  json->Bool(n.use_depth_encoder);
-  json->Key("min_depth_m");
-  json->Double(n.min_depth_m);
-  json->Key("max_depth_m");
-  json->Double(n.max_depth_m);
-  json->EndObject();
+nlohmann::ordered_json NetworkJson(const NetworkOptions& n) {
+  return {{"resnet_layers", n.resnet_layers},
+          {"base_channels", n.base_channels},
+          {"use_depth_encoder", n.use_depth_encoder},
+          {"min_depth_m", n.min_depth_m},
+          {"max_depth_m", n.max_depth_m}};
 }
 
 std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRange& range,
                        const PackManifest& pack) {
-  JsonWriter json;
-  json.BeginObject();
-  auto str = [&](const char* key, const std::string& value) {
-    json.Key(key);
-    json.String(value);
-  };
-  auto num = [&](const char* key, double value) {
-    json.Key(key);
-    json.Double(value);
-  };
-  auto integer = [&](const char* key, int64_t value) {
-    json.Key(key);
-    json.Int(value);
-  };
+  nlohmann::ordered_json json;
+  auto str = [&](const char* key, const std::string& value) { json[key] = value; };
+  auto num = [&](const char* key, double value) { json[key] = value; };
+  auto integer = [&](const char* key, int64_t value) { json[key] = value; };
   str("pack", o.pack_dir);
   str("variant", o.variant);
   str("kind", o.variant == "ph-only" ? "relative_depth" : "metric_depth");
@@ -104,36 +85,23 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   num("learning_rate", o.learning_rate);
   str("init_weights", o.init_weights);
   str("loss_reduction", o.loss_reduction);
-  json.Key("weights");
-  json.BeginObject();
-  json.Key("depth");
-  json.Double(r.weights.depth);
-  json.Key("photometric");
-  json.Double(r.weights.photometric);
-  json.Key("smoothness");
-  json.Double(r.weights.smoothness);
-  json.Key("flow_shape");
-  json.Double(r.weights.flow_shape);
-  json.Key("normal_scale");
-  json.Double(r.weights.normal_scale);
-  json.EndObject();
+  json["weights"] = {{"depth", r.weights.depth},
+                     {"photometric", r.weights.photometric},
+                     {"smoothness", r.weights.smoothness},
+                     {"flow_shape", r.weights.flow_shape},
+                     {"normal_scale", r.weights.normal_scale}};
   str("nsc_mode", o.nsc_mode);
   num("nsc_threshold_deg", r.threshold_deg);
   integer("workers", o.workers);
   integer("prefetch", o.prefetch);
-  WriteNetworkJson(&json, r.network);
-  json.Key("depth_range");
-  json.BeginObject();
-  str("min_source", range.min_source);
-  str("max_source", range.max_source);
-  json.EndObject();
+  json["network"] = NetworkJson(r.network);
+  json["depth_range"] = {{"min_source", range.min_source}, {"max_source", range.max_source}};
   str("split_sha256", pack.split_sha256);
   integer("width", pack.width);
   integer("height", pack.height);
   str("dnd_version", DndVersion());
   str("git_hash", DndGitHash());
-  json.EndObject();
-  return json.str() + "\n";
+  return DumpJsonLine(json);
 }
 
 // Unweighted values of the five terms of one step, and their weighted sum.
@@ -315,10 +283,9 @@ TrainSummary RunTraining(const TrainOptions& options) {
   int64_t step = 0;
   const fs::path state_path = run / "checkpoint_state.json";
   if (options.resume && fs::exists(state_path)) {
-    const MiniJson state = ParseMiniJson(ReadFileToString(state_path), state_path.string());
-    start_epoch = static_cast<int>(
-        state.At("epoch", state_path.string()).AsInt(state_path.string(), "epoch"));
-    step = state.At("step", state_path.string()).AsInt(state_path.string(), "step");
+    const nlohmann::json state = ParseJsonText(ReadFileToString(state_path), state_path.string());
+    start_epoch = static_cast<int>(RequireInt(state, "epoch", state_path.string()));
+    step = RequireInt(state, "step", state_path.string());
     try {
       torch::load(net, (run / "checkpoint_model.pt").string(), device);
       torch::load(optimizer, (run / "checkpoint_optimizer.pt").string(), device);

@@ -8,11 +8,11 @@
 #include <sstream>
 
 #include "model/depth_range.h"
-#include "model/mini_json.h"
 #include "pack/pack_format.h"
 #include "pack/pack_shard_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/json_fields.h"
 #include "util/npy.h"
 #include "util/progress.h"
 
@@ -20,6 +20,10 @@ namespace dnd {
 namespace {
 
 namespace fs = std::filesystem;
+
+nlohmann::json ReadJsonFile(const fs::path& path) {
+  return ParseJsonText(ReadFileToString(path), path.string());
+}
 
 fs::path TestDir(const std::string& name) {
   const fs::path dir = fs::path(DND_BINARY_DIR) / "model_trainer_test" / name;
@@ -172,11 +176,10 @@ TEST_F(TrainerTest, LearnsDepthsBeyondTwentyMetresWithTheRangeFromThePack) {
   o.epochs = 100;
   o.max_steps = 15;
   RunTraining(o);
-  const MiniJson config =
-      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
-  EXPECT_EQ(config.At("network", "").At("max_depth_m", "").AsDouble("", "x"), 80.0);
-  EXPECT_GT(config.At("network", "").At("min_depth_m", "").AsDouble("", "x"), 0.9);
-  EXPECT_NE(config.At("depth_range", "").At("min_source", "").AsString("", "x").find("p1"),
+  const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
+  EXPECT_EQ(config["network"]["max_depth_m"].get<double>(), 80.0);
+  EXPECT_GT(config["network"]["min_depth_m"].get<double>(), 0.9);
+  EXPECT_NE(config["depth_range"]["min_source"].get<std::string>().find("p1"),
             std::string::npos);
   WriteTinyPack(dir / "test_pack", "test", 2, 64, 64, 64, 64, 60.0);
   RunPrediction(TinyPredictOptions(dir));
@@ -184,9 +187,9 @@ TEST_F(TrainerTest, LearnsDepthsBeyondTwentyMetresWithTheRangeFromThePack) {
   int64_t beyond_20m = 0;
   for (int64_t i = 0; i < depth.NumElements(); ++i) beyond_20m += depth.As<float>()[i] > 20;
   EXPECT_GT(beyond_20m, depth.NumElements() / 10);
-  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
-  EXPECT_EQ(pred.At("depth_range_m", "").array[1].AsDouble("", "x"), 80.0);
-  const double far_share = pred.At("share_at_max_depth", "").AsDouble("", "x");
+  const nlohmann::json pred = ReadJsonFile(dir / "pred" / "pred.json");
+  EXPECT_EQ(pred["depth_range_m"][1].get<double>(), 80.0);
+  const double far_share = pred["share_at_max_depth"].get<double>();
   EXPECT_GE(far_share, 0.0);
   EXPECT_LT(far_share, 0.5);
 }
@@ -240,15 +243,15 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
     ASSERT_GE(depth.As<float>()[i], 0.1f - 1e-5f);
     ASSERT_LE(depth.As<float>()[i], 10.0f + 1e-3f);
   }
-  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
-  EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "metric_depth");
-  EXPECT_EQ(pred.At("format", "").AsString("", "format"), "npy");
-  EXPECT_EQ(pred.At("split_hash", "").AsString("", "split_hash"), std::string(64, 'a'));
-  EXPECT_EQ(pred.At("split_sha256", "").AsString("", "split_sha256"), std::string(64, 'a'));
-  ASSERT_EQ(pred.At("frame_ids", "").array.size(), 3u);
-  EXPECT_EQ(pred.At("frame_ids", "").array[2].AsString("", "id"), "f2");
-  EXPECT_EQ(pred.At("upsampling", "").AsString("", "x"), "bilinear");
-  EXPECT_EQ(pred.At("network_size", "").array[0].AsInt("", "x"), 64);
+  const nlohmann::json pred = ReadJsonFile(dir / "pred" / "pred.json");
+  EXPECT_EQ(pred["kind"].get<std::string>(), "metric_depth");
+  EXPECT_EQ(pred["format"].get<std::string>(), "npy");
+  EXPECT_EQ(pred["split_hash"].get<std::string>(), std::string(64, 'a'));
+  EXPECT_EQ(pred["split_sha256"].get<std::string>(), std::string(64, 'a'));
+  ASSERT_EQ(pred["frame_ids"].size(), 3u);
+  EXPECT_EQ(pred["frame_ids"][2].get<std::string>(), "f2");
+  EXPECT_EQ(pred["upsampling"].get<std::string>(), "bilinear");
+  EXPECT_EQ(pred["network_size"][0].get<int64_t>(), 64);
   // --predict-size full runs the network at the split's size rounded to multiples of 32
   // (80x60 -> 96x64), and a given upsampler replaces the bilinear one.
   p.predict_size = "full";
@@ -267,11 +270,10 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   const NpyArray full = ReadNpy(dir / "pred_full" / "depth.npy");
   EXPECT_EQ(full.shape, (std::vector<int64_t>{3, 60, 80}));
   EXPECT_EQ(full.As<float>()[123], 7.0f);
-  const MiniJson pred_full =
-      ParseMiniJson(ReadFileToString(dir / "pred_full" / "pred.json"), "pred.json");
-  EXPECT_EQ(pred_full.At("upsampling", "").AsString("", "x"), "test_upsampler");
-  EXPECT_EQ(pred_full.At("network_size", "").array[0].AsInt("", "x"), 96);
-  EXPECT_EQ(pred_full.At("network_size", "").array[1].AsInt("", "x"), 64);
+  const nlohmann::json pred_full = ReadJsonFile(dir / "pred_full" / "pred.json");
+  EXPECT_EQ(pred_full["upsampling"].get<std::string>(), "test_upsampler");
+  EXPECT_EQ(pred_full["network_size"][0].get<int64_t>(), 96);
+  EXPECT_EQ(pred_full["network_size"][1].get<int64_t>(), 64);
   p.predict_size = "100x64";  // not a multiple of 32
   EXPECT_THROW(RunPrediction(p), Error);
   p.predict_size = "pack";
@@ -295,12 +297,11 @@ TEST_F(TrainerTest, PhOnlyPredictsRelativeDepthWithoutADepthEncoder) {
   RunTraining(o);
   WriteTinyPack(dir / "test_pack", "test", 2, 64, 64, 64, 64);
   RunPrediction(TinyPredictOptions(dir));
-  const MiniJson pred = ParseMiniJson(ReadFileToString(dir / "pred" / "pred.json"), "pred.json");
-  EXPECT_EQ(pred.At("kind", "").AsString("", "kind"), "relative_depth");
-  const MiniJson config =
-      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
-  EXPECT_FALSE(config.At("network", "").At("use_depth_encoder", "").AsBool("", "x"));
-  EXPECT_EQ(config.At("weights", "").At("flow_shape", "").AsDouble("", "x"), 0.0);
+  const nlohmann::json pred = ReadJsonFile(dir / "pred" / "pred.json");
+  EXPECT_EQ(pred["kind"].get<std::string>(), "relative_depth");
+  const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
+  EXPECT_FALSE(config["network"]["use_depth_encoder"].get<bool>());
+  EXPECT_EQ(config["weights"]["flow_shape"].get<double>(), 0.0);
 }
 
 // The trainer never reads ground truth: a pack with a gt file or a gt manifest field is refused
@@ -381,10 +382,9 @@ TEST_F(TrainerTest, GravityModeTrainsWithWorldUp) {
   EXPECT_TRUE(std::isfinite(summary.last_total_loss));
   EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 2);
   EXPECT_TRUE(fs::exists(dir / "run" / "model.pt"));
-  const MiniJson config =
-      ParseMiniJson(ReadFileToString(dir / "run" / "config.json"), "config.json");
-  EXPECT_EQ(config.At("nsc_mode", "").AsString("", "nsc_mode"), "gravity");
-  EXPECT_EQ(config.At("nsc_threshold_deg", "").AsDouble("", "x"), 8.0);
+  const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
+  EXPECT_EQ(config["nsc_mode"].get<std::string>(), "gravity");
+  EXPECT_EQ(config["nsc_threshold_deg"].get<double>(), 8.0);
 }
 
 }  // namespace

@@ -81,7 +81,7 @@ std::string PackManifestToJson(const PackManifest& manifest) {
   json["frame_count"] = static_cast<int64_t>(manifest.frame_ids.size());
   json["centre_count"] = manifest.centre_count;
   json["frame_ids"] = manifest.frame_ids;
-  return json.dump() + "\n";
+  return DumpJsonLine(json);
 }
 
 PackManifest PackManifestFromJson(const std::string& text, const std::string& source) {

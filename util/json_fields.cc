@@ -45,6 +45,10 @@ bool RequireBool(const nlohmann::json& object, const std::string& key, const std
   return value.get<bool>();
 }
 
+std::string DumpJsonLine(const nlohmann::ordered_json& json) {
+  return json.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
+}
+
 double JsonToDouble(const nlohmann::json& value, const std::string& source,
                     const std::string& what) {
   Check(value.is_number(), source, ": field '", what, "' must be a number");

@@ -29,6 +29,11 @@ double RequireDouble(const nlohmann::json& object, const std::string& key,
                      const std::string& source);
 bool RequireBool(const nlohmann::json& object, const std::string& key, const std::string& source);
 
+// Returns `json` as one line of compact JSON and a newline, keys in the order they were set.
+// Bytes that are not UTF-8 (a path or frame id from another tool) become U+FFFD instead of
+// throwing; control characters are escaped.
+std::string DumpJsonLine(const nlohmann::ordered_json& json);
+
 // Returns `value` as a number; throws dnd::Error naming `source` and `what` otherwise.
 double JsonToDouble(const nlohmann::json& value, const std::string& source, const std::string& what);
 

@@ -4,7 +4,7 @@
 #include <mutex>
 
 #include "util/file_util.h"
-#include "util/json_writer.h"
+#include "util/json_fields.h"
 #include "util/sha256.h"
 #include "util/version.h"
 
@@ -68,54 +68,23 @@ void Provenance::AddInputHash(const std::string& name, const std::string& path,
 }
 
 std::string Provenance::ToJson() const {
-  JsonWriter json;
-  json.BeginObject();
-  json.Key("tool");
-  json.String("dnd");
-  json.Key("version");
-  json.String(DndVersion());
-  json.Key("git_hash");
-  json.String(DndGitHash());
-  json.Key("command_line");
-  json.String(command_line);
-  json.Key("created_utc");
-  json.String(UtcNow());
-  json.Key("options");
-  json.BeginObject();
-  for (const auto& [key, value] : options) {
-    json.Key(key);
-    json.String(value);
-  }
-  json.EndObject();
-  json.Key("inputs");
-  json.BeginObject();
+  nlohmann::ordered_json json;
+  json["tool"] = "dnd";
+  json["version"] = DndVersion();
+  json["git_hash"] = DndGitHash();
+  json["command_line"] = command_line;
+  json["created_utc"] = UtcNow();
+  json["options"] = nlohmann::ordered_json::object();
+  for (const auto& [key, value] : options) json["options"][key] = value;
+  json["inputs"] = nlohmann::ordered_json::object();
   for (const auto& [name, input] : inputs) {
-    json.Key(name);
-    json.BeginObject();
-    json.Key("path");
-    json.String(input.first);
-    json.Key("sha256");
-    json.String(input.second);
-    json.EndObject();
+    json["inputs"][name] = {{"path", input.first}, {"sha256", input.second}};
   }
-  json.EndObject();
-  json.Key("versions");
-  json.BeginObject();
-  for (const auto& [key, value] : versions) {
-    json.Key(key);
-    json.String(value);
-  }
-  json.EndObject();
-  json.Key("commands");
-  json.BeginArray();
-  for (const auto& command : commands) json.String(command);
-  json.EndArray();
-  json.Key("notes");
-  json.BeginArray();
-  for (const auto& note : notes) json.String(note);
-  json.EndArray();
-  json.EndObject();
-  return json.str() + "\n";
+  json["versions"] = nlohmann::ordered_json::object();
+  for (const auto& [key, value] : versions) json["versions"][key] = value;
+  json["commands"] = commands;
+  json["notes"] = notes;
+  return DumpJsonLine(json);
 }
 
 void Provenance::WriteToDirectory(const std::filesystem::path& dir) const {

@@ -1,4 +1,4 @@
-// Tests of sha256, json_writer, file_util and provenance.
+// Tests of sha256, json_fields, file_util and provenance.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "util/error.h"
 #include "util/file_util.h"
-#include "util/json_writer.h"
+#include "util/json_fields.h"
 #include "util/provenance.h"
 #include "util/sha256.h"
 
@@ -24,21 +24,41 @@ TEST(Sha256, MatchesFipsVectors) {
             "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
-TEST(JsonWriter, EscapesAndSeparates) {
-  JsonWriter json;
-  json.BeginObject();
-  json.Key("a\"b");
-  json.String("line\nnext\x01");
-  json.Key("list");
-  json.BeginArray();
-  json.Int(-3);
-  json.Double(0.5);
-  json.Double(NAN);
-  json.Bool(true);
-  json.Null();
-  json.EndArray();
-  json.EndObject();
-  EXPECT_EQ(json.str(), "{\"a\\\"b\":\"line\\nnext\\u0001\",\"list\":[-3,0.5,null,true,null]}");
+TEST(JsonFields, DumpsOneEscapedLineAndSurvivesBadUtf8) {
+  nlohmann::ordered_json json;
+  json["a\"b"] = "line\nnext\x01";
+  json["list"] = {-3, 0.5, NAN, true, nullptr};
+  json["path"] = std::string("caf\xe9");  // Latin-1, not UTF-8
+  EXPECT_EQ(DumpJsonLine(json),
+            "{\"a\\\"b\":\"line\\nnext\\u0001\",\"list\":[-3,0.5,null,true,null],"
+            "\"path\":\"caf\xef\xbf\xbd\"}\n");
+}
+
+TEST(JsonFields, TypedFieldsNameTheFileAndTheField) {
+  const nlohmann::json json = ParseJsonText(R"({"n": 3, "x": 2.5, "s": "t", "b": true})", "f.json");
+  EXPECT_EQ(RequireInt(json, "n", "f.json"), 3);
+  EXPECT_EQ(RequireDouble(json, "n", "f.json"), 3.0);
+  EXPECT_EQ(RequireDouble(json, "x", "f.json"), 2.5);
+  EXPECT_EQ(RequireString(json, "s", "f.json"), "t");
+  EXPECT_TRUE(RequireBool(json, "b", "f.json"));
+  auto message = [&](auto&& call) {
+    try {
+      call();
+    } catch (const Error& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message([&] { RequireInt(json, "x", "f.json"); }),
+            "f.json: field 'x' must be an integer");
+  EXPECT_EQ(message([&] { RequireString(json, "missing", "f.json"); }),
+            "f.json: missing field 'missing'");
+  EXPECT_EQ(message([&] { RequireBool(json, "n", "f.json"); }),
+            "f.json: field 'n' must be true or false");
+  const std::string broken = message([] { ParseJsonText("{\"a\": [1, }", "g.json"); });
+  EXPECT_EQ(broken.rfind("g.json: not valid JSON at byte ", 0), 0u) << broken;
+  // Unpaired surrogates are refused rather than decoded into invalid UTF-8.
+  EXPECT_THROW(ParseJsonText(R"({"a": "\ud800"})", "h.json"), Error);
 }
 
 TEST(FileUtil, AtomicWriteLeavesNoTemporaryAndReplaces) {
