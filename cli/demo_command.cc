@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <functional>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/commands.h"
 #include "core/split.h"
 #include "ingest/kapture/kapture_reader.h"
@@ -103,6 +105,17 @@ std::pair<int64_t, int64_t> LastShareOfRecordTimes(const fs::path& kapture_dir, 
   return {times[first], times.back()};
 }
 
+// Returns the synthetic capture's world up as "X,Y,Z" (from SYNTH/oracle/scene.json), for
+// the ingest's --world-up: kapture has no field for it.
+std::string SceneWorldUp(const fs::path& synth) {
+  const fs::path path = synth / "oracle" / "scene.json";
+  const nlohmann::json scene = nlohmann::json::parse(ReadFileToString(path));
+  const auto it = scene.find("world_up");
+  Check(it != scene.end() && it->is_array() && it->size() == 3, path.string(),
+        ": no world_up [x, y, z]");
+  return StrCat((*it)[0].get<double>(), ",", (*it)[1].get<double>(), ",", (*it)[2].get<double>());
+}
+
 }  // namespace
 
 int RunDemoCommand(const CommandArgs& args) {
@@ -164,7 +177,8 @@ int RunDemoCommand(const CommandArgs& args) {
     StageRunner::Command(
         "ingest kapture",
         {"--input", (synth / "kapture").string(), "--masks",
-         (synth / "oracle" / "kapture" / "masks").string(), "--out", split.string(),
+         (synth / "oracle" / "kapture" / "masks").string(), "--mask-source", "oracle",
+         "--world-up", SceneWorldUp(synth), "--out", split.string(),
          "--test-time-range", std::to_string(test_start) + "," + std::to_string(test_end)});
     return std::string();
   });

@@ -131,15 +131,17 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "name, images matched by path or file name).");
   parser.AddChoice("mask-kind", &f.mask_kind, {"auto", "instance", "binary"}, "Mask kind.");
   parser.AddString("mask-source", &f.mask_source,
-                   "Name recorded as mask_source (default: oracle when the path contains "
-                   "'oracle', else external).");
+                   "Name recorded as split.json's mask_source, e.g. oracle for a synthetic "
+                   "capture's exact masks (default: coco_json for a .json file, else external).");
   parser.AddString("dataset", &f.dataset, "Dataset name in split.json (default: folder name).");
   parser.AddString("sensors", &f.sensors, "Comma list of camera ids (default: all cameras).");
   parser.AddChoice("timestamp-unit", &f.timestamp_unit, {"us", "ns", "s", "seq"},
                    "What kapture timestamps are (seq: sequence numbers, no time).");
   parser.AddString(
       "world-up", &f.world_up,
-      "World up vector X,Y,Z (default: oracle/scene.json beside the input, else none).");
+      "World up vector X,Y,Z in the kapture world frame (default: unknown; the "
+      "normal-guided scale loss and the spatial matcher's ignore-z need it; `dnd synth` "
+      "prints its capture's).");
   parser.AddDouble("max-pose-gap", &f.max_pose_gap_s,
                    "Largest gap between trajectory rows that is interpolated, seconds.");
   parser.AddChoice("gt-source", &f.gt_source, {"auto", "lidar", "depth", "none"},

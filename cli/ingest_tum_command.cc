@@ -37,7 +37,8 @@ int RunIngestTumCommand(const CommandArgs& args) {
                    "instance JSON file (Detectron2 / MMDetection; persons by category name).");
   parser.AddString(
       "mask-source", &options.mask_source,
-      "What made the masks (default: oracle for a path with an 'oracle' folder, else external).");
+      "What made the masks, recorded as split.json's mask_source, e.g. oracle for a synthetic "
+      "capture's exact masks (default: coco_json for a .json file, else external).");
   parser.AddString("partition-list", &list,
                    "Partition list file (default: the repository's list).");
   parser.AddChoice("partition", &options.partition, {"train", "test"},

@@ -1,7 +1,11 @@
 #include <cstdio>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
 #include "synth/synth.h"
+#include "util/file_util.h"
 #include "util/option_parser.h"
 #include "util/progress.h"
 
@@ -60,6 +64,17 @@ int RunSynthCommand(const CommandArgs& args) {
       static_cast<long long>(summary.num_depth_frames), summary.num_people,
       summary.person_pixel_share, summary.target_person_share, summary.people_per_image,
       summary.seconds);
+  if (options.format != "tum") {
+    // The capture's world up and mask source are facts of the generator that kapture cannot
+    // carry: the ingest takes them as flags.
+    const nlohmann::json scene = nlohmann::json::parse(
+        ReadFileToString(std::filesystem::path(out_dir) / "oracle" / "scene.json"));
+    const nlohmann::json& up = scene.at("world_up");
+    std::printf("ingest it with: dnd ingest kapture --input %s/kapture --masks "
+                "%s/oracle/kapture/masks --mask-source oracle --world-up %g,%g,%g --out SPLIT\n",
+                out_dir.c_str(), out_dir.c_str(), up[0].get<double>(), up[1].get<double>(),
+                up[2].get<double>());
+  }
   return 0;
 }
 

@@ -45,6 +45,8 @@ Audits GenerateIngestAudit(const std::string& preset, int64_t seed) {
     options.input = dir / "kapture";
     options.out = dir / (before ? "split_before" : "split");
     options.masks = dir / "oracle" / "kapture" / "masks";
+    options.mask_source = "oracle";
+    options.world_up = Eigen::Vector3d(0, 0, 1);  // the generator's (oracle/scene.json)
     options.sparse = "none";
     if (before) {
       options.gt.projection.occlusion = "disc";

@@ -31,26 +31,6 @@ std::string SafeSensorName(const std::string& sensor_id) {
   return out;
 }
 
-std::optional<Eigen::Vector3d> ReadWorldUpFromScene(const fs::path& input) {
-  for (const fs::path& path :
-       {input / "oracle" / "scene.json", input / ".." / "oracle" / "scene.json"}) {
-    if (!fs::exists(path)) continue;
-    json scene;
-    try {
-      scene = json::parse(ReadFileToString(path));
-    } catch (const json::exception& error) {
-      Fail(path.string(), ": invalid JSON: ", error.what());
-    }
-    const auto it = scene.find("world_up");
-    if (it == scene.end()) continue;
-    if (!it->is_array() || it->size() != 3) Fail(path.string(), ": 'world_up' must be [x, y, z]");
-    Eigen::Vector3d up((*it)[0].get<double>(), (*it)[1].get<double>(), (*it)[2].get<double>());
-    Check(up.norm() > 0, path.string(), ": 'world_up' is zero");
-    return up.normalized();
-  }
-  return std::nullopt;
-}
-
 namespace kapture {
 namespace {
 

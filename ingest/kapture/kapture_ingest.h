@@ -82,10 +82,6 @@ namespace dnd {
 // (commands, versions, notes) and written (into the stage records for model and frames).
 KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options, Provenance provenance);
 
-// Returns world_up from <input>/oracle/scene.json or <input>/../oracle/scene.json (key
-// "world_up"), or nullopt when neither exists.
-std::optional<Eigen::Vector3d> ReadWorldUpFromScene(const std::filesystem::path& input);
-
 // Returns a file-name safe form of a sensor id ([A-Za-z0-9._-], others become '_').
 std::string SafeSensorName(const std::string& sensor_id);
 

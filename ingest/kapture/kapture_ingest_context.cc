@@ -62,7 +62,6 @@ IngestContext::IngestContext(const KaptureIngestOptions& options_in)
       timed(options_in.timestamp_unit != TimestampUnit::kSequence) {
   poses = std::make_unique<KapturePoses>(
       capture, unit, static_cast<int64_t>(std::llround(options.max_pose_gap_s * 1e9)));
-  if (!options.world_up) options.world_up = ReadWorldUpFromScene(options.input);
 
   // Sensors.
   sensors = options.sensors;
@@ -154,7 +153,7 @@ IngestContext::IngestContext(const KaptureIngestOptions& options_in)
       !options.mask_source.empty() ? options.mask_source
       : options.masks.empty()      ? "none"
       : coco_masks                 ? "coco_json"
-      : (options.masks.string().find("oracle") != std::string::npos ? "oracle" : "external");
+                                   : "external";
 }
 
 Partition IngestContext::PartitionOf(const Candidate& c) const {

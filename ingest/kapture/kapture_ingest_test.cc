@@ -184,6 +184,7 @@ Fixture WriteCapture(const std::string& name, bool with_broken_records) {
     WriteText(sensors / "records_data" / path, header + body);
   }
   WriteText(sensors / "records_lidar.txt", lidar_records);
+  // A generator's scene file beside the capture is never read: world up comes from --world-up.
   WriteText(f.root / "oracle" / "scene.json", R"({"world_up": [0, -1, 0]})");
   return f;
 }
@@ -356,6 +357,7 @@ TEST(KaptureIngest, WritesAValidSplitAndCountsBrokenRecords) {
   options.masks = f.root / "masks";
   options.sparse = "none";
   options.test_sequences = {"cam1"};
+  options.world_up = Eigen::Vector3d(0, -2, 0);  // normalised into split.json
   const KaptureIngestSummary summary = IngestKapture(options, Provenance::ForCurrentProcess());
   EXPECT_EQ(summary.records, 17);
   EXPECT_EQ(summary.skipped_no_pose, 1);
@@ -370,6 +372,7 @@ TEST(KaptureIngest, WritesAValidSplitAndCountsBrokenRecords) {
   EXPECT_EQ(split.frames.size(), 15u);
   ASSERT_TRUE(split.info.world_up.has_value());
   EXPECT_NEAR(split.info.world_up->y(), -1.0, 1e-12);
+  EXPECT_EQ(split.info.mask_source, "external");  // no guess from the path
   EXPECT_EQ(split.info.mask_kind, "binary_components");
   EXPECT_EQ(split.info.camera_model, "PINHOLE");
   EXPECT_EQ(split.info.max_neighbor_dt_ns.value_or(0), 150'000'000);

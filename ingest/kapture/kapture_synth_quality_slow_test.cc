@@ -135,6 +135,8 @@ TEST(KaptureSynthQuality, PersonPixelSmearAndColmapSparseDepth) {
   options.input = dir / "kapture";
   options.out = dir / "split";
   options.masks = dir / "oracle" / "kapture" / "masks";
+  options.mask_source = "oracle";
+  options.world_up = Eigen::Vector3d(0, 0, 1);  // the generator's (oracle/scene.json)
   const KaptureIngestSummary summary = IngestKapture(options, Provenance::ForCurrentProcess());
   std::printf("%s", summary.ToText().c_str());
   const Split split = ReadSplit(options.out);

@@ -359,12 +359,7 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
   if (!options.masks_dir.empty()) {
     info.mask_source = options.mask_source;
     if (info.mask_source.empty() && coco_masks) info.mask_source = "coco_json";
-    if (info.mask_source.empty()) {
-      info.mask_source = "external";
-      for (const fs::path& part : options.masks_dir) {
-        if (part == "oracle") info.mask_source = "oracle";
-      }
-    }
+    if (info.mask_source.empty()) info.mask_source = "external";
   }
   info.max_neighbor_dt_ns = options.max_neighbor_dt_ns;
   info.encodings["gt"] = frame_options.depth_encoding;

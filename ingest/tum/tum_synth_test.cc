@@ -51,6 +51,7 @@ class TumSynthTest : public ::testing::Test {
     options.out_dir = *root_ / ("split_" + sequence);
     options.camera_file = options.input_dir / "calibration.json";
     options.masks_dir = *root_ / "capture" / "oracle" / "tum" / sequence / "masks";
+    options.mask_source = "oracle";
     options.partition = "test";
     options.overwrite = true;
     const TumIngestSummary summary = IngestTum(options);
