@@ -5,7 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
-  libeigen3-dev nlohmann-json3-dev libcli11-dev libfmt-dev libspdlog-dev libtbb-dev
+  libeigen3-dev nlohmann-json3-dev
   libopencv-dev libopenimageio-dev openimageio-tools
   libpcl-dev libvtk9-dev libembree-dev libhdf5-dev libmatio-dev libsqlite3-dev
   libtorch-dev colmap
