@@ -121,13 +121,10 @@ void UndistortionMaps(const Camera& raw, cv::Mat* map_x, cv::Mat* map_y) {
   }
 }
 
-}  // namespace
-
-TumIngestSummary IngestTum(const TumIngestOptions& options) {
-  options.Check();
-  const fs::path& in = options.input_dir;
-  Check(fs::is_directory(in), in.string(), ": not a folder");
+// The sequence name: --sequence, else the input folder's (or its parent's) name, normalised.
+std::string ResolveSequenceName(const TumIngestOptions& options) {
   std::string sequence = options.sequence;
+  const fs::path& in = options.input_dir;
   if (sequence.empty()) {
     sequence = NormalizeSequenceName(fs::absolute(in).lexically_normal().filename().string());
     if (sequence.empty())
@@ -135,6 +132,154 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
   }
   Check(IsFileNameSafe(sequence), "ingest tum: sequence name '", sequence,
         "' is not file-name safe; pass --sequence NAME");
+  return sequence;
+}
+
+// The raw images' camera (maybe distorted) and the depth factor: from --camera, else the
+// sequence's published calibration; names the source in `camera_source`.
+Camera ResolveRawCamera(const TumIngestOptions& options, const std::string& sequence,
+                        double* depth_factor, std::string* camera_source) {
+  *depth_factor = kTumDepthScale;
+  if (!options.camera_file.empty()) {
+    const TumCameraFile file = ReadTumCameraFile(options.camera_file);
+    *depth_factor = file.depth_factor;
+    *camera_source = "file:" + options.camera_file.filename().string();
+    return file.camera;
+  }
+  const TumCalibration calibration = TumPublishedCalibration(sequence);
+  *camera_source = "published_" + calibration.name;
+  if (!calibration.HasDistortion()) return calibration.camera;
+  const Camera& c = calibration.camera;
+  const std::vector<double>& d = calibration.distortion;
+  return Camera::Create(CameraModelId::kFullOpenCv, c.width, c.height,
+                        {c.FocalX(), c.FocalY(), c.PrincipalX(), c.PrincipalY(), d[0], d[1], d[2],
+                         d[3], d[4], 0, 0, 0});
+}
+
+// Reads the person mask of one image (COCO JSON or a PNG folder); false when there is none,
+// counted in `summary`.
+bool ReadTumMask(const TumIngestOptions& options, const CocoMasks* coco_masks,
+                 const TumListEntry& rgb_entry, const Camera& camera, InstanceMask* mask,
+                 TumIngestSummary* summary) {
+  if (coco_masks != nullptr) {
+    std::optional<InstanceMask> coco =
+        coco_masks->ForImage(rgb_entry.path, camera.width, camera.height);
+    if (!coco) {
+      ++summary->frames_without_mask;
+      return false;
+    }
+    *mask = std::move(*coco);
+    return true;
+  }
+  if (options.masks_dir.empty()) return false;
+  fs::path mask_path = options.masks_dir / rgb_entry.path;
+  mask_path.replace_extension(".png");
+  if (!fs::exists(mask_path)) {
+    ++summary->frames_without_mask;
+    return false;
+  }
+  *mask = ReadInstanceMask(mask_path);
+  Check(mask->width == camera.width && mask->height == camera.height, mask_path.string(),
+        ": mask is ", mask->width, "x", mask->height, " but the camera is ", camera.width, "x",
+        camera.height);
+  return true;
+}
+
+// The provenance of an ingested sequence: options, input hashes and the counts.
+Provenance TumProvenance(const TumIngestOptions& options, const TumIngestSummary& summary) {
+  const fs::path& in = options.input_dir;
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.options = {{"input", in.string()},
+                        {"out", options.out_dir.string()},
+                        {"camera", options.camera_file.string()},
+                        {"masks", options.masks_dir.string()},
+                        {"partition", summary.partition},
+                        {"max_difference_ns", std::to_string(options.max_difference_ns)},
+                        {"offset_ns", std::to_string(options.offset_ns)},
+                        {"max_pose_gap_ns", std::to_string(options.max_pose_gap_ns)},
+                        {"step", std::to_string(options.frame_step)},
+                        {"max_keypoints", std::to_string(options.sift.max_keypoints)},
+                        {"search_radius_px", std::to_string(options.sift.search_radius_px)}};
+  provenance.AddInputFile("rgb.txt", in / "rgb.txt");
+  provenance.AddInputFile("depth.txt", in / "depth.txt");
+  provenance.AddInputFile("groundtruth.txt", in / "groundtruth.txt");
+  if (!options.camera_file.empty()) provenance.AddInputFile("camera", options.camera_file);
+  if (options.partition.empty()) {
+    provenance.AddInputFile("partition_list", options.partition_list.empty()
+                                                  ? DefaultTumPartitionList()
+                                                  : options.partition_list);
+  }
+  provenance.versions["opencv"] = CV_VERSION;
+  provenance.notes.push_back(StrCat(
+      "frames written ", summary.frames_written, " of ", summary.rgb_entries, " rgb entries; ",
+      summary.skipped_no_depth_match, " without depth match, ", summary.skipped_missing_rgb,
+      " missing rgb, ", summary.skipped_missing_depth, " missing depth, ", summary.skipped_no_pose,
+      " without pose, ", summary.skipped_by_step, " skipped by --step"));
+  return provenance;
+}
+
+// Reads one frame's image and 16-bit depth (`depth_line` of `depth_list`, for errors) and
+// checks that both have the camera's size.
+void ReadTumImages(const fs::path& rgb_path, const fs::path& depth_path,
+                   const fs::path& depth_list, int64_t depth_line, double depth_factor,
+                   const Camera& camera, RgbImage* rgb_out, DepthMap* depth_out) {
+  RgbImage& rgb = *rgb_out;
+  DepthMap& depth = *depth_out;
+  rgb = ReadRgb(rgb_path);
+  try {
+    DepthEncoding encoding;
+    encoding.format = "png16";
+    encoding.scale = depth_factor;
+    depth = ReadDepth(depth_path, encoding);
+  } catch (const Error& error) {
+    Fail(depth_path.string(), " (", depth_list.string(), ":", depth_line, "): ", error.what());
+  }
+  Check(rgb.width == camera.width && rgb.height == camera.height, rgb_path.string(),
+        ": image is ", rgb.width, "x", rgb.height, " but the camera is ", camera.width, "x",
+        camera.height);
+  Check(depth.width == camera.width && depth.height == camera.height, depth_path.string(),
+        ": depth is ", depth.width, "x", depth.height, " but the camera is ", camera.width, "x",
+        camera.height);
+}
+
+// split.json's fields for an ingested sequence.
+SplitInfo TumSplitInfo(const TumIngestOptions& options, const TumIngestSummary& summary,
+                       bool coco_masks, const DepthEncoding& depth_encoding,
+                       const Camera& raw_camera, const Provenance& provenance) {
+  SplitInfo info;
+  info.dataset = "tum_rgbd";
+  info.gt_valid_range_m = {0.1, 10.0};
+  info.world_up = Eigen::Vector3d(0, 0, 1);
+  info.camera_model = "PINHOLE";
+  info.sparse_source = "kinect_sift";
+  info.sparse_scale = "metric";
+  info.pose_source = "known";
+  info.mask_kind = options.masks_dir.empty() ? "none" : "instance";
+  info.mask_source = "none";
+  if (!options.masks_dir.empty()) {
+    info.mask_source = options.mask_source;
+    if (info.mask_source.empty() && coco_masks) info.mask_source = "coco_json";
+    if (info.mask_source.empty()) info.mask_source = "external";
+  }
+  info.max_neighbor_dt_ns = options.max_neighbor_dt_ns;
+  info.encodings["gt"] = depth_encoding;
+  info.encodings["sparse"] = depth_encoding;
+  info.provenance = nlohmann::json::parse(provenance.ToJson());
+  info.extra["camera_source"] = summary.camera_source;
+  info.extra["sift_max_keypoints"] = options.sift.max_keypoints;
+  info.extra["sift_search_radius_px"] = options.sift.search_radius_px;
+  info.extra["depth_scale"] = depth_encoding.scale;
+  info.extra["raw_camera"] = CameraToJson(raw_camera);
+  return info;
+}
+
+}  // namespace
+
+TumIngestSummary IngestTum(const TumIngestOptions& options) {
+  options.Check();
+  const fs::path& in = options.input_dir;
+  Check(fs::is_directory(in), in.string(), ": not a folder");
+  const std::string sequence = ResolveSequenceName(options);
   if (fs::exists(options.out_dir / "split.json") && !options.overwrite) {
     Fail(options.out_dir.string(), ": holds a split already (pass --overwrite to replace it)");
   }
@@ -153,25 +298,9 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
   Check(!poses.empty(), (in / "groundtruth.txt").string(), ": holds no pose");
 
   // Camera: the raw images' camera (maybe distorted) and the PINHOLE camera of the output.
-  Camera raw_camera;
   double depth_factor = kTumDepthScale;
-  if (!options.camera_file.empty()) {
-    const TumCameraFile file = ReadTumCameraFile(options.camera_file);
-    raw_camera = file.camera;
-    depth_factor = file.depth_factor;
-    summary.camera_source = "file:" + options.camera_file.filename().string();
-  } else {
-    const TumCalibration calibration = TumPublishedCalibration(sequence);
-    raw_camera = calibration.camera;
-    if (calibration.HasDistortion()) {
-      const Camera& c = calibration.camera;
-      const std::vector<double>& d = calibration.distortion;
-      raw_camera = Camera::Create(CameraModelId::kFullOpenCv, c.width, c.height,
-                                  {c.FocalX(), c.FocalY(), c.PrincipalX(), c.PrincipalY(), d[0],
-                                   d[1], d[2], d[3], d[4], 0, 0, 0});
-    }
-    summary.camera_source = "published_" + calibration.name;
-  }
+  const Camera raw_camera =
+      ResolveRawCamera(options, sequence, &depth_factor, &summary.camera_source);
   const Camera camera = raw_camera.PinholePart();
   cv::Mat map_x, map_y;
   if (!raw_camera.IsPinhole()) UndistortionMaps(raw_camera, &map_x, &map_y);
@@ -249,47 +378,13 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
     frame.cam_from_world = cam_from_world;
     frame.extra["depth_timestamp_ns"] = depth_entry.timestamp_ns;
 
-    RgbImage rgb = ReadRgb(rgb_path);
+    RgbImage rgb;
     DepthMap depth;
-    try {
-      DepthEncoding encoding;
-      encoding.format = "png16";
-      encoding.scale = depth_factor;
-      depth = ReadDepth(depth_path, encoding);
-    } catch (const Error& error) {
-      Fail(depth_path.string(), " (", (in / "depth.txt").string(), ":", depth_entry.line,
-           "): ", error.what());
-    }
-    Check(rgb.width == camera.width && rgb.height == camera.height, rgb_path.string(),
-          ": image is ", rgb.width, "x", rgb.height, " but the camera is ", camera.width, "x",
-          camera.height);
-    Check(depth.width == camera.width && depth.height == camera.height, depth_path.string(),
-          ": depth is ", depth.width, "x", depth.height, " but the camera is ", camera.width, "x",
-          camera.height);
+    ReadTumImages(rgb_path, depth_path, in / "depth.txt", depth_entry.line, depth_factor, camera,
+                  &rgb, &depth);
     InstanceMask mask;
-    bool has_mask = false;
-    if (coco_masks) {
-      std::optional<InstanceMask> coco =
-          coco_masks->ForImage(rgb_entry.path, camera.width, camera.height);
-      if (coco) {
-        mask = std::move(*coco);
-        has_mask = true;
-      } else {
-        ++summary.frames_without_mask;
-      }
-    } else if (!options.masks_dir.empty()) {
-      fs::path mask_path = options.masks_dir / rgb_entry.path;
-      mask_path.replace_extension(".png");
-      if (fs::exists(mask_path)) {
-        mask = ReadInstanceMask(mask_path);
-        Check(mask.width == camera.width && mask.height == camera.height, mask_path.string(),
-              ": mask is ", mask.width, "x", mask.height, " but the camera is ", camera.width, "x",
-              camera.height);
-        has_mask = true;
-      } else {
-        ++summary.frames_without_mask;
-      }
-    }
+    const bool has_mask = ReadTumMask(options, coco_masks ? &*coco_masks : nullptr, rgb_entry,
+                                      camera, &mask, &summary);
     frame_options.rgb_png_to_copy.clear();
     if (!map_x.empty()) {
       cv::Mat out;
@@ -318,58 +413,10 @@ TumIngestSummary IngestTum(const TumIngestOptions& options) {
         summary.skipped_missing_depth, " missing depth, ", summary.skipped_no_pose,
         " without pose)");
 
-  Provenance provenance = Provenance::ForCurrentProcess();
-  provenance.options = {{"input", in.string()},
-                        {"out", options.out_dir.string()},
-                        {"camera", options.camera_file.string()},
-                        {"masks", options.masks_dir.string()},
-                        {"partition", summary.partition},
-                        {"max_difference_ns", std::to_string(options.max_difference_ns)},
-                        {"offset_ns", std::to_string(options.offset_ns)},
-                        {"max_pose_gap_ns", std::to_string(options.max_pose_gap_ns)},
-                        {"step", std::to_string(options.frame_step)},
-                        {"max_keypoints", std::to_string(options.sift.max_keypoints)},
-                        {"search_radius_px", std::to_string(options.sift.search_radius_px)}};
-  provenance.AddInputFile("rgb.txt", in / "rgb.txt");
-  provenance.AddInputFile("depth.txt", in / "depth.txt");
-  provenance.AddInputFile("groundtruth.txt", in / "groundtruth.txt");
-  if (!options.camera_file.empty()) provenance.AddInputFile("camera", options.camera_file);
-  if (options.partition.empty()) {
-    provenance.AddInputFile("partition_list", options.partition_list.empty()
-                                                  ? DefaultTumPartitionList()
-                                                  : options.partition_list);
-  }
-  provenance.versions["opencv"] = CV_VERSION;
-  provenance.notes.push_back(StrCat(
-      "frames written ", summary.frames_written, " of ", summary.rgb_entries, " rgb entries; ",
-      summary.skipped_no_depth_match, " without depth match, ", summary.skipped_missing_rgb,
-      " missing rgb, ", summary.skipped_missing_depth, " missing depth, ", summary.skipped_no_pose,
-      " without pose, ", summary.skipped_by_step, " skipped by --step"));
+  const Provenance provenance = TumProvenance(options, summary);
 
-  SplitInfo info;
-  info.dataset = "tum_rgbd";
-  info.gt_valid_range_m = {0.1, 10.0};
-  info.world_up = Eigen::Vector3d(0, 0, 1);
-  info.camera_model = "PINHOLE";
-  info.sparse_source = "kinect_sift";
-  info.sparse_scale = "metric";
-  info.pose_source = "known";
-  info.mask_kind = options.masks_dir.empty() ? "none" : "instance";
-  info.mask_source = "none";
-  if (!options.masks_dir.empty()) {
-    info.mask_source = options.mask_source;
-    if (info.mask_source.empty() && coco_masks) info.mask_source = "coco_json";
-    if (info.mask_source.empty()) info.mask_source = "external";
-  }
-  info.max_neighbor_dt_ns = options.max_neighbor_dt_ns;
-  info.encodings["gt"] = frame_options.depth_encoding;
-  info.encodings["sparse"] = frame_options.depth_encoding;
-  info.provenance = nlohmann::json::parse(provenance.ToJson());
-  info.extra["camera_source"] = summary.camera_source;
-  info.extra["sift_max_keypoints"] = options.sift.max_keypoints;
-  info.extra["sift_search_radius_px"] = options.sift.search_radius_px;
-  info.extra["depth_scale"] = depth_factor;
-  info.extra["raw_camera"] = CameraToJson(raw_camera);
+  const SplitInfo info = TumSplitInfo(options, summary, coco_masks.has_value(),
+                                      frame_options.depth_encoding, raw_camera, provenance);
   provenance.WriteToDirectory(options.out_dir);
   WriteSplit(options.out_dir, info, frames);
   return summary;
