@@ -179,23 +179,125 @@ bool HasDepthDumps(const fs::path& dir) {
   return false;
 }
 
+// The scene folders of a raw dump: the input itself when it holds depth dumps, else its
+// subfolders that do, sorted; throws dnd::Error when there is none.
+std::vector<fs::path> FindRawScenes(const fs::path& input_dir) {
+  std::vector<fs::path> scenes;
+  if (HasDepthDumps(input_dir)) {
+    scenes.push_back(input_dir);
+  } else {
+    for (const auto& entry : fs::directory_iterator(input_dir)) {
+      if (entry.is_directory() && HasDepthDumps(entry.path())) scenes.push_back(entry.path());
+    }
+    std::sort(scenes.begin(), scenes.end());
+  }
+  Check(!scenes.empty(), input_dir.string(),
+        ": no raw dump (d-<time>-<frame>.pgm) in it or its subfolders");
+  return scenes;
+}
+
+// Lists one scene's colour and depth dumps by time and synchronises them as the toolbox's
+// get_synched_frames.m does: each depth frame takes the nearest colour frame (the pointer only
+// advances), dropped beyond `max_sync_difference_ns`. Returns (depth, rgb) index pairs; counts
+// into `summary`.
+std::vector<std::pair<size_t, size_t>> ListAndSyncScene(const fs::path& scene_dir,
+                                                        int64_t max_sync_difference_ns,
+                                                        std::vector<RawFile>* rgb_files,
+                                                        std::vector<RawFile>* depth_files,
+                                                        NyuRawIngestSummary* summary) {
+  for (const auto& entry : fs::directory_iterator(scene_dir)) {
+    if (!entry.is_regular_file()) continue;
+    const auto parsed = ParseNyuRawFileName(entry.path().filename().string());
+    if (!parsed || parsed->kind == 'a') {
+      ++summary->other_files;
+      continue;
+    }
+    (parsed->kind == 'r' ? rgb_files : depth_files)->push_back({*parsed, entry.path()});
+  }
+  auto by_time = [](const RawFile& a, const RawFile& b) {
+    if (a.name.timestamp_ns != b.name.timestamp_ns) {
+      return a.name.timestamp_ns < b.name.timestamp_ns;
+    }
+    return a.path < b.path;
+  };
+  std::sort(rgb_files->begin(), rgb_files->end(), by_time);
+  std::sort(depth_files->begin(), depth_files->end(), by_time);
+  summary->rgb_files += static_cast<int64_t>(rgb_files->size());
+  summary->depth_files += static_cast<int64_t>(depth_files->size());
+  std::vector<std::pair<size_t, size_t>> synced;  // (depth, rgb)
+  if (rgb_files->empty()) {
+    summary->skipped_sync += static_cast<int64_t>(depth_files->size());
+    return synced;
+  }
+  const std::vector<RawFile>& rgb = *rgb_files;
+  size_t j = 0;
+  for (size_t d = 0; d < depth_files->size(); ++d) {
+    const int64_t t = (*depth_files)[d].name.timestamp_ns;
+    while (j + 1 < rgb.size() &&
+           std::llabs(rgb[j + 1].name.timestamp_ns - t) <= std::llabs(rgb[j].name.timestamp_ns - t)) {
+      ++j;
+    }
+    if (std::llabs(rgb[j].name.timestamp_ns - t) > max_sync_difference_ns) {
+      ++summary->skipped_sync;
+      continue;
+    }
+    synced.emplace_back(d, j);
+  }
+  summary->synced += static_cast<int64_t>(synced.size());
+  return synced;
+}
+
+// The provenance of a raw-dump ingest: options and counts.
+Provenance NyuRawProvenance(const NyuRawIngestOptions& options,
+                            const NyuRawIngestSummary& summary) {
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.options = {
+      {"input", options.input_dir.string()},
+      {"step", std::to_string(options.step)},
+      {"partition", options.partition},
+      {"max_sync_difference_ns", std::to_string(options.max_sync_difference_ns)},
+      {"max_keypoints", std::to_string(options.sift.max_keypoints)},
+      {"pnp_min_inliers", std::to_string(options.pnp.min_inliers)},
+      {"pnp_reprojection_error_px", std::to_string(options.pnp.reprojection_error_px)}};
+  provenance.versions["opencv"] = CV_VERSION;
+  provenance.notes.push_back(
+      StrCat(summary.scenes, " scenes, ", summary.depth_files, " depth / ", summary.rgb_files,
+             " colour dumps, ", summary.synced, " synchronised, every ", options.step,
+             "th kept: ", summary.kept_after_step, ", written ", summary.frames_written,
+             "; PnP ok ", summary.pnp_ok, ", failed ", summary.pnp_failed, ", inliers min ",
+             summary.inliers_min, " mean ", summary.inliers_mean));
+  return provenance;
+}
+
+// split.json's fields for a raw-dump ingest.
+SplitInfo NyuRawSplitInfo(const NyuRawIngestOptions& options, const DepthEncoding& depth_encoding,
+                          const Provenance& provenance) {
+  SplitInfo info;
+  info.dataset = "nyu_depth_v2_raw";
+  info.gt_valid_range_m = {0.1, 10.0};
+  info.world_up.reset();
+  info.camera_model = "PINHOLE";
+  info.sparse_source = "kinect_sift";
+  info.pose_source = "pnp_chain";
+  info.mask_kind = "none";
+  info.mask_source = "none";
+  info.max_neighbor_dt_ns = options.max_neighbor_dt_ns;
+  info.encodings["gt"] = depth_encoding;
+  info.encodings["sparse"] = depth_encoding;
+  info.provenance = nlohmann::json::parse(provenance.ToJson());
+  info.extra["camera_source"] = "nyu_toolbox_camera_params";
+  info.extra["frame_step"] = options.step;
+  info.extra["crop"] = "none (ingest never crops; eigen_matlab / eigen_py are evaluation options)";
+  return info;
+}
+
 }  // namespace
 
 NyuRawIngestSummary IngestNyuRaw(const NyuRawIngestOptions& options) {
   options.Check();
   CheckOutput(options.out_dir, options.overwrite);
   Check(fs::is_directory(options.input_dir), options.input_dir.string(), ": not a folder");
-  std::vector<fs::path> scenes;
-  if (HasDepthDumps(options.input_dir)) {
-    scenes.push_back(options.input_dir);
-  } else {
-    for (const auto& entry : fs::directory_iterator(options.input_dir)) {
-      if (entry.is_directory() && HasDepthDumps(entry.path())) scenes.push_back(entry.path());
-    }
-    std::sort(scenes.begin(), scenes.end());
-  }
-  Check(!scenes.empty(), options.input_dir.string(),
-        ": no raw dump (d-<time>-<frame>.pgm) in it or its subfolders");
+  const std::vector<fs::path> scenes = FindRawScenes(options.input_dir);
 
   NyuRawIngestSummary summary;
   summary.scenes = static_cast<int64_t>(scenes.size());
@@ -215,45 +317,10 @@ NyuRawIngestSummary IngestNyuRaw(const NyuRawIngestOptions& options) {
     const std::string scene = scene_dir.filename().string();
     Check(IsFileNameSafe(scene), scene_dir.string(), ": scene folder name is not file-name safe");
     std::vector<RawFile> rgb_files, depth_files;
-    for (const auto& entry : fs::directory_iterator(scene_dir)) {
-      if (!entry.is_regular_file()) continue;
-      const auto parsed = ParseNyuRawFileName(entry.path().filename().string());
-      if (!parsed || parsed->kind == 'a') {
-        ++summary.other_files;
-        continue;
-      }
-      (parsed->kind == 'r' ? rgb_files : depth_files).push_back({*parsed, entry.path()});
-    }
-    auto by_time = [](const RawFile& a, const RawFile& b) {
-      if (a.name.timestamp_ns != b.name.timestamp_ns) {
-        return a.name.timestamp_ns < b.name.timestamp_ns;
-      }
-      return a.path < b.path;
-    };
-    std::sort(rgb_files.begin(), rgb_files.end(), by_time);
-    std::sort(depth_files.begin(), depth_files.end(), by_time);
-    summary.rgb_files += static_cast<int64_t>(rgb_files.size());
-    summary.depth_files += static_cast<int64_t>(depth_files.size());
-    if (rgb_files.empty()) {
-      summary.skipped_sync += static_cast<int64_t>(depth_files.size());
-      continue;
-    }
-    // get_synched_frames.m: each depth frame takes the nearest colour frame (pointer advances).
-    std::vector<std::pair<size_t, size_t>> synced;  // (depth, rgb)
-    size_t j = 0;
-    for (size_t d = 0; d < depth_files.size(); ++d) {
-      const int64_t t = depth_files[d].name.timestamp_ns;
-      while (j + 1 < rgb_files.size() && std::llabs(rgb_files[j + 1].name.timestamp_ns - t) <=
-                                             std::llabs(rgb_files[j].name.timestamp_ns - t)) {
-        ++j;
-      }
-      if (std::llabs(rgb_files[j].name.timestamp_ns - t) > options.max_sync_difference_ns) {
-        ++summary.skipped_sync;
-        continue;
-      }
-      synced.emplace_back(d, j);
-    }
-    summary.synced += static_cast<int64_t>(synced.size());
+    const std::vector<std::pair<size_t, size_t>> synced =
+        ListAndSyncScene(scene_dir, options.max_sync_difference_ns, &rgb_files, &depth_files,
+                         &summary);
+    if (rgb_files.empty()) continue;
 
     // A chain is a run of kept frames linked by successful PnP; `chain_open` says whether the
     // previous kept frame can start the next link.
@@ -345,38 +412,8 @@ NyuRawIngestSummary IngestNyuRaw(const NyuRawIngestOptions& options) {
   for (const FrameRecord& frame : frames) sequences.insert(frame.sequence);
   summary.sequences = static_cast<int64_t>(sequences.size());
 
-  Provenance provenance = Provenance::ForCurrentProcess();
-  provenance.options = {
-      {"input", options.input_dir.string()},
-      {"step", std::to_string(options.step)},
-      {"partition", options.partition},
-      {"max_sync_difference_ns", std::to_string(options.max_sync_difference_ns)},
-      {"max_keypoints", std::to_string(options.sift.max_keypoints)},
-      {"pnp_min_inliers", std::to_string(options.pnp.min_inliers)},
-      {"pnp_reprojection_error_px", std::to_string(options.pnp.reprojection_error_px)}};
-  provenance.versions["opencv"] = CV_VERSION;
-  provenance.notes.push_back(
-      StrCat(summary.scenes, " scenes, ", summary.depth_files, " depth / ", summary.rgb_files,
-             " colour dumps, ", summary.synced, " synchronised, every ", options.step,
-             "th kept: ", summary.kept_after_step, ", written ", summary.frames_written,
-             "; PnP ok ", summary.pnp_ok, ", failed ", summary.pnp_failed, ", inliers min ",
-             summary.inliers_min, " mean ", summary.inliers_mean));
-  SplitInfo info;
-  info.dataset = "nyu_depth_v2_raw";
-  info.gt_valid_range_m = {0.1, 10.0};
-  info.world_up.reset();
-  info.camera_model = "PINHOLE";
-  info.sparse_source = "kinect_sift";
-  info.pose_source = "pnp_chain";
-  info.mask_kind = "none";
-  info.mask_source = "none";
-  info.max_neighbor_dt_ns = options.max_neighbor_dt_ns;
-  info.encodings["gt"] = frame_options.depth_encoding;
-  info.encodings["sparse"] = frame_options.depth_encoding;
-  info.provenance = nlohmann::json::parse(provenance.ToJson());
-  info.extra["camera_source"] = "nyu_toolbox_camera_params";
-  info.extra["frame_step"] = options.step;
-  info.extra["crop"] = "none (ingest never crops; eigen_matlab / eigen_py are evaluation options)";
+  const Provenance provenance = NyuRawProvenance(options, summary);
+  const SplitInfo info = NyuRawSplitInfo(options, frame_options.depth_encoding, provenance);
   provenance.WriteToDirectory(options.out_dir);
   WriteSplit(options.out_dir, info, frames);
   return summary;
