@@ -197,6 +197,94 @@ void Paint(RgbImage& image, int x, int y, uint8_t r, uint8_t g, uint8_t b) {
   image.at(x, y, 2) = b;
 }
 
+// Where each kind of bucket starts in OracleAudit::buckets.
+struct BucketLayout {
+  std::map<std::string, size_t> all_index;
+  std::map<std::string, size_t> depth_first;
+  size_t speed_first = 0;
+};
+
+// Appends the buckets: per region "all", then its depth bins; then the speed bins (F only).
+BucketLayout AddBuckets(const OracleAuditOptions& options, OracleAudit* audit) {
+  BucketLayout layout;
+  for (const std::string region : {"F", "B"}) {
+    AuditBucket all;
+    all.region = region;
+    all.bin_kind = "all";
+    all.bin = "all";
+    layout.all_index[region] = audit->buckets.size();
+    audit->buckets.push_back(all);
+    layout.depth_first[region] = audit->buckets.size();
+    for (size_t i = 0; i < options.depth_bins_m.size(); ++i) {
+      AuditBucket bucket;
+      bucket.region = region;
+      bucket.bin_kind = "depth";
+      bucket.bin = BinName(options.depth_bins_m, i);
+      audit->buckets.push_back(bucket);
+    }
+  }
+  layout.speed_first = audit->buckets.size();
+  for (size_t i = 0; i < options.speed_bins_mps.size(); ++i) {
+    AuditBucket bucket;
+    bucket.region = "F";
+    bucket.bin_kind = "speed";
+    bucket.bin = BinName(options.speed_bins_mps, i);
+    audit->buckets.push_back(bucket);
+  }
+  return layout;
+}
+
+// The split indices to audit: frames of the chosen partitions (never context), evenly spread
+// when options.limit_frames caps them.
+std::vector<size_t> SelectAuditFrames(const Split& split, const OracleAuditOptions& options) {
+  std::vector<size_t> selected;
+  for (size_t i = 0; i < split.frames.size(); ++i) {
+    const FrameRecord& frame = split.frames[i];
+    if (frame.partition == Partition::kContext) continue;
+    const std::string name = PartitionName(frame.partition);
+    if (std::find(options.partitions.begin(), options.partitions.end(), name) ==
+        options.partitions.end()) {
+      continue;
+    }
+    selected.push_back(i);
+  }
+  if (options.limit_frames > 0 && static_cast<int64_t>(selected.size()) > options.limit_frames) {
+    std::vector<size_t> spread;
+    for (int64_t k = 0; k < options.limit_frames; ++k) {
+      spread.push_back(selected[static_cast<size_t>(k * static_cast<int64_t>(selected.size()) /
+                                                    options.limit_frames)]);
+    }
+    selected.swap(spread);
+  }
+  return selected;
+}
+
+// The oracle image of a frame (by sensor or sequence and its microsecond time), or null.
+const OracleEntry* FindOracleEntry(const OracleIndex& index, const FrameRecord& frame) {
+  if (!frame.timestamp_ns || *frame.timestamp_ns % 1000 != 0) return nullptr;
+  const int64_t t_us = *frame.timestamp_ns / 1000;
+  for (const std::string& key : {KaptureKey(frame.sensor_id, t_us), TumKey(frame.sequence, t_us)}) {
+    const auto it = index.by_key.find(key);
+    if (it != index.by_key.end()) return &it->second;
+  }
+  return nullptr;
+}
+
+// Colours one audited pixel by its relative error: green within 5 %, red > 10 % too far,
+// blue > 10 % too near, yellow between.
+void PaintAuditPixel(RgbImage* picture, int x, int y, float value, float exact) {
+  const double rel = (static_cast<double>(value) - exact) / exact;
+  if (std::abs(rel) <= 0.05) {
+    Paint(*picture, x, y, 0, 255, 0);
+  } else if (rel > 0.10) {
+    Paint(*picture, x, y, 255, 0, 0);
+  } else if (rel < -0.10) {
+    Paint(*picture, x, y, 0, 96, 255);
+  } else {
+    Paint(*picture, x, y, 255, 255, 0);
+  }
+}
+
 }  // namespace
 
 void OracleAuditOptions::Check() const {
@@ -278,54 +366,9 @@ OracleAudit AuditAgainstOracle(const Split& split, const fs::path& oracle_dir,
 
   OracleAudit audit;
   audit.kind = options.kind;
-  // Buckets: per region, "all", then depth bins, then (F) speed bins.
-  std::map<std::string, size_t> all_index;
-  std::map<std::string, size_t> depth_first;
-  size_t speed_first = 0;
-  for (const std::string region : {"F", "B"}) {
-    AuditBucket all;
-    all.region = region;
-    all.bin_kind = "all";
-    all.bin = "all";
-    all_index[region] = audit.buckets.size();
-    audit.buckets.push_back(all);
-    depth_first[region] = audit.buckets.size();
-    for (size_t i = 0; i < options.depth_bins_m.size(); ++i) {
-      AuditBucket bucket;
-      bucket.region = region;
-      bucket.bin_kind = "depth";
-      bucket.bin = BinName(options.depth_bins_m, i);
-      audit.buckets.push_back(bucket);
-    }
-  }
-  speed_first = audit.buckets.size();
-  for (size_t i = 0; i < options.speed_bins_mps.size(); ++i) {
-    AuditBucket bucket;
-    bucket.region = "F";
-    bucket.bin_kind = "speed";
-    bucket.bin = BinName(options.speed_bins_mps, i);
-    audit.buckets.push_back(bucket);
-  }
+  const BucketLayout layout = AddBuckets(options, &audit);
 
-  std::vector<size_t> selected;
-  for (size_t i = 0; i < split.frames.size(); ++i) {
-    const FrameRecord& frame = split.frames[i];
-    if (frame.partition == Partition::kContext) continue;
-    const std::string name = PartitionName(frame.partition);
-    if (std::find(options.partitions.begin(), options.partitions.end(), name) ==
-        options.partitions.end()) {
-      continue;
-    }
-    selected.push_back(i);
-  }
-  if (options.limit_frames > 0 && static_cast<int64_t>(selected.size()) > options.limit_frames) {
-    std::vector<size_t> spread;
-    for (int64_t k = 0; k < options.limit_frames; ++k) {
-      spread.push_back(selected[static_cast<size_t>(k * static_cast<int64_t>(selected.size()) /
-                                                    options.limit_frames)]);
-    }
-    selected.swap(spread);
-  }
+  const std::vector<size_t> selected = SelectAuditFrames(split, options);
   if (!options.image_dir.empty()) CreateDirectories(options.image_dir);
   Progress progress("audit " + options.kind, static_cast<int64_t>(selected.size()));
   for (size_t i : selected) {
@@ -336,18 +379,7 @@ OracleAudit AuditAgainstOracle(const Split& split, const fs::path& oracle_dir,
       ++audit.frames_without_value;
       continue;
     }
-    const OracleEntry* entry = nullptr;
-    if (frame.timestamp_ns && *frame.timestamp_ns % 1000 == 0) {
-      const int64_t t_us = *frame.timestamp_ns / 1000;
-      for (const std::string& key :
-           {KaptureKey(frame.sensor_id, t_us), TumKey(frame.sequence, t_us)}) {
-        const auto it = index.by_key.find(key);
-        if (it != index.by_key.end()) {
-          entry = &it->second;
-          break;
-        }
-      }
-    }
+    const OracleEntry* entry = FindOracleEntry(index, frame);
     if (entry == nullptr) {
       ++audit.frames_without_oracle;
       continue;
@@ -382,14 +414,14 @@ OracleAudit AuditAgainstOracle(const Split& split, const fs::path& oracle_dir,
         if (!(o > 0) || !std::isfinite(o)) continue;
         const int id = mask.at(x, y);
         const std::string region = id > 0 ? "F" : "B";
-        AuditBucket& all = audit.buckets[all_index[region]];
+        AuditBucket& all = audit.buckets[layout.all_index.at(region)];
         AuditBucket& depth_bin =
-            audit.buckets[depth_first[region] + BinOf(options.depth_bins_m, o)];
+            audit.buckets[layout.depth_first.at(region) + BinOf(options.depth_bins_m, o)];
         AuditBucket* speed_bin = nullptr;
         if (id > 0) {
           const auto speed = entry->speed_mps.find(id);
           if (speed != entry->speed_mps.end()) {
-            speed_bin = &audit.buckets[speed_first + BinOf(options.speed_bins_mps, speed->second)];
+            speed_bin = &audit.buckets[layout.speed_first + BinOf(options.speed_bins_mps, speed->second)];
           }
         }
         ++all.region_pixels;
@@ -401,16 +433,7 @@ OracleAudit AuditAgainstOracle(const Split& split, const fs::path& oracle_dir,
         depth_bin.Add(v, o);
         if (speed_bin != nullptr) speed_bin->Add(v, o);
         if (!picture.empty() && picture.width == exact.width && picture.height == exact.height) {
-          const double rel = (static_cast<double>(v) - o) / o;
-          if (std::abs(rel) <= 0.05) {
-            Paint(picture, x, y, 0, 255, 0);
-          } else if (rel > 0.10) {
-            Paint(picture, x, y, 255, 0, 0);
-          } else if (rel < -0.10) {
-            Paint(picture, x, y, 0, 96, 255);
-          } else {
-            Paint(picture, x, y, 255, 255, 0);
-          }
+          PaintAuditPixel(&picture, x, y, v, o);
         }
       }
     }
