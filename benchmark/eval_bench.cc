@@ -81,6 +81,59 @@ double TimeKernel(const std::vector<DepthMap>& gt, const std::vector<DepthMap>& 
   return best;
 }
 
+// Writes a split and TIFF predictions of the images into `work` and returns the best of up
+// to three wall times of Evaluate() on them (seconds).
+double TimeEndToEnd(const fs::path& work, const std::vector<DepthMap>& gt,
+                    const std::vector<DepthMap>& pred, const std::vector<InstanceMask>& mask,
+                    const EvaluateOptions& eval_options, int repeat) {
+  std::vector<SyntheticSplitFrame> frames;
+  CreateDirectories(work / "pred");
+  for (size_t i = 0; i < gt.size(); ++i) {
+    SyntheticSplitFrame frame;
+    frame.id = "bench" + std::to_string(i);
+    frame.gt = gt[i];
+    frame.mask = mask[i];
+    frames.push_back(std::move(frame));
+    WriteDepth(work / "pred" / ("bench" + std::to_string(i) + ".tiff"), pred[i],
+               DefaultDepthEncoding());
+  }
+  WriteSyntheticSplit(work / "split", frames, {0.1, 100.0});
+  PredictionInfo info;
+  info.method = "bench";
+  WritePredictionInfo(work / "pred", info);
+  Progress::SetQuiet(true);
+  double best_e2e = 1e30;
+  for (int r = 0; r < std::min(3, repeat); ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    Evaluate(work / "split", work / "pred", eval_options);
+    best_e2e = std::min(best_e2e, Seconds(start));
+  }
+  Progress::SetQuiet(false);
+  return best_e2e;
+}
+
+// The largest relative difference between the kernel's and NumPy's metrics over every metric,
+// region (F+B, F, B) and image.
+double MaxRelativeDifference(const std::vector<ImageSums>& sums, const NumpyMetricsRun& numpy) {
+  double worst = 0;
+  const SqRelVariant variant = SqRelVariant::kOverGt;
+  const std::vector<MetricField>& fields = MetricFields();
+  for (size_t i = 0; i < sums.size(); ++i) {
+    MetricSums fb = sums[i].f;
+    fb.Add(sums[i].b);
+    const MetricSums* region[3] = {&fb, &sums[i].f, &sums[i].b};
+    for (int r = 0; r < 3; ++r) {
+      const DepthMetrics m = FinalizeMetrics(*region[r], variant);
+      for (size_t f = 0; f < fields.size(); ++f) {
+        const double a = m.*fields[f].member, b = numpy.metrics[r][i][f];
+        if (std::isnan(a) && std::isnan(b)) continue;
+        worst = std::max(worst, std::abs(a - b) / std::max(1e-3, std::abs(b)));
+      }
+    }
+  }
+  return worst;
+}
+
 }  // namespace
 
 int RunEvalBench(const std::vector<std::string>& args) {
@@ -143,32 +196,9 @@ int RunEvalBench(const std::vector<std::string>& args) {
               pixels / cpun / 1e6);
 
   // End to end: a split on disk, Evaluate() with the default protocol and bootstrap.
-  std::vector<SyntheticSplitFrame> frames;
-  CreateDirectories(work / "pred");
-  for (int i = 0; i < options.images; ++i) {
-    SyntheticSplitFrame frame;
-    frame.id = "bench" + std::to_string(i);
-    frame.gt = gt[i];
-    frame.mask = mask[i];
-    frames.push_back(std::move(frame));
-    WriteDepth(work / "pred" / ("bench" + std::to_string(i) + ".tiff"), pred[i],
-               DefaultDepthEncoding());
-  }
-  WriteSyntheticSplit(work / "split", frames, {0.1, 100.0});
-  PredictionInfo info;
-  info.method = "bench";
-  WritePredictionInfo(work / "pred", info);
   EvaluateOptions eval_options;
   eval_options.threads = options.threads;
-  Progress::SetQuiet(true);
-  double best_e2e = 1e30;
-  EvaluationResult result;
-  for (int r = 0; r < std::min(3, options.repeat); ++r) {
-    const auto start = std::chrono::steady_clock::now();
-    result = Evaluate(work / "split", work / "pred", eval_options);
-    best_e2e = std::min(best_e2e, Seconds(start));
-  }
-  Progress::SetQuiet(false);
+  const double best_e2e = TimeEndToEnd(work, gt, pred, mask, eval_options, options.repeat);
   const double images_per_s = options.images / best_e2e;
   std::printf(
       "dnd eval end to end (read split, TIFF prediction + ground truth, PNG mask, kernel, "
@@ -200,23 +230,7 @@ int RunEvalBench(const std::vector<std::string>& args) {
       const NumpyMetricsRun numpy =
           RunNumpyMetrics(options.python, script, work / "numpy", gt, pred, mask, protocol.gt_min_m,
                           protocol.gt_max_m, true, std::min(3, options.repeat));
-      // Cross-check of the values (F+B, F, B of every image).
-      double worst = 0;
-      const SqRelVariant variant = SqRelVariant::kOverGt;
-      const std::vector<MetricField>& fields = MetricFields();
-      for (size_t i = 0; i < sums.size(); ++i) {
-        MetricSums fb = sums[i].f;
-        fb.Add(sums[i].b);
-        const MetricSums* region[3] = {&fb, &sums[i].f, &sums[i].b};
-        for (int r = 0; r < 3; ++r) {
-          const DepthMetrics m = FinalizeMetrics(*region[r], variant);
-          for (size_t f = 0; f < fields.size(); ++f) {
-            const double a = m.*fields[f].member, b = numpy.metrics[r][i][f];
-            if (std::isnan(a) && std::isnan(b)) continue;
-            worst = std::max(worst, std::abs(a - b) / std::max(1e-3, std::abs(b)));
-          }
-        }
-      }
+      const double worst = MaxRelativeDifference(sums, numpy);
       std::printf("numpy %s (same formulas in float64, 1 thread): %.1f Mpixel/s\n",
                   numpy.numpy_version.c_str(), numpy.mpixel_per_s);
       std::printf("ratio C++ / numpy: %.1fx (1 thread), %.1fx (%d threads)\n",
