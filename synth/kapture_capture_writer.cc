@@ -5,7 +5,6 @@
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
 #include "synth/capture_text.h"
-#include "synth/float_tiff.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/string_util.h"
@@ -53,8 +52,8 @@ std::string KaptureCaptureWriter::WriteImage(const RigCamera& camera, int64_t ti
   const std::string kapture_image = camera.id + "/" + StrCat(timestamp_us, ".png");
   WriteRgb(records_dir_ / kapture_image, output.rgb);
   WriteInstanceMask(oracle_dir_ / "kapture" / "masks" / kapture_image, output.mask);
-  WriteFileAtomic(oracle_dir_ / "kapture" / "depth" / OracleDepthPath(kapture_image),
-                  EncodeFloatTiff(output.depth));
+  WriteDepth(oracle_dir_ / "kapture" / "depth" / OracleDepthPath(kapture_image), output.depth,
+             DefaultDepthEncoding());
   return StrCat(timestamp_us, ", ", camera.id, ", ", kapture_image, "\n");
 }
 
@@ -80,8 +79,8 @@ void KaptureCaptureWriter::WriteDepthFrame(const RigDepthSensor& sensor, int64_t
   DepthEncoding kapture_depth;
   kapture_depth.format = "kapture_depth";
   WriteDepth(records_dir_ / name, frame.measured, kapture_depth);
-  WriteFileAtomic(oracle_dir_ / "kapture" / "depth_sensor" / OracleDepthPath(name),
-                  EncodeFloatTiff(frame.exact));
+  WriteDepth(oracle_dir_ / "kapture" / "depth_sensor" / OracleDepthPath(name), frame.exact,
+             DefaultDepthEncoding());
   records_depth_ += StrCat(timestamp_us, ", ", sensor.id, ", ", name, "\n");
 }
 

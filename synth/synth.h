@@ -38,7 +38,8 @@
 //     kapture/masks/<image path relative to records_data>          16-bit PNG, 0 = background,
 //                                                                  k = person instance k
 //     kapture/depth/<image path, extension .tiff>                  float32 z-depth, metres
-//                    (uncompressed baseline TIFF, readable with ReadDepth; 0 = no hit)
+//                    (uncompressed TIFF written by core_io WriteDepth with a fixed time
+//                    stamp; 0 = no hit)
 //     kapture/depth_sensor/<depth path, extension .tiff>           (--depth-sensor) depth0's
 //                    exact z-depth at the depth frame's own time, before the Kinect model
 //                    (float32 TIFF as above; 0 = no hit), e.g. depth0/<timestamp>.tiff

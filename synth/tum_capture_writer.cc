@@ -7,7 +7,6 @@
 #include "core_io/image_io.h"
 #include "synth/capture_text.h"
 #include "synth/depth_sensor.h"
-#include "synth/float_tiff.h"
 #include "synth/random.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -46,7 +45,8 @@ std::string TumCaptureWriter::WriteFrame(size_t k, int64_t index, int64_t us,
   const std::string tum_image = "rgb/" + TumTimestamp(timestamp_us) + ".png";
   WriteRgb(seq / tum_image, output.rgb);
   WriteInstanceMask(oracle_seq / "masks" / tum_image, output.mask);
-  WriteFileAtomic(oracle_seq / "depth" / OracleDepthPath(tum_image), EncodeFloatTiff(output.depth));
+  WriteDepth(oracle_seq / "depth" / OracleDepthPath(tum_image), output.depth,
+             DefaultDepthEncoding());
   rgb_lines_[k] += TumTimestamp(timestamp_us) + " " + tum_image + "\n";
   // The depth frame comes 5..20 ms after the colour frame.
   const uint64_t frame = static_cast<uint64_t>(index);
