@@ -31,6 +31,7 @@ struct EvalCommandOptions {
   std::string invalid;
   std::string crop;
   std::string sq_rel;
+  std::string rmse_log;
   std::string resize;
   std::string alignment;
   int64_t min_person_pixels = -1;
@@ -54,6 +55,7 @@ struct EvalCommandOptions {
     if (!invalid.empty()) p.invalid_prediction = invalid;
     if (!crop.empty()) p.crop = crop;
     if (!sq_rel.empty()) p.sq_rel = sq_rel;
+    if (!rmse_log.empty()) p.rmse_log = rmse_log;
     if (!resize.empty()) p.resize = resize;
     if (!alignment.empty()) p.alignment = alignment;
     if (min_person_pixels >= 0) p.min_person_pixels = min_person_pixels;
@@ -110,6 +112,9 @@ int RunEvalCommand(const CommandArgs& args) {
                    "Override: the evaluation crop.");
   parser.AddChoice("sq-rel", &o.sq_rel, {"over_gt", "over_gt_squared"},
                    "Override: the Sq Rel denominator.");
+  parser.AddChoice("rmse-log", &o.rmse_log, {"ln", "log10", "abs_log10"},
+                   "Override: what RMSE log reports (ln: sqrt(mean(ln^2)), log10: "
+                   "sqrt(mean(log10^2)), abs_log10: mean(|log10|)).");
   parser.AddChoice("resize", &o.resize, {"none", "nearest", "bilinear"},
                    "Override: predictions of another size (none: an error).");
   parser.AddChoice("alignment", &o.alignment, {"auto", "none", "median", "lsq", "lsq_inverse"},

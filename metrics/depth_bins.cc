@@ -30,7 +30,7 @@ std::string DepthBinLabel(const std::vector<double>& edges_m, size_t k) {
 
 std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
     const DepthMap& pred, const DepthMap& gt, const uint16_t* mask, const KernelOptions& kernel,
-    const std::vector<double>& edges_m, SqRelVariant variant) {
+    const std::vector<double>& edges_m, SqRelVariant variant, RmseLogVariant rmse_log) {
   Check(pred.width == gt.width && pred.height == gt.height, "depth bins: prediction is ",
         pred.width, "x", pred.height, " but ground truth is ", gt.width, "x", gt.height);
   std::vector<std::array<DepthMetrics, kNumRegions>> bins(edges_m.size());
@@ -50,9 +50,9 @@ std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
         AccumulateImage(pred.data.data(), binned.data(), mask, gt.width, gt.height, kernel);
     MetricSums fb = sums.f;
     fb.Add(sums.b);
-    bins[k][kRegionFB] = FinalizeMetrics(fb, variant);
-    bins[k][kRegionF] = FinalizeMetrics(sums.f, variant);
-    bins[k][kRegionB] = FinalizeMetrics(sums.b, variant);
+    bins[k][kRegionFB] = FinalizeMetrics(fb, variant, rmse_log);
+    bins[k][kRegionF] = FinalizeMetrics(sums.f, variant, rmse_log);
+    bins[k][kRegionB] = FinalizeMetrics(sums.b, variant, rmse_log);
   }
   return bins;
 }

@@ -35,7 +35,8 @@ std::string DepthBinLabel(const std::vector<double>& edges_m, size_t k);
 // null (every pixel is background). Sizes must agree.
 std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
     const DepthMap& pred, const DepthMap& gt, const uint16_t* mask, const KernelOptions& kernel,
-    const std::vector<double>& edges_m, SqRelVariant variant);
+    const std::vector<double>& edges_m, SqRelVariant variant,
+    RmseLogVariant rmse_log = RmseLogVariant::kLn);
 
 // The mean of one bin and region over the images that have enough pixels there.
 struct DepthBinSummary {

@@ -62,7 +62,7 @@ void MetricSums::Add(const MetricSums& o) {
   delta3 += o.delta3;
 }
 
-DepthMetrics FinalizeMetrics(const MetricSums& s, SqRelVariant sq_rel) {
+DepthMetrics FinalizeMetrics(const MetricSums& s, SqRelVariant sq_rel, RmseLogVariant rmse_log) {
   DepthMetrics m;
   m.num_pixels = s.n;
   if (s.n == 0) {
@@ -73,7 +73,9 @@ DepthMetrics FinalizeMetrics(const MetricSums& s, SqRelVariant sq_rel) {
   m.abs_rel = s.abs_rel / n;
   m.sq_rel = (sq_rel == SqRelVariant::kOverGt ? s.sq_rel_gt : s.sq_rel_gt2) / n;
   m.rmse_m = std::sqrt(s.sq_err / n);
-  m.rmse_log = std::sqrt(s.log_sq / n);
+  m.rmse_log = rmse_log == RmseLogVariant::kLn      ? std::sqrt(s.log_sq / n)
+               : rmse_log == RmseLogVariant::kLog10 ? std::sqrt(s.log_sq / n) / kLn10
+                                                    : s.log_abs / n / kLn10;
   m.delta1 = static_cast<double>(s.delta1) / n;
   m.delta2 = static_cast<double>(s.delta2) / n;
   m.delta3 = static_cast<double>(s.delta3) / n;

@@ -6,7 +6,8 @@
 //   sq_rel        mean((d - g)^2 / g)  (SqRelVariant::kOverGt, monodepth2, BTS, ...) or
 //                 mean((d - g)^2 / g^2) (SqRelVariant::kOverGtSquared, the KITTI devkit)
 //   rmse_m        sqrt(mean((d - g)^2)), metres
-//   rmse_log      sqrt(mean(e^2))
+//   rmse_log      sqrt(mean(e^2)) (RmseLogVariant::kLn, the default), sqrt(mean((e / ln 10)^2))
+//                 (kLog10) or mean(|e| / ln 10) (kAbsLog10, the same number as log10)
 //   delta1/2/3    share of pixels with max(d / g, g / d) < 1.25^k, k = 1, 2, 3, strict as
 //                 Eigen et al. and monodepth2 write it, and decided exactly on the values as
 //                 evaluated (float): max(d, g) < 1.25^k min(d, g) as in exact (or double)
@@ -31,6 +32,9 @@ namespace dnd {
 
 // Which Sq Rel definition is reported.
 enum class SqRelVariant { kOverGt, kOverGtSquared };
+
+// Which definition the RMSE log field reports (protocol field rmse_log: ln | log10 | abs_log10).
+enum class RmseLogVariant { kLn, kLog10, kAbsLog10 };
 
 // The metrics of one region of one image (or of an aggregate); NaN when num_pixels is 0.
 struct DepthMetrics {
@@ -87,7 +91,8 @@ struct MetricSums {
 };
 
 // Turns sums into metrics (NaN metrics when sums.n == 0).
-DepthMetrics FinalizeMetrics(const MetricSums& sums, SqRelVariant sq_rel);
+DepthMetrics FinalizeMetrics(const MetricSums& sums, SqRelVariant sq_rel,
+                             RmseLogVariant rmse_log = RmseLogVariant::kLn);
 
 // Adds one pixel pair to `sums` in double precision (the reference path, used for tests and
 // for scalar tails; AccumulateImage gives the same sums up to float rounding of the terms).

@@ -439,6 +439,44 @@ TEST(Protocol, NamedProtocolsAndResolution) {
   EXPECT_THROW(bad.Check(), Error);
 }
 
+// --rmse-log: the three definitions give their own numbers from the same sums, and dnd_paper
+// names the definitions the paper's values fit.
+TEST(Protocol, RmseLogVariants) {
+  MetricSums sums;
+  AddPixelReference(2.0, 1.0, &sums);   // e = ln 2
+  AddPixelReference(1.0, 1.0, &sums);   // e = 0
+  AddPixelReference(1.0, 10.0, &sums);  // e = -ln 10
+  const double ln2 = std::log(2.0), ln10 = std::log(10.0);
+  const double rms_ln = std::sqrt((ln2 * ln2 + ln10 * ln10) / 3);
+  EXPECT_NEAR(FinalizeMetrics(sums, SqRelVariant::kOverGt).rmse_log, rms_ln, 1e-12);
+  EXPECT_NEAR(FinalizeMetrics(sums, SqRelVariant::kOverGt, RmseLogVariant::kLog10).rmse_log,
+              rms_ln / ln10, 1e-12);
+  const DepthMetrics abs10 =
+      FinalizeMetrics(sums, SqRelVariant::kOverGt, RmseLogVariant::kAbsLog10);
+  EXPECT_NEAR(abs10.rmse_log, (std::log10(2.0) + 1.0) / 3, 1e-12);
+  EXPECT_DOUBLE_EQ(abs10.rmse_log, abs10.log10);
+  EXPECT_NEAR(abs10.silog, FinalizeMetrics(sums, SqRelVariant::kOverGt).silog, 1e-12);
+
+  EXPECT_EQ(ProtocolByName("dnd").rmse_log, "ln");
+  const EvalProtocol paper = ProtocolByName("dnd_paper");
+  EXPECT_EQ(paper.rmse_log, "abs_log10");
+  EXPECT_EQ(paper.sq_rel, "over_gt_squared");
+  EXPECT_EQ(RmseLogVariantOf(paper), RmseLogVariant::kAbsLog10);
+  const ResolvedProtocol resolved = ResolveProtocol(paper, {0.1, 50.0});
+  EXPECT_NE(DescribeProtocol(resolved).find("RMSE log: mean(|log10 d - log10 g|)"),
+            std::string::npos);
+  nlohmann::json json = ResolvedProtocolToJson(resolved);
+  EXPECT_EQ(json.at("rmse_log"), "abs_log10");
+  EXPECT_EQ(ResolvedProtocolFromJson(json, "t").protocol.rmse_log, "abs_log10");
+  json.erase("rmse_log");  // a RESULT.json from before the field existed
+  EXPECT_EQ(ResolvedProtocolFromJson(json, "t").protocol.rmse_log, "ln");
+  json["rmse_log"] = "log2";
+  EXPECT_THROW(ResolvedProtocolFromJson(json, "t"), Error);
+  EvalProtocol bad;
+  bad.rmse_log = "log";
+  EXPECT_THROW(bad.Check(), Error);
+}
+
 // Known evaluator mistake: an alignment mode that is documented but not implemented. Each
 // mode must recover the transform it claims to fit.
 TEST(Alignment, EveryModeDoesWhatItSays) {

@@ -81,10 +81,14 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   image.sums[kRegionFB] = sums.f;
   image.sums[kRegionFB].Add(sums.b);
   const SqRelVariant variant = SqRelVariantOf(protocol.protocol);
-  for (int r = 0; r < kNumRegions; ++r) image.metrics[r] = FinalizeMetrics(image.sums[r], variant);
+  const RmseLogVariant rmse_log = RmseLogVariantOf(protocol.protocol);
+  for (int r = 0; r < kNumRegions; ++r) {
+    image.metrics[r] = FinalizeMetrics(image.sums[r], variant, rmse_log);
+  }
   if (!bin_edges_m.empty()) {
-    image.depth_bins = ComputeDepthBinMetrics(
-        depth, gt, image.has_mask ? mask.data.data() : nullptr, kernel, bin_edges_m, variant);
+    image.depth_bins =
+        ComputeDepthBinMetrics(depth, gt, image.has_mask ? mask.data.data() : nullptr, kernel,
+                               bin_edges_m, variant, rmse_log);
   }
   const EvalProtocol& p = protocol.protocol;
   image.in_average[kRegionFB] = image.sums[kRegionFB].n >= p.min_valid_pixels;
@@ -208,6 +212,7 @@ EvaluationResult Evaluate(const fs::path& split_dir, const fs::path& pred_path,
 
 void SummarizeRegions(EvaluationResult* result) {
   const SqRelVariant variant = SqRelVariantOf(result->protocol.protocol);
+  const RmseLogVariant rmse_log = RmseLogVariantOf(result->protocol.protocol);
   const std::vector<MetricField>& fields = MetricFields();
   for (int r = 0; r < kNumRegions; ++r) {
     RegionSummary summary;
@@ -222,7 +227,7 @@ void SummarizeRegions(EvaluationResult* result) {
         values[f].push_back(image.metrics[r].*fields[f].member);
       }
     }
-    summary.pooled = FinalizeMetrics(pooled, variant);
+    summary.pooled = FinalizeMetrics(pooled, variant, rmse_log);
     summary.mean.num_pixels = summary.num_pixels;
     summary.ci_low.num_pixels = summary.ci_high.num_pixels = summary.num_pixels;
     const auto intervals = BootstrapMeanIntervals(values, result->bootstrap);

@@ -200,6 +200,16 @@ TEST(Evaluate, PerImageMeanAndPooledDiffer) {
   EXPECT_NEAR(r.regions[kRegionFB].pooled.abs_rel, (80 * 0.1 + 10 * 0.5) / 90, 1e-6);
   EXPECT_EQ(r.regions[kRegionFB].num_pixels, 90);
   EXPECT_EQ(r.regions[kRegionF].num_images, 0);
+  // --rmse-log reaches per-image, mean and pooled values: log10 divides ln by ln 10.
+  EvaluateOptions options = QuietOptions();
+  options.protocol.rmse_log = "log10";
+  const EvaluationResult r10 = Evaluate(dir / "split", dir / "pred", options);
+  EXPECT_EQ(r10.protocol.protocol.rmse_log, "log10");
+  EXPECT_NEAR(r10.images[1].metrics[kRegionFB].rmse_log, std::log10(1.5), 1e-6);
+  EXPECT_NEAR(r10.regions[kRegionFB].mean.rmse_log,
+              r.regions[kRegionFB].mean.rmse_log / std::log(10.0), 1e-7);
+  EXPECT_NEAR(r10.regions[kRegionFB].pooled.rmse_log,
+              r.regions[kRegionFB].pooled.rmse_log / std::log(10.0), 1e-7);
 }
 
 TEST(Evaluate, InvalidPredictionsAreCountedAndHandled) {

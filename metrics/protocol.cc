@@ -36,7 +36,7 @@ double JsonNumber(const nlohmann::json& json, const char* key, const std::string
 }  // namespace
 
 void EvalProtocol::Check() const {
-  dnd::Check(OneOf(name, {"dnd", "monodepth2", "bts_nyu", "kitti_devkit", "void"}),
+  dnd::Check(OneOf(name, {"dnd", "dnd_paper", "monodepth2", "bts_nyu", "kitti_devkit", "void"}),
              "protocol: unknown name '", name, "' (known: ", ProtocolNames(), ")");
   dnd::Check(std::isnan(gt_min_m) || gt_min_m >= 0, "protocol: gt_min_m must be >= 0, got ",
              gt_min_m);
@@ -51,6 +51,8 @@ void EvalProtocol::Check() const {
              "protocol: crop must be none, eigen_matlab, eigen_py or garg, got '", crop, "'");
   dnd::Check(OneOf(sq_rel, {"over_gt", "over_gt_squared"}),
              "protocol: sq_rel must be over_gt or over_gt_squared, got '", sq_rel, "'");
+  dnd::Check(OneOf(rmse_log, {"ln", "log10", "abs_log10"}),
+             "protocol: rmse_log must be ln, log10 or abs_log10, got '", rmse_log, "'");
   dnd::Check(OneOf(resize, {"none", "nearest", "bilinear"}),
              "protocol: resize must be none, nearest or bilinear, got '", resize, "'");
   dnd::Check(OneOf(alignment, {"auto", "none", "median", "lsq", "lsq_inverse"}),
@@ -62,13 +64,17 @@ void EvalProtocol::Check() const {
              min_valid_pixels);
 }
 
-std::string ProtocolNames() { return "dnd, monodepth2, bts_nyu, kitti_devkit, void"; }
+std::string ProtocolNames() { return "dnd, dnd_paper, monodepth2, bts_nyu, kitti_devkit, void"; }
 
 EvalProtocol ProtocolByName(const std::string& name) {
   EvalProtocol p;
   p.name = name;
   if (name == "dnd") {
-    // Defaults are the paper's protocol.
+    // The defaults.
+  } else if (name == "dnd_paper") {
+    // What the paper's published values fit (benchmark/paper_check.h decides; see README).
+    p.rmse_log = "abs_log10";
+    p.sq_rel = "over_gt_squared";
   } else if (name == "monodepth2") {
     p.gt_min_m = 1e-3;
     p.gt_max_m = 80.0;
@@ -151,6 +157,12 @@ SqRelVariant SqRelVariantOf(const EvalProtocol& protocol) {
   return protocol.sq_rel == "over_gt" ? SqRelVariant::kOverGt : SqRelVariant::kOverGtSquared;
 }
 
+RmseLogVariant RmseLogVariantOf(const EvalProtocol& protocol) {
+  if (protocol.rmse_log == "log10") return RmseLogVariant::kLog10;
+  if (protocol.rmse_log == "abs_log10") return RmseLogVariant::kAbsLog10;
+  return RmseLogVariant::kLn;
+}
+
 nlohmann::json ResolvedProtocolToJson(const ResolvedProtocol& r) {
   const EvalProtocol& p = r.protocol;
   nlohmann::json j;
@@ -165,6 +177,7 @@ nlohmann::json ResolvedProtocolToJson(const ResolvedProtocol& r) {
   j["clamp_max_m"] = r.clamp_max_m;
   j["crop"] = p.crop;
   j["sq_rel"] = p.sq_rel;
+  j["rmse_log"] = p.rmse_log;
   j["resize"] = p.resize;
   j["alignment"] = p.alignment;
   j["min_person_pixels"] = p.min_person_pixels;
@@ -190,6 +203,8 @@ ResolvedProtocol ResolvedProtocolFromJson(const nlohmann::json& j, const std::st
     r.clamp_max_m = JsonNumber(j, "clamp_max_m", source);
     p.crop = j.at("crop").get<std::string>();
     p.sq_rel = j.at("sq_rel").get<std::string>();
+    // Written since issue 14; older records are ln.
+    p.rmse_log = j.contains("rmse_log") ? j.at("rmse_log").get<std::string>() : "ln";
     p.resize = j.at("resize").get<std::string>();
     p.alignment = j.at("alignment").get<std::string>();
     p.min_person_pixels = j.at("min_person_pixels").get<int64_t>();
@@ -224,6 +239,11 @@ std::string DescribeProtocol(const ResolvedProtocol& r) {
   }
   out << "  crop: " << p.crop << "\n";
   out << "  Sq Rel: " << (p.sq_rel == "over_gt" ? "mean((d-g)^2 / g)" : "mean((d-g)^2 / g^2)")
+      << "\n";
+  out << "  RMSE log: "
+      << (p.rmse_log == "ln"      ? "sqrt(mean((ln d - ln g)^2))"
+          : p.rmse_log == "log10" ? "sqrt(mean((log10 d - log10 g)^2))"
+                                  : "mean(|log10 d - log10 g|)")
       << "\n";
   out << "  resize: "
       << (p.resize == "none" ? "none (a prediction of another size is an error)"

@@ -1,8 +1,11 @@
 // Evaluation protocols: every convention that changes the numbers, named and printed.
 //
 // Named protocols (ProtocolByName):
-//   dnd           the paper's: gt range from split.json (exclusive), predictions clipped to it,
-//                 no crop, Sq Rel /g, no resizing (a size mismatch is an error)
+//   dnd           the suite's reading of the paper: gt range from split.json (exclusive),
+//                 predictions clipped to it, no crop, Sq Rel /g, RMSE log in ln, no resizing
+//                 (a size mismatch is an error)
+//   dnd_paper     dnd with the definitions the paper's published numbers fit (`dnd experiment
+//                 check-paper`): RMSE log as mean |log10 d - log10 g|, Sq Rel /g^2
 //   monodepth2    1e-3 < g < 80 m, clipped to it, Garg crop, Sq Rel /g, bilinear resize of the
 //                 raw prediction, median scaling for relative predictions
 //   bts_nyu       1e-3 < g < 10 m, clipped, Eigen crop as Python slice [45:471, 41:601]
@@ -26,7 +29,7 @@ namespace dnd {
 
 // The conventions of one evaluation.
 struct EvalProtocol {
-  // dnd | monodepth2 | bts_nyu | kitti_devkit | void.
+  // dnd | dnd_paper | monodepth2 | bts_nyu | kitti_devkit | void.
   std::string name = "dnd";
   // Ground-truth validity range in metres; NaN means "gt_valid_range_m of split.json".
   double gt_min_m = std::numeric_limits<double>::quiet_NaN();
@@ -45,6 +48,9 @@ struct EvalProtocol {
   std::string crop = "none";
   // over_gt: mean((d-g)^2/g) | over_gt_squared: mean((d-g)^2/g^2).
   std::string sq_rel = "over_gt";
+  // What the RMSE log field reports: ln: sqrt(mean((ln d - ln g)^2)) | log10: sqrt(mean((log10 d
+  // - log10 g)^2)) | abs_log10: mean(|log10 d - log10 g|).
+  std::string rmse_log = "ln";
   // none (prediction size must equal ground truth) | nearest | bilinear (of the raw values).
   std::string resize = "none";
   // auto (by pred.json kind: metric none, relative_depth median, relative_inverse_depth
@@ -91,6 +97,9 @@ PixelRect CropRectangle(const std::string& crop, int width, int height);
 
 // Returns the Sq Rel variant of a protocol.
 SqRelVariant SqRelVariantOf(const EvalProtocol& protocol);
+
+// Returns the RMSE log variant of a protocol.
+RmseLogVariant RmseLogVariantOf(const EvalProtocol& protocol);
 
 // Converts a resolved protocol to JSON (every field, including the resolved range).
 nlohmann::json ResolvedProtocolToJson(const ResolvedProtocol& resolved);
