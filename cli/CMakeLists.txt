@@ -91,3 +91,13 @@ if(TARGET cli_cli_test)
     target_compile_definitions(cli_cli_test PRIVATE DND_CLI_TEST_HAS_BENCH)
   endif()
 endif()
+
+# The Slurm scripts on a real single-node Slurm (scripts/slurm/local_slurm.sh), driving the dnd
+# binary; exit 77 (Slurm cannot start here) is a skip that names the reason.
+if(DND_BUILD_TESTS AND TARGET dnd_ingest AND TARGET dnd_synth)
+  add_test(NAME slurm_ingest_kapture
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/slurm_ingest_slow_test.sh $<TARGET_FILE:dnd>
+            ${CMAKE_BINARY_DIR}/test_tmp/slurm_ingest_kapture)
+  set_tests_properties(slurm_ingest_kapture PROPERTIES LABELS "slow;slurm" SKIP_RETURN_CODE 77
+    TIMEOUT 1200 RESOURCE_LOCK slurm)
+endif()

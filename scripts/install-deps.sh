@@ -13,6 +13,7 @@ PACKAGES=(
   clang-format clang-tidy
   python3 python3-numpy python3-torch
   xvfb xauth
+  slurm-wlm munge
 )
 
 missing=()
