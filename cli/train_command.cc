@@ -69,6 +69,17 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddDouble("w-smoothness", &o.weights.smoothness, "lambda_s.");
   parser.AddDouble("w-flow-shape", &o.weights.flow_shape, "lambda_f (FSC).");
   parser.AddDouble("w-normal-scale", &o.weights.normal_scale, "lambda_n (NSC).");
+  parser.AddChoice("preset", &o.preset, {"none", "paper"},
+                   "paper: the paper's settings (loss reduction, weights, depth loss, sparse "
+                   "input, NSC), overriding those flags; none: the flags as given.");
+  parser.AddChoice("depth-loss", &o.depth_loss, {"l1", "log"},
+                   "L_d: l1 in metres (paper) or log (|ln D - ln D*|, relative).");
+  parser.AddChoice("sparse-input", &o.sparse_input, {"range", "log"},
+                   "Sparse depth as the depth encoder sees it: range (d / max depth, paper) or "
+                   "log (ln d / ln 100, the same for every depth range).");
+  parser.AddChoice("nsc-ground", &o.nsc_ground, {"normals", "patch"},
+                   "NSC contact candidates: normals (pixels of B on predicted ground, paper) or "
+                   "patch (every non-person pixel of B).");
   parser.AddChoice("nsc-mode", &o.nsc_mode, {"paper", "gravity"},
                    "NSC up direction: paper (-y of the camera, 15 deg) or gravity (world_up, 8 "
                    "deg).");

@@ -55,9 +55,25 @@ torch::Tensor LossTerm::Reduce(LossReduction reduction, int64_t width, int64_t h
   return sum * (1024.0 * 768.0 / (static_cast<double>(width) * static_cast<double>(height)));
 }
 
-LossTerm SparseDepthLoss(const torch::Tensor& depth, const torch::Tensor& sparse) {
+DepthLossKind DepthLossKindFromName(const std::string& name) {
+  if (name == "l1") return DepthLossKind::kL1;
+  if (name == "log") return DepthLossKind::kLog;
+  Fail("--depth-loss must be l1 or log, got '", name, "'");
+}
+
+LossTerm SparseDepthLoss(const torch::Tensor& depth, const torch::Tensor& sparse,
+                         DepthLossKind kind) {
   const torch::Tensor valid = (sparse > 0).detach();
-  const torch::Tensor diff = torch::abs(depth - sparse) * valid.to(depth.scalar_type());
+  const torch::Tensor mask = valid.to(depth.scalar_type());
+  torch::Tensor diff;
+  if (kind == DepthLossKind::kLog) {
+    // The clamp keeps the logarithm finite where there is no point (masked out anyway).
+    diff = torch::abs(torch::log(torch::clamp_min(depth, 1e-6)) -
+                      torch::log(torch::clamp_min(sparse, 1e-6))) *
+           mask;
+  } else {
+    diff = torch::abs(depth - sparse) * mask;
+  }
   return {diff.sum(), valid.sum()};
 }
 
@@ -272,6 +288,12 @@ torch::Tensor GroundMask(const torch::Tensor& normals, const torch::Tensor& up,
   return cosine > std::cos(threshold_deg * M_PI / 180.0);
 }
 
+bool NormalScaleRequiresGround(const std::string& name) {
+  if (name == "normals") return true;
+  if (name == "patch") return false;
+  Fail("--nsc-ground must be normals or patch, got '", name, "'");
+}
+
 int NormalScalePatchSize(int64_t width) {
   return std::max(kMinNormalScalePatchSize,
                   static_cast<int>(std::lround(20.0 * static_cast<double>(width) / 1024.0)));
@@ -321,7 +343,7 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       for (int64_t y = std::max<int64_t>(0, y0); y < std::min(h, y0 + s); ++y) {
         for (int64_t x = std::max<int64_t>(0, x0); x < std::min(w, x0 + s); ++x) {
           const int64_t p = base + y * w + x;
-          if (inst[p] == 0 && g[p]) patch.push_back(d[p]);
+          if (inst[p] == 0 && (g[p] || !options.require_ground)) patch.push_back(d[p]);
         }
       }
       if (patch.empty()) continue;

@@ -38,8 +38,18 @@ struct LossTerm {
   torch::Tensor Reduce(LossReduction reduction, int64_t width, int64_t height) const;
 };
 
-// L_d: |depth - sparse| on the pixels where sparse > 0.
-LossTerm SparseDepthLoss(const torch::Tensor& depth, const torch::Tensor& sparse);
+// How L_d compares a prediction with a sparse depth.
+enum class DepthLossKind {
+  kL1,   // |D - D*| in metres (the paper)
+  kLog,  // |ln D - ln D*|: a relative error, so near and far points weigh alike
+};
+
+// Parses "l1" or "log"; throws dnd::Error otherwise.
+DepthLossKind DepthLossKindFromName(const std::string& name);
+
+// L_d: |depth - sparse| (or |ln depth - ln sparse| for kLog) on the pixels where sparse > 0.
+LossTerm SparseDepthLoss(const torch::Tensor& depth, const torch::Tensor& sparse,
+                         DepthLossKind kind = DepthLossKind::kL1);
 
 // Where the pixels of t land in t': `grid` (B, H, W, 2) in grid_sample coordinates and
 // `in_view` (B, 1, H, W), true when the point is in front of t' and inside its image.
@@ -113,7 +123,15 @@ struct NormalScaleOptions {
   double sample_fraction = 0.3;
   // Seed of the sampling.
   uint64_t seed = 0;
+  // True (the paper): only the pixels of B that `ground` marks are contact candidates. False:
+  // every non-person pixel of B is (the patch is centred on the feet, so it is mostly floor),
+  // which gives a target even while the predicted normals are still too noisy to find ground.
+  bool require_ground = true;
 };
+
+// Parses the --nsc-ground name: "normals" (require_ground) or "patch"; throws dnd::Error
+// otherwise.
+bool NormalScaleRequiresGround(const std::string& name);
 
 // Returns the patch side for an image `width` pixels wide: round(20 * width / 1024) (the
 // paper's 20 x 20 px at 1024 wide), at least kMinNormalScalePatchSize.
@@ -133,7 +151,7 @@ struct NormalScaleStats {
 // instance's lowest row (rows lowest - s/2 .. lowest - s/2 + s - 1) and on that row's mean
 // column, as the paper places it ("centered at the bottom of the pixel in the human
 // instances"), minus person pixels; instances touching the bottom edge or with B and `ground`
-// disjoint are skipped; a `sample_fraction` of the instance's pixels are pulled towards
+// disjoint (with require_ground; without it, B holding no non-person pixel) are skipped; a `sample_fraction` of the instance's pixels are pulled towards
 // m = median(depth on B and ground), detached, by |D - m| / D. Returns the sum and count over
 // the sampled pixels, and adds to `stats` when given.
 LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground,

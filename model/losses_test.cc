@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "util/error.h"
+
 namespace dnd {
 namespace {
 
@@ -123,6 +125,20 @@ TEST(LossesTest, SparseDepthLossIsTheMeanOverValidPixels) {
   EXPECT_DOUBLE_EQ(term.count.item<double>(), 3.0);
   EXPECT_NEAR(term.Mean().item<double>(), 1.0, 1e-6);
   EXPECT_NEAR(term.Reduce(LossReduction::kPaper, 4, 4).item<double>(), 3.0 * 1024 * 768 / 16, 1e-2);
+}
+
+// The log form by hand: |ln 2 - ln 1| = ln 2, |ln 2 - ln 2| = 0, |ln 2 - ln 4| = ln 2.
+TEST(LossesTest, LogSparseDepthLossIsTheRelativeError) {
+  const torch::Tensor depth = torch::full({1, 1, 4, 4}, 2.0);
+  torch::Tensor sparse = torch::zeros({1, 1, 4, 4});
+  sparse[0][0][0][0] = 1.0;
+  sparse[0][0][1][2] = 2.0;
+  sparse[0][0][3][3] = 4.0;
+  const LossTerm term = SparseDepthLoss(depth, sparse, DepthLossKind::kLog);
+  EXPECT_DOUBLE_EQ(term.count.item<double>(), 3.0);
+  EXPECT_NEAR(term.Mean().item<double>(), 2.0 * std::log(2.0) / 3.0, 1e-6);
+  EXPECT_EQ(DepthLossKindFromName("log"), DepthLossKind::kLog);
+  EXPECT_THROW(DepthLossKindFromName("l2"), Error);
 }
 
 TEST(LossesTest, SmoothnessIgnoresPersonPixels) {
@@ -268,6 +284,31 @@ TEST(LossesTest, NormalScaleLossPullsPersonsTowardTheDetachedPatchMedian) {
   EXPECT_EQ(
       NormalScaleLoss(depth, torch::zeros_like(ground), instances, options).count.item<double>(),
       0);
+}
+
+// --nsc-ground patch: with no pixel labelled ground, every non-person pixel of B is a
+// candidate (rows 18..22 of the 5 x 5 patch outside the person: rows 21, 22 at 3 m), so the
+// person is pulled to 3 m, where the normals form gives no target at all.
+TEST(LossesTest, NormalScalePatchModeNeedsNoGround) {
+  const int64_t h = 32, w = 32;
+  torch::Tensor depth = torch::full({1, 1, h, w}, 8.0);
+  depth.index_put_({0, 0, Slice(21, 23), Slice()}, 3.0);
+  torch::Tensor instances = torch::zeros({1, 1, h, w}, torch::kUInt8);
+  instances.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 1);
+  depth.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 5.0);
+  const torch::Tensor no_ground = torch::zeros({1, 1, h, w}, torch::kBool);
+  NormalScaleOptions options;
+  options.patch_size = 5;
+  NormalScaleStats stats;
+  EXPECT_EQ(NormalScaleLoss(depth, no_ground, instances, options, &stats).count.item<double>(), 0);
+  EXPECT_EQ(stats.active_people, 0);
+  options.require_ground = false;
+  const LossTerm term = NormalScaleLoss(depth, no_ground, instances, options, &stats);
+  EXPECT_NEAR(term.Mean().item<double>(), 2.0 / 5.0, 1e-6);  // |5 - 3| / 5
+  EXPECT_EQ(stats.active_people, 1);
+  EXPECT_TRUE(NormalScaleRequiresGround("normals"));
+  EXPECT_FALSE(NormalScaleRequiresGround("patch"));
+  EXPECT_THROW(NormalScaleRequiresGround("floor"), Error);
 }
 
 TEST(LossesTest, PatchSizeScalesWithTheWidthWithAFloorOf5) {

@@ -53,6 +53,8 @@ void NetworkOptions::Check() const {
              "base channels must be a positive multiple of 4, got ", base_channels);
   dnd::Check(min_depth_m > 0 && max_depth_m > min_depth_m,
              "need 0 < --min-depth < --max-depth, got ", min_depth_m, " and ", max_depth_m);
+  dnd::Check(sparse_input == "range" || sparse_input == "log",
+             "--sparse-input must be range or log, got '", sparse_input, "'");
 }
 
 BasicBlockImpl::BasicBlockImpl(int in, int out, int stride) {
@@ -196,8 +198,13 @@ std::vector<torch::Tensor> DndNetImpl::forward(const torch::Tensor& rgb,
                "the depth encoder takes sparse depth (B, 1, H, W) matching the RGB ",
                ShapeText(rgb));
     const torch::Tensor valid = (sparse > 0).to(rgb.scalar_type());
-    const torch::Tensor input =
-        torch::cat({sparse * valid / static_cast<float>(options_.max_depth_m), valid}, 1);
+    torch::Tensor scaled;
+    if (options_.sparse_input == "log") {
+      scaled = torch::log(torch::clamp_min(sparse, 1e-3)) * valid / std::log(100.0);
+    } else {
+      scaled = sparse * valid / static_cast<float>(options_.max_depth_m);
+    }
+    const torch::Tensor input = torch::cat({scaled, valid}, 1);
     const std::vector<torch::Tensor> depth_features = depth_encoder->forward(input);
     for (size_t i = 0; i < features.size(); ++i) {
       features[i] = torch::cat({features[i], depth_features[i]}, 1);

@@ -21,6 +21,10 @@ struct NetworkOptions {
   // Output depth range in metres: the sigmoid maps to inverse depth in [1/max, 1/min].
   double min_depth_m = 0.1;
   double max_depth_m = 20.0;
+  // How the depth encoder sees a sparse depth d (metres): "range" (the paper's scaling,
+  // d / max_depth_m, which changes with the range) or "log" (ln(d / 1 m) / ln(100), the same
+  // for every range and as fine near as far).
+  std::string sparse_input = "range";
 
   // Throws dnd::Error when a value is out of range.
   void Check() const;

@@ -65,6 +65,38 @@ TEST(NetworkTest, GradientsReachBothEncoders) {
   EXPECT_GT(depth_grad.abs().sum().item<double>(), 0);
 }
 
+// --sparse-input log: the depth encoder sees ln(d) / ln(100), the same whatever the depth
+// range, so two networks with the same weights but ranges up to 20 m and 80 m map a sparse
+// input to the same sigmoid (the range scaling gives different ones); a bad name is refused.
+TEST(NetworkTest, LogSparseInputDoesNotDependOnTheRange) {
+  auto sigmoid_of = [](const std::string& sparse_input, double max_depth_m) {
+    NetworkOptions options = Tiny();
+    options.sparse_input = sparse_input;
+    options.max_depth_m = max_depth_m;
+    torch::manual_seed(0);
+    DndNet net(options);
+    net->eval();
+    torch::manual_seed(1);
+    const torch::Tensor rgb = torch::rand({1, 3, 64, 64});
+    const torch::Tensor sparse =
+        torch::rand({1, 1, 64, 64}) * 10 * (torch::rand({1, 1, 64, 64}) < 0.1).to(torch::kFloat);
+    const double min_inv = 1.0 / max_depth_m, max_inv = 1.0 / options.min_depth_m;
+    return (net->forward(rgb, sparse)[0] - min_inv) / (max_inv - min_inv);
+  };
+  // The bias start differs with the range; compare the maps after removing their means.
+  auto centred = [](const torch::Tensor& t) { return t - t.mean(); };
+  const torch::Tensor log20 = sigmoid_of("log", 20), log80 = sigmoid_of("log", 80);
+  const torch::Tensor range20 = sigmoid_of("range", 20), range80 = sigmoid_of("range", 80);
+  EXPECT_LT((centred(torch::logit(log20)) - centred(torch::logit(log80))).abs().max().item<double>(),
+            1e-5);
+  EXPECT_GT(
+      (centred(torch::logit(range20)) - centred(torch::logit(range80))).abs().max().item<double>(),
+      1e-3);
+  NetworkOptions bad = Tiny();
+  bad.sparse_input = "linear";
+  EXPECT_THROW(DndNet{bad}, Error);
+}
+
 TEST(NetworkTest, OverfitsOneBatch) {
   torch::manual_seed(3);
   DndNet net(Tiny());

@@ -115,6 +115,10 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   network.use_depth_encoder = RequireBool(nj, "use_depth_encoder", network_source);
   network.min_depth_m = RequireDouble(nj, "min_depth_m", network_source);
   network.max_depth_m = RequireDouble(nj, "max_depth_m", network_source);
+  // Runs written before --sparse-input existed used the range scaling.
+  if (nj.contains("sparse_input")) {
+    network.sparse_input = RequireString(nj, "sparse_input", network_source);
+  }
   const std::string kind = RequireString(config, "kind", source);
   const std::string variant = RequireString(config, "variant", source);
 

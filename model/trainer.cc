@@ -35,12 +35,36 @@ struct Resolved {
   NetworkOptions network;
   LossWeights weights;
   LossReduction reduction = LossReduction::kMean;
+  DepthLossKind depth_loss = DepthLossKind::kL1;
+  bool require_ground = true;
   bool gravity = false;
   double threshold_deg = 15.0;
 };
 
+// Returns the options with --preset applied (printing each setting it changed).
+TrainOptions ApplyPreset(const TrainOptions& given) {
+  TrainOptions o = given;
+  if (o.preset != "paper") return o;
+  auto set = [](const char* flag, std::string* value, const char* paper) {
+    if (*value == paper) return;
+    std::printf("--preset paper: --%s %s (not %s)\n", flag, paper, value->c_str());
+    *value = paper;
+  };
+  set("loss-reduction", &o.loss_reduction, "paper");
+  set("depth-loss", &o.depth_loss, "l1");
+  set("sparse-input", &o.sparse_input, "range");
+  set("nsc-mode", &o.nsc_mode, "paper");
+  set("nsc-ground", &o.nsc_ground, "normals");
+  if (!o.paper_weights) std::printf("--preset paper: --paper-weights\n");
+  o.paper_weights = true;
+  return o;
+}
+
 Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   Resolved r;
+  r.network.sparse_input = options.sparse_input;
+  r.depth_loss = DepthLossKindFromName(options.depth_loss);
+  r.require_ground = NormalScaleRequiresGround(options.nsc_ground);
   r.network.resnet_layers = options.resnet_layers;
   r.network.base_channels = options.base_channels;
   r.network.min_depth_m = range.min_depth_m;
@@ -66,7 +90,8 @@ nlohmann::ordered_json NetworkJson(const NetworkOptions& n) {
           {"base_channels", n.base_channels},
           {"use_depth_encoder", n.use_depth_encoder},
           {"min_depth_m", n.min_depth_m},
-          {"max_depth_m", n.max_depth_m}};
+          {"max_depth_m", n.max_depth_m},
+          {"sparse_input", n.sparse_input}};
 }
 
 std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRange& range,
@@ -85,6 +110,9 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   num("learning_rate", o.learning_rate);
   str("init_weights", o.init_weights);
   str("loss_reduction", o.loss_reduction);
+  str("preset", o.preset);
+  str("depth_loss", o.depth_loss);
+  str("nsc_ground", o.nsc_ground);
   json["weights"] = {{"depth", r.weights.depth},
                      {"photometric", r.weights.photometric},
                      {"smoothness", r.weights.smoothness},
@@ -148,9 +176,9 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     if (weight > 0) out.total = out.total + weight * reduced;
   };
   if (r.weights.depth > 0) {
-    LossTerm term = SparseDepthLoss(1.0 / UpsampleTo(inv[0], h, w), b.sparse);
+    LossTerm term = SparseDepthLoss(1.0 / UpsampleTo(inv[0], h, w), b.sparse, r.depth_loss);
     for (size_t s = 1; s < inv.size(); ++s) {
-      term = Combine(term, SparseDepthLoss(1.0 / UpsampleTo(inv[s], h, w), b.sparse));
+      term = Combine(term, SparseDepthLoss(1.0 / UpsampleTo(inv[s], h, w), b.sparse, r.depth_loss));
     }
     add(r.weights.depth, term, &out.depth);
   }
@@ -180,6 +208,7 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     NormalScaleOptions nsc;
     nsc.patch_size = NormalScalePatchSize(w);
     nsc.seed = seed;
+    nsc.require_ground = r.require_ground;
     add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc, &out.nsc),
         &out.normal_scale);
   }
@@ -217,6 +246,10 @@ void SetThreads(int threads) {
 
 void TrainOptions::Check() const {
   dnd::Check(!pack_dir.empty(), "--pack is required");
+  dnd::Check(preset == "none" || preset == "paper", "--preset must be none or paper, got '",
+             preset, "'");
+  DepthLossKindFromName(depth_loss);
+  NormalScaleRequiresGround(nsc_ground);
   dnd::Check(!run_dir.empty(), "--out is required");
   dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
                  variant == "no-fsc-nsc" || variant == "ph-only",
@@ -240,11 +273,13 @@ void TrainOptions::Check() const {
   NetworkOptions network;
   network.resnet_layers = resnet_layers;
   network.base_channels = base_channels;
+  network.sparse_input = sparse_input;
   network.Check();
 }
 
-TrainSummary RunTraining(const TrainOptions& options) {
-  options.Check();
+TrainSummary RunTraining(const TrainOptions& given) {
+  given.Check();
+  const TrainOptions options = ApplyPreset(given);
   const torch::Device device = ParseDevice(options.device);
   SetThreads(options.threads);
   PackData pack = ReadPack(options.pack_dir);

@@ -79,8 +79,19 @@ struct TrainOptions {
   // Use the paper's weights (0.001, 1, 0.3, 0.1, 0.001) instead of the defaults.
   bool paper_weights = false;
   LossWeights weights;
+  // "none" (every setting as given) | "paper": the paper's settings, overriding the flags below
+  // that differ from it: --loss-reduction paper, --paper-weights, --depth-loss l1,
+  // --sparse-input range, --nsc-mode paper, --nsc-ground normals.
+  std::string preset = "none";
+  // L_d: l1 (metres, the paper) | log (|ln D - ln D*|, model/losses.h DepthLossKind).
+  std::string depth_loss = "l1";
+  // The depth encoder's view of the sparse input: range (paper) | log (model/network.h).
+  std::string sparse_input = "range";
   // NSC ground labelling: paper (up = (0, -1, 0), 15 deg) | gravity (world_up, 8 deg).
   std::string nsc_mode = "paper";
+  // NSC contact candidates: normals (pixels of B the predicted normals call ground, the paper)
+  // | patch (every non-person pixel of B; model/losses.h NormalScaleOptions::require_ground).
+  std::string nsc_ground = "normals";
   // Ground threshold in degrees; < 0 picks the mode's default.
   double nsc_threshold_deg = -1;
   // Data loader worker threads and batches prefetched.

@@ -334,6 +334,15 @@ TEST_F(TrainerTest, RejectsBadOptionsAndPacks) {
   o = TinyOptions(dir / "pack", dir / "run");
   o.nsc_mode = "magnetic";
   EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.preset = "fast";
+  EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.depth_loss = "l2";
+  EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.nsc_ground = "floor";
+  EXPECT_THROW(RunTraining(o), Error);
   o = TinyOptions(dir / "missing", dir / "run");
   EXPECT_THROW(RunTraining(o), Error);
   // A truncated shard is named in the error.
@@ -385,6 +394,27 @@ TEST_F(TrainerTest, GravityModeTrainsWithWorldUp) {
   const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
   EXPECT_EQ(config["nsc_mode"].get<std::string>(), "gravity");
   EXPECT_EQ(config["nsc_threshold_deg"].get<double>(), 8.0);
+}
+
+// --preset paper overrides the engineered settings with the paper's, and config.json says so.
+TEST_F(TrainerTest, PaperPresetRecordsThePapersSettings) {
+  const fs::path dir = TestDir("preset");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  TrainOptions o = TinyOptions(dir / "pack", dir / "run");
+  o.preset = "paper";
+  o.depth_loss = "log";
+  o.sparse_input = "log";
+  o.nsc_ground = "patch";
+  o.max_steps = 1;
+  EXPECT_EQ(RunTraining(o).steps, 1);
+  const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
+  EXPECT_EQ(config["preset"].get<std::string>(), "paper");
+  EXPECT_EQ(config["loss_reduction"].get<std::string>(), "paper");
+  EXPECT_EQ(config["depth_loss"].get<std::string>(), "l1");
+  EXPECT_EQ(config["nsc_ground"].get<std::string>(), "normals");
+  EXPECT_EQ(config["network"]["sparse_input"].get<std::string>(), "range");
+  EXPECT_DOUBLE_EQ(config["weights"]["depth"].get<double>(), 0.001);
+  EXPECT_DOUBLE_EQ(config["weights"]["smoothness"].get<double>(), 0.3);
 }
 
 }  // namespace
