@@ -164,6 +164,10 @@ json SplitInfoToJson(const SplitInfo& info) {
                       {"num_points", variant.num_points},
                       {"seed", variant.seed},
                       {"derived_from", variant.derived_from}};
+    if (!variant.pose_source.empty()) {
+      variants[name]["pose_source"] = variant.pose_source;
+      variants[name]["pose_rotation_deg"] = variant.pose_rotation_deg;
+    }
   }
   out["sparse_variants"] = variants;
   out["pose_source"] = info.pose_source;
@@ -225,6 +229,10 @@ SplitInfo SplitInfoFromJson(const json& object, const std::string& source) {
       variant.num_points = GetInt(*it, "num_points", where, -1);
       variant.seed = GetInt(*it, "seed", where, -1);
       variant.derived_from = GetString(*it, "derived_from", where, "");
+      variant.pose_source = GetString(*it, "pose_source", where, "");
+      const auto rotation = it->find("pose_rotation_deg");
+      if (rotation != it->end() && rotation->is_number())
+        variant.pose_rotation_deg = rotation->get<double>();
       info.sparse_variants[it.key()] = variant;
     }
   }

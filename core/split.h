@@ -61,6 +61,10 @@ struct SparseVariant {
   int64_t seed = -1;
   // What it was derived from ("sparse", "gt", another variant), "" when original.
   std::string derived_from;
+  // The pose its points were projected with: known | localized | known_rotated ("" unknown).
+  std::string pose_source;
+  // known_rotated: the angle in degrees the known pose was turned by (0 otherwise).
+  double pose_rotation_deg = 0;
 };
 
 // The 3D model the sparse input was projected from.

@@ -9,12 +9,24 @@
 
 namespace dnd {
 
-void UniformVariantOptions::Check() const {
+void CheckSparseVariantName(const std::string& variant) {
   dnd::Check(!variant.empty(), "sparsify: --variant is required");
   dnd::Check(IsFileNameSafe(variant), "sparsify: variant name '", variant,
              "' must be file-name safe ([A-Za-z0-9._-]+)");
   dnd::Check(variant != "sparse" && variant != "gt" && variant != "gt_confidence",
              "sparsify: variant name '", variant, "' is reserved");
+}
+
+void CheckVariantIsNew(const std::filesystem::path& split_dir, const SplitInfo& info,
+                       const std::string& variant, bool overwrite) {
+  if (info.sparse_variants.count(variant) != 0 && !overwrite) {
+    Fail(split_dir.string(), ": sparse variant '", variant,
+         "' exists already (pass --overwrite to replace it)");
+  }
+}
+
+void UniformVariantOptions::Check() const {
+  CheckSparseVariantName(variant);
   dnd::Check(!from.empty(), "sparsify: --from must be sparse, gt or a variant name");
   dnd::Check(from != variant, "sparsify: a variant cannot be derived from itself");
   dnd::Check(num_points > 0, "sparsify: --uniform must be > 0, got ", num_points);
@@ -27,10 +39,7 @@ UniformVariantSummary AddUniformSparseVariant(const std::filesystem::path& split
   options.Check();
   Split split = ReadSplit(split_dir);
   SplitInfo& info = split.info;
-  if (info.sparse_variants.count(options.variant) != 0 && !options.overwrite) {
-    Fail(split_dir.string(), ": sparse variant '", options.variant,
-         "' exists already (pass --overwrite to replace it)");
-  }
+  CheckVariantIsNew(split_dir, info, options.variant, options.overwrite);
   std::string scale = "metric";
   if (options.from == "sparse") {
     scale = info.sparse_scale;

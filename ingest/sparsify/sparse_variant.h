@@ -15,6 +15,13 @@
 
 namespace dnd {
 
+// Throws dnd::Error unless `variant` is a file-name safe, unreserved variant name.
+void CheckSparseVariantName(const std::string& variant);
+
+// Throws dnd::Error naming the split when `info` has `variant` already and `overwrite` is off.
+void CheckVariantIsNew(const std::filesystem::path& split_dir, const SplitInfo& info,
+                       const std::string& variant, bool overwrite);
+
 // Options of AddUniformSparseVariant().
 struct UniformVariantOptions {
   // "sparse" (the default sparse files), "gt", or the name of an existing variant.
