@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <cmath>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -77,6 +78,13 @@ class SqliteStatement {
     Fail(db_.path().string(), ": SQL '", sql_, "' failed: ", sqlite3_errmsg(db_.get()));
   }
   int64_t ColumnInt64(int column) const { return sqlite3_column_int64(statement_, column); }
+  double ColumnDouble(int column) const { return sqlite3_column_double(statement_, column); }
+  // The bytes of a blob column (empty for NULL).
+  std::string ColumnBlob(int column) const {
+    const void* data = sqlite3_column_blob(statement_, column);
+    const int bytes = sqlite3_column_bytes(statement_, column);
+    return data ? std::string(static_cast<const char*>(data), static_cast<size_t>(bytes)) : "";
+  }
   std::string ColumnText(int column) const {
     const unsigned char* text = sqlite3_column_text(statement_, column);
     return text ? reinterpret_cast<const char*>(text) : "";
@@ -232,6 +240,109 @@ void WriteColmapCamerasAndPriors(const fs::path& database, const std::vector<Cam
     prior->Step();
   }
   transaction.Commit();
+}
+
+void SetColmapImageCameras(const fs::path& database,
+                           const std::map<std::string, Camera>& camera_of_image) {
+  SqliteConnection db(database);
+  const std::map<std::string, int64_t> image_ids = ImageIds(db);
+  struct Row {
+    int64_t id, model, width, height;
+    std::vector<double> params;
+  };
+  std::vector<Row> cameras;
+  {
+    SqliteStatement select(db, "SELECT camera_id, model, width, height, params FROM cameras");
+    while (select.Step()) {
+      Row row{select.ColumnInt64(0),
+              select.ColumnInt64(1),
+              select.ColumnInt64(2),
+              select.ColumnInt64(3),
+              {}};
+      const std::string blob = select.ColumnBlob(4);
+      row.params.resize(blob.size() / sizeof(double));
+      std::copy(blob.begin(), blob.begin() + row.params.size() * sizeof(double),
+                reinterpret_cast<char*>(row.params.data()));
+      cameras.push_back(row);
+    }
+  }
+  int64_t next_id = 1;
+  for (const Row& row : cameras) next_id = std::max(next_id, row.id + 1);
+  SqliteTransaction transaction(db);
+  SqliteStatement update(db, "UPDATE images SET camera_id = ? WHERE image_id = ?");
+  SqliteStatement insert(
+      db,
+      "INSERT INTO cameras (camera_id, model, width, height, params, prior_focal_length) "
+      "VALUES (?, ?, ?, ?, ?, 1)");
+  for (const auto& [name, camera] : camera_of_image) {
+    const auto id = image_ids.find(name);
+    Check(id != image_ids.end(), database.string(), ": no image ", name, " in the database");
+    const Camera pinhole = camera.PinholePart();
+    int64_t camera_id = -1;
+    for (const Row& row : cameras) {
+      if (row.model != static_cast<int64_t>(CameraModelId::kPinhole) ||
+          row.width != pinhole.width || row.height != pinhole.height ||
+          row.params.size() != pinhole.params.size())
+        continue;
+      bool same = true;
+      for (size_t k = 0; k < row.params.size(); ++k)
+        same = same &&
+               std::abs(row.params[k] - pinhole.params[k]) <= 1e-9 * (1 + std::abs(row.params[k]));
+      if (same) {
+        camera_id = row.id;
+        break;
+      }
+    }
+    if (camera_id < 0) {
+      camera_id = next_id++;
+      insert.Reset();
+      insert.BindInt64(1, camera_id);
+      insert.BindInt64(2, static_cast<int64_t>(CameraModelId::kPinhole));
+      insert.BindInt64(3, pinhole.width);
+      insert.BindInt64(4, pinhole.height);
+      insert.BindBlob(5, pinhole.params.data(), pinhole.params.size() * sizeof(double));
+      insert.Step();
+      cameras.push_back({camera_id, static_cast<int64_t>(CameraModelId::kPinhole), pinhole.width,
+                         pinhole.height, pinhole.params});
+    }
+    update.Reset();
+    update.BindInt64(1, camera_id);
+    update.BindInt64(2, id->second);
+    update.Step();
+  }
+  db.Exec("DELETE FROM cameras WHERE camera_id NOT IN (SELECT camera_id FROM images)");
+  transaction.Commit();
+}
+
+ColmapFeatures ReadColmapFeatures(const fs::path& database, int64_t image_id) {
+  SqliteConnection db(database);
+  ColmapFeatures features;
+  {
+    SqliteStatement select(db, "SELECT rows, cols, data FROM keypoints WHERE image_id = ?");
+    select.BindInt64(1, image_id);
+    if (select.Step()) {
+      const int64_t rows = select.ColumnInt64(0), cols = select.ColumnInt64(1);
+      const std::string blob = select.ColumnBlob(2);
+      Check(cols >= 2 && static_cast<int64_t>(blob.size()) == rows * cols * 4, database.string(),
+            ": keypoints of image ", image_id, " are malformed");
+      std::vector<float> values(static_cast<size_t>(rows * cols));
+      std::copy(blob.begin(), blob.end(), reinterpret_cast<char*>(values.data()));
+      features.xy.resize(static_cast<size_t>(rows));
+      for (int64_t r = 0; r < rows; ++r)
+        features.xy[r] = Eigen::Vector2d(values[r * cols], values[r * cols + 1]);
+    }
+  }
+  SqliteStatement select(db, "SELECT rows, cols, data FROM descriptors WHERE image_id = ?");
+  select.BindInt64(1, image_id);
+  if (select.Step()) {
+    const int64_t rows = select.ColumnInt64(0), cols = select.ColumnInt64(1);
+    const std::string blob = select.ColumnBlob(2);
+    Check(cols == 128 && static_cast<int64_t>(blob.size()) == rows * cols &&
+              rows == static_cast<int64_t>(features.xy.size()),
+          database.string(), ": descriptors of image ", image_id, " are malformed");
+    features.descriptors.assign(blob.begin(), blob.end());
+  }
+  return features;
 }
 
 }  // namespace dnd

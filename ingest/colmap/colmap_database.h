@@ -14,6 +14,8 @@
 // error, as is a database with neither form.
 #pragma once
 
+#include <Eigen/Core>
+
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -50,5 +52,22 @@ std::map<std::string, int64_t> ReadColmapImageIds(const std::filesystem::path& d
 void WriteColmapCamerasAndPriors(const std::filesystem::path& database,
                                  const std::vector<Camera>& cameras,
                                  const std::vector<ColmapInputImage>& images);
+
+// In one transaction, gives each named image (query images added by feature_extractor) the
+// database camera with the same pinhole intrinsics, inserting one (prior_focal_length 1) when
+// none matches, and deletes the cameras no image uses. Writes no pose prior.
+void SetColmapImageCameras(const std::filesystem::path& database,
+                           const std::map<std::string, Camera>& camera_of_image);
+
+// The SIFT features of one image in a COLMAP database: keypoint positions (COLMAP pixel
+// coordinates, the first two columns of `keypoints`) and 128-byte descriptors, row by row.
+struct ColmapFeatures {
+  std::vector<Eigen::Vector2d> xy;
+  std::vector<uint8_t> descriptors;
+};
+
+// Reads the features of `image_id`; empty when it has none; throws dnd::Error naming the
+// database for malformed blobs.
+ColmapFeatures ReadColmapFeatures(const std::filesystem::path& database, int64_t image_id);
 
 }  // namespace dnd
