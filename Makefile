@@ -20,8 +20,16 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
+# The demo prints its report's path; a screenshot of the report's first screen goes beside it
+# (when chromium-headless-shell is installed: scripts/install-deps.sh).
 demo: build
 	$(BUILD_DIR)/bin/dnd demo --out runs/demo
+	@if command -v chromium-headless-shell >/dev/null && [ -f runs/demo/report/index.html ]; then \
+	  chromium-headless-shell --no-sandbox --disable-gpu --hide-scrollbars --window-size=1280,900 \
+	    --screenshot=$(CURDIR)/runs/demo/report/first_screen.png \
+	    file://$(CURDIR)/runs/demo/report/index.html >/dev/null 2>&1 && \
+	  echo "report: $(CURDIR)/runs/demo/report/index.html" && \
+	  echo "screenshot: $(CURDIR)/runs/demo/report/first_screen.png"; fi
 
 test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) $(CTEST_FLAGS)

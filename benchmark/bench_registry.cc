@@ -4,6 +4,10 @@ namespace dnd {
 
 const std::vector<BenchEntry>& BenchTable() {
   static const std::vector<BenchEntry> table = {
+#ifndef DND_NO_REPORT_BENCH
+      {"report", "dnd report seconds and MB for a generated split and the classical fills",
+       RunReportBench},
+#endif
       {"eval", "metric kernel Mpixel/s, end-to-end images/s, NumPy side by side", RunEvalBench},
       {"ipbasic", "IP-Basic (and other baselines) ms/image at 640x480 and 1024x768",
        RunIpBasicBench},

@@ -30,4 +30,8 @@ int RunEvalBench(const std::vector<std::string>& args);
 // (benchmark/ipbasic_bench.cc).
 int RunIpBasicBench(const std::vector<std::string>& args);
 
+// `dnd report` wall time and folder size for a generated split and the classical fills
+// (benchmark/report_bench.cc).
+int RunReportBench(const std::vector<std::string>& args);
+
 }  // namespace dnd

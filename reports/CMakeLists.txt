@@ -10,3 +10,12 @@ if(TARGET dnd_metrics)
   target_link_libraries(dnd_reports PUBLIC dnd_metrics PRIVATE opencv_imgproc opencv_imgcodecs)
   dnd_folder_tests(dnd_reports dnd_metrics_testing)
 endif()
+# The report in a real browser (reports/browser_check.py; skipped without chromium-headless-shell).
+# It generates its report with `dnd bench report`, so it needs the benchmark folder.
+if(DND_BUILD_TESTS AND TARGET dnd_metrics AND "benchmark" IN_LIST DND_FOLDERS)
+  add_test(NAME reports_browser_check
+    COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/browser_check.py --dnd $<TARGET_FILE:dnd>
+            --work ${CMAKE_BINARY_DIR}/test_tmp/reports_browser_check)
+  set_tests_properties(reports_browser_check PROPERTIES LABELS "browser;slow" SKIP_RETURN_CODE 77
+    TIMEOUT 300)
+endif()

@@ -101,52 +101,63 @@ DepthMap SampleSparse(const DepthMap& gt, int num_points, uint64_t seed) {
   return sparse;
 }
 
+FrameRecord WriteSyntheticSplitFrame(const fs::path& dir, const SyntheticSplitFrame& frame,
+                                     int64_t index, const DepthEncoding& encoding) {
+  Check(!frame.gt.empty(), "WriteSyntheticSplit: frame ", frame.id, " has no ground truth");
+  const std::string ext = DepthFormatExtension(encoding.format);
+  FrameRecord record;
+  record.id = frame.id;
+  record.sensor_id = "cam0";
+  record.sequence = "cam0";
+  record.index = index;
+  record.partition = frame.partition;
+  const int w = frame.gt.width, h = frame.gt.height;
+  record.camera = Camera::Pinhole(w, h, 0.8 * w, 0.8 * w, 0.5 * w, 0.5 * h);
+  record.rgb = "rgb/" + frame.id + ".png";
+  WriteRgb(dir / record.rgb, frame.rgb.empty() ? RgbImage(w, h, 3, 128) : frame.rgb);
+  record.gt = "gt/" + frame.id + ext;
+  WriteDepth(dir / record.gt, frame.gt, encoding);
+  record.stats.num_gt = CountValidDepth(frame.gt);
+  if (!frame.mask.empty()) {
+    CreateDirectories(dir / "mask");
+    record.mask = "mask/" + frame.id + ".png";
+    WriteInstanceMask(dir / record.mask, frame.mask);
+    int64_t person = 0;
+    for (uint16_t id : frame.mask.data) person += id > 0 ? 1 : 0;
+    record.stats.crowd_density = static_cast<double>(person) / frame.mask.data.size();
+  }
+  if (!frame.sparse.empty()) {
+    CreateDirectories(dir / "sparse");
+    record.sparse = "sparse/" + frame.id + ext;
+    WriteDepth(dir / record.sparse, frame.sparse, encoding);
+    record.stats.num_sparse = CountValidDepth(frame.sparse);
+  }
+  return record;
+}
+
+void WriteSyntheticSplitInfo(const fs::path& dir, const std::vector<FrameRecord>& records,
+                             const std::array<double, 2>& gt_valid_range_m,
+                             const DepthEncoding& encoding) {
+  SplitInfo info;
+  info.dataset = "synthetic_eval";
+  info.gt_valid_range_m = gt_valid_range_m;
+  info.encodings["gt"] = encoding;
+  info.encodings["sparse"] = encoding;
+  info.mask_kind = "instance";
+  info.mask_source = "oracle";
+  WriteSplit(dir, info, records);
+}
+
 void WriteSyntheticSplit(const fs::path& dir, const std::vector<SyntheticSplitFrame>& frames,
                          const std::array<double, 2>& gt_valid_range_m) {
   CreateDirectories(dir / "rgb");
   CreateDirectories(dir / "gt");
-  SplitInfo info;
-  info.dataset = "synthetic_eval";
-  info.gt_valid_range_m = gt_valid_range_m;
-  info.encodings["gt"] = DefaultDepthEncoding();
-  info.encodings["sparse"] = DefaultDepthEncoding();
-  info.mask_kind = "instance";
-  info.mask_source = "oracle";
-  const std::string ext = DepthFormatExtension(DefaultDepthEncoding().format);
   std::vector<FrameRecord> records;
-  int64_t index = 0;
   for (const SyntheticSplitFrame& frame : frames) {
-    Check(!frame.gt.empty(), "WriteSyntheticSplit: frame ", frame.id, " has no ground truth");
-    FrameRecord record;
-    record.id = frame.id;
-    record.sensor_id = "cam0";
-    record.sequence = "cam0";
-    record.index = index++;
-    record.partition = frame.partition;
-    const int w = frame.gt.width, h = frame.gt.height;
-    record.camera = Camera::Pinhole(w, h, 0.8 * w, 0.8 * w, 0.5 * w, 0.5 * h);
-    record.rgb = "rgb/" + frame.id + ".png";
-    WriteRgb(dir / record.rgb, frame.rgb.empty() ? RgbImage(w, h, 3, 128) : frame.rgb);
-    record.gt = "gt/" + frame.id + ext;
-    WriteDepth(dir / record.gt, frame.gt, DefaultDepthEncoding());
-    record.stats.num_gt = CountValidDepth(frame.gt);
-    if (!frame.mask.empty()) {
-      CreateDirectories(dir / "mask");
-      record.mask = "mask/" + frame.id + ".png";
-      WriteInstanceMask(dir / record.mask, frame.mask);
-      int64_t person = 0;
-      for (uint16_t id : frame.mask.data) person += id > 0 ? 1 : 0;
-      record.stats.crowd_density = static_cast<double>(person) / frame.mask.data.size();
-    }
-    if (!frame.sparse.empty()) {
-      CreateDirectories(dir / "sparse");
-      record.sparse = "sparse/" + frame.id + ext;
-      WriteDepth(dir / record.sparse, frame.sparse, DefaultDepthEncoding());
-      record.stats.num_sparse = CountValidDepth(frame.sparse);
-    }
-    records.push_back(record);
+    records.push_back(WriteSyntheticSplitFrame(dir, frame, static_cast<int64_t>(records.size()),
+                                               DefaultDepthEncoding()));
   }
-  WriteSplit(dir, info, records);
+  WriteSyntheticSplitInfo(dir, records, gt_valid_range_m, DefaultDepthEncoding());
 }
 
 }  // namespace dnd

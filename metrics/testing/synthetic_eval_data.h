@@ -50,6 +50,17 @@ void WriteSyntheticSplit(const std::filesystem::path& dir,
                          const std::vector<SyntheticSplitFrame>& frames,
                          const std::array<double, 2>& gt_valid_range_m);
 
+// Writes one frame's files into a split folder (rgb/, gt/, mask/, sparse/; depth in
+// `encoding`) and returns its record; WriteSyntheticSplitInfo() then writes split.json and
+// frames.jsonl. For splits too large to hold in memory.
+FrameRecord WriteSyntheticSplitFrame(const std::filesystem::path& dir,
+                                     const SyntheticSplitFrame& frame, int64_t index,
+                                     const DepthEncoding& encoding);
+void WriteSyntheticSplitInfo(const std::filesystem::path& dir,
+                             const std::vector<FrameRecord>& records,
+                             const std::array<double, 2>& gt_valid_range_m,
+                             const DepthEncoding& encoding);
+
 // Returns a sparse map that keeps `num_points` randomly chosen valid pixels of `gt`.
 DepthMap SampleSparse(const DepthMap& gt, int num_points, uint64_t seed);
 
