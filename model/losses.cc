@@ -50,8 +50,9 @@ torch::Tensor LossTerm::Mean() const {
          (count.to(sum.scalar_type()) > 0).to(sum.scalar_type());
 }
 
-torch::Tensor LossTerm::Reduce(LossReduction reduction, int64_t width, int64_t height) const {
-  if (reduction == LossReduction::kMean) return Mean();
+torch::Tensor LossTerm::Reduce(LossReduction reduction, int64_t width, int64_t height,
+                              bool paper_mean) const {
+  if (reduction == LossReduction::kMean || paper_mean) return Mean();
   return sum * (1024.0 * 768.0 / (static_cast<double>(width) * static_cast<double>(height)));
 }
 

@@ -10,7 +10,9 @@
 // x_n = 2x / W - 1, y_n = 2y / H - 1.
 //
 // Each loss returns a LossTerm (sum and count of its per-pixel values); Reduce() turns it into
-// the mean (the default) or the paper's sum scaled to 1024x768 (sum * 1024 * 768 / (W * H)).
+// the mean (the default) or the paper's reduction: for L_d, L_s and L_n the sum scaled to
+// 1024x768 (sum * 1024 * 768 / (W * H), the sum at the paper's resolution, so that its weights
+// carry over to other sizes), for L_f and L_ph the mean.
 #pragma once
 
 #include <torch/torch.h>
@@ -34,8 +36,11 @@ struct LossTerm {
 
   // Returns sum / count (0 when count is 0).
   torch::Tensor Mean() const;
-  // Returns the mean, or for kPaper the sum scaled by 1024 * 768 / (width * height).
-  torch::Tensor Reduce(LossReduction reduction, int64_t width, int64_t height) const;
+  // Returns the mean, or for kPaper the sum scaled by 1024 * 768 / (width * height), or the
+  // mean when `paper_mean` (the paper writes L_f as a mean over M and gives L_ph no reduction,
+  // so it follows monodepth2's mean; L_d, L_s and L_n are sums).
+  torch::Tensor Reduce(LossReduction reduction, int64_t width, int64_t height,
+                       bool paper_mean = false) const;
 };
 
 // How L_d compares a prediction with a sparse depth.

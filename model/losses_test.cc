@@ -125,6 +125,10 @@ TEST(LossesTest, SparseDepthLossIsTheMeanOverValidPixels) {
   EXPECT_DOUBLE_EQ(term.count.item<double>(), 3.0);
   EXPECT_NEAR(term.Mean().item<double>(), 1.0, 1e-6);
   EXPECT_NEAR(term.Reduce(LossReduction::kPaper, 4, 4).item<double>(), 3.0 * 1024 * 768 / 16, 1e-2);
+  // L_f and L_ph keep the mean under the paper's reduction; the default reduction is the mean.
+  EXPECT_NEAR(term.Reduce(LossReduction::kPaper, 4, 4, /*paper_mean=*/true).item<double>(), 1.0,
+              1e-6);
+  EXPECT_NEAR(term.Reduce(LossReduction::kMean, 4, 4).item<double>(), 1.0, 1e-6);
 }
 
 // The log form by hand: |ln 2 - ln 1| = ln 2, |ln 2 - ln 2| = 0, |ln 2 - ln 4| = ln 2.

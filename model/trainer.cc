@@ -170,8 +170,9 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
   const torch::Tensor person = b.instances > 0;
   StepLosses out;
   out.total = torch::zeros({}, b.rgb.options());
-  auto add = [&](double weight, const LossTerm& term, double* value) {
-    const torch::Tensor reduced = term.Reduce(r.reduction, w, h);
+  // paper_mean: L_ph and L_f, which the paper reduces by a mean (model/losses.h).
+  auto add = [&](double weight, const LossTerm& term, double* value, bool paper_mean = false) {
+    const torch::Tensor reduced = term.Reduce(r.reduction, w, h, paper_mean);
     *value = reduced.item<double>();
     if (weight > 0) out.total = out.total + weight * reduced;
   };
@@ -186,7 +187,7 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     add(r.weights.photometric,
         PhotometricLoss(inv, b.rgb, {b.nb_rgb[0], b.nb_rgb[1]}, {b.tp_from_t[0], b.tp_from_t[1]},
                         {b.nb_valid[0], b.nb_valid[1]}, b.intrinsics),
-        &out.photometric);
+        &out.photometric, /*paper_mean=*/true);
   }
   if (r.weights.smoothness > 0) {
     add(r.weights.smoothness, SmoothnessLoss(inv, b.rgb, person), &out.smoothness);
@@ -196,7 +197,7 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     add(r.weights.flow_shape,
         FlowShapeLoss(inv[0], inv_tp, select(b.flow[0], b.flow[1]), person,
                       select(b.nb_instances[0], b.nb_instances[1]) > 0, fsc_valid),
-        &out.flow_shape);
+        &out.flow_shape, /*paper_mean=*/true);
   }
   if (r.weights.normal_scale > 0) {
     const torch::Tensor normals = SurfaceNormals(depth0, b.intrinsics);
