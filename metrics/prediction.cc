@@ -167,6 +167,21 @@ PredictionSource PredictionSource::OpenStack(const fs::path& stack_path, Predict
   return source;
 }
 
+PredictionSource PredictionSource::FromMemory(PredictionInfo info,
+                                              std::map<std::string, DepthMap> depths) {
+  PredictionSource source;
+  source.info_ = std::move(info);
+  source.info_.frame_ids.clear();
+  source.info_.file.clear();
+  source.is_stack_ = true;
+  for (auto& [id, depth] : depths) {
+    source.info_.frame_ids.push_back(id);
+    source.stack_index_.emplace(id, source.stack_.size());
+    source.stack_.push_back(std::move(depth));
+  }
+  return source;
+}
+
 bool PredictionSource::Has(const std::string& id) const {
   return is_stack_ ? stack_index_.count(id) > 0 : files_.count(id) > 0;
 }

@@ -69,6 +69,9 @@ class PredictionSource {
   // naming the path when pred.json is missing or malformed, `file` names no .npy in the folder,
   // or a stack's frame_ids disagree with its shape or repeat an id.
   static PredictionSource Open(const std::filesystem::path& path);
+  // Wraps in-memory predictions (frame id -> raw values, as stored; e.g. from Python) described
+  // by `info` (its frame_ids become the map's ids, `file` is ignored); path() is empty.
+  static PredictionSource FromMemory(PredictionInfo info, std::map<std::string, DepthMap> depths);
 
   // Returns the metadata.
   const PredictionInfo& info() const { return info_; }

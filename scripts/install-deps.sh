@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format clang-tidy
   python3 python3-numpy python3-torch
+  pybind11-dev
   xvfb xauth chromium-headless-shell
   slurm-wlm munge
 )
