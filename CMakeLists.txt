@@ -113,4 +113,6 @@ endforeach()
 if(DND_WITH_TORCH AND "model" IN_LIST DND_FOLDERS AND EXISTS ${PROJECT_SOURCE_DIR}/model/CMakeLists.txt)
   add_subdirectory(model)
 endif()
+# The `dnd` Python module (when pybind11 is there).
+add_subdirectory(python)
 add_subdirectory(cli)
