@@ -104,6 +104,11 @@ endif()
 
 include(cmake/dnd_helpers.cmake)
 
+# pack is below ingest and model: a folder list from before it existed (an old cache) still builds.
+if(NOT "pack" IN_LIST DND_FOLDERS AND ("ingest" IN_LIST DND_FOLDERS OR "model" IN_LIST DND_FOLDERS))
+  list(APPEND DND_FOLDERS pack)
+endif()
+
 # Library folders, bottom to top.
 foreach(folder util pack core core_io synth ingest metrics benchmark reports)
   if(folder IN_LIST DND_FOLDERS AND EXISTS ${PROJECT_SOURCE_DIR}/${folder}/CMakeLists.txt)

@@ -44,6 +44,8 @@ TEST(Cli, HelpAndVersionSucceed) {
   const Result version = RunDnd("version");
   EXPECT_EQ(version.exit_code, 0);
   EXPECT_NE(version.output.find("dnd "), std::string::npos);
+  // The model-only build (util, pack, model) has no validate: `dnd help` lists it as not built.
+  if (!dnd::HasCommand("validate")) return;
   EXPECT_EQ(RunDnd("validate --help").exit_code, 0);
   EXPECT_NE(RunDnd("help validate").output.find("--require"), std::string::npos);
 }
