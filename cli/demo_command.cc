@@ -1,5 +1,4 @@
 // `dnd demo`: the embedded synthetic dataset end to end, each stage timed.
-#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -9,7 +8,7 @@
 
 #include "cli/commands.h"
 #include "core/split.h"
-#include "ingest/kapture/kapture_reader.h"
+#include "ingest/kapture/kapture_time_share.h"
 #include "metrics/evaluate.h"
 #include "reports/eval_report.h"
 #include "util/error.h"
@@ -90,21 +89,6 @@ class StageRunner {
   double total_s_ = 0;
 };
 
-// Returns the [first, last] raw timestamps of the last `share` of the distinct image times of a
-// kapture capture (read with the project's kapture reader).
-std::pair<int64_t, int64_t> LastShareOfRecordTimes(const fs::path& kapture_dir, double share) {
-  std::vector<int64_t> times;
-  for (const KaptureRecord& record : ReadKapture(kapture_dir).records_camera) {
-    times.push_back(record.timestamp);
-  }
-  std::sort(times.begin(), times.end());
-  times.erase(std::unique(times.begin(), times.end()), times.end());
-  if (times.size() < 2) Fail(kapture_dir.string(), ": fewer than two image times");
-  const size_t first = std::min(
-      times.size() - 1, static_cast<size_t>((1.0 - share) * static_cast<double>(times.size())));
-  return {times[first], times.back()};
-}
-
 // Returns the synthetic capture's world up as "X,Y,Z" (from SYNTH/oracle/scene.json), for
 // the ingest's --world-up: kapture has no field for it.
 std::string SceneWorldUp(const fs::path& synth) {
@@ -171,7 +155,7 @@ int RunDemoCommand(const CommandArgs& args) {
     if (!HasCommand("ingest kapture")) return std::string(kNotBuilt);
     if (!fs::exists(synth / "kapture")) return std::string("no synthetic capture");
     // The last 30 % of the capture's time is the test partition; all images build the model.
-    const auto [test_start, test_end] = LastShareOfRecordTimes(synth / "kapture", 0.3);
+    const auto [test_start, test_end] = LastShareOfImageTimes(synth / "kapture", 0.3);
     std::printf("test partition: timestamps %lld..%lld (the last 30 %% of the capture)\n",
                 static_cast<long long>(test_start), static_cast<long long>(test_end));
     StageRunner::Command(

@@ -1,8 +1,13 @@
 // `dnd experiment check-paper`: which metric definitions the paper's published numbers fit.
+// `dnd experiment run`: an experiment file's cells as dnd subprocesses, then its tables.
 #include <cstdio>
+#include <filesystem>
 #include <string>
 #include <vector>
 
+#include "benchmark/experiment_plan.h"
+#include "benchmark/experiment_runner.h"
+#include "benchmark/experiment_spec.h"
 #include "benchmark/paper_check.h"
 #include "benchmark/paper_values.h"
 #include "cli/commands.h"
@@ -39,6 +44,63 @@ int RunExperimentCheckPaperCommand(const CommandArgs& args) {
   const PaperCheckResult result = CheckPaperDefinitions(ReadPaperTables(dir), options);
   std::printf("%s", FormatPaperCheck(result, per_row).c_str());
   return 0;
+}
+
+namespace fs = std::filesystem;
+
+int RunExperimentRunCommand(const CommandArgs& args) {
+  std::string experiment, out, budget = "smoke", only, force;
+  bool list = false;
+  OptionParser parser(
+      "dnd experiment run NAME|FILE --out DIR [--budget smoke|quick|full] [--only CELL,...] "
+      "[--force CELL,...]",
+      "Run an experiment of benchmark/experiments/ (or a FILE in that format): every (dataset, "
+      "method, seed) cell as dnd subprocesses into DIR/cells/<cell>/, skipping cells whose "
+      "cell.json matches, then DIR/table.md, table.tex and table.csv. Shipped: " +
+          [] {
+            std::string names;
+            for (const std::string& name : ShippedExperimentNames()) {
+              names += (names.empty() ? "" : ", ") + name;
+            }
+            return names;
+          }() +
+          ".");
+  parser.AddPositional("EXPERIMENT", &experiment, "Experiment name or file.", true);
+  parser.AddString("out", &out, "Output folder (cells/, tables); a rerun reuses it.", true);
+  parser.AddChoice("budget", &budget, {"smoke", "quick", "full"},
+                   "Data size and training length (smoke: minutes, quick: <= 60 min on 2 cores, "
+                   "full: the paper's schedule).");
+  parser.AddString("only", &only,
+                   "Comma list of cell names or globs: run only these (and what they need).");
+  parser.AddString("force", &force, "Comma list of cell names or globs to recompute anyway.");
+  parser.AddFlag("list", &list, "Print the cells and their commands; run nothing.");
+  if (!parser.Parse(args)) return 0;
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile(experiment));
+  const ExperimentPlan plan = PlanExperiment(spec, budget);
+  if (list) {
+    for (const PlannedCell& cell : plan.cells) {
+      std::printf("%s (%s)\n", cell.name.c_str(), cell.kind.c_str());
+      for (const std::vector<std::string>& command : cell.commands) {
+        std::string line;
+        for (const std::string& arg : ExpandCommand(command, "dnd", out)) line += " " + arg;
+        std::printf("   %s\n", line.c_str());
+      }
+    }
+    return 0;
+  }
+  ExperimentRunOptions options;
+  options.out = out;
+  options.dnd_binary = fs::read_symlink("/proc/self/exe");
+  if (!only.empty()) options.only = SplitAndTrim(only, ',');
+  if (!force.empty()) options.force = SplitAndTrim(force, ',');
+  const ExperimentRunSummary summary = RunExperiment(spec, plan, options);
+  std::printf(
+      "\n%s (budget %s): %zu cells computed, %zu reused, %zu failed, %zu blocked, %zu not "
+      "selected; %.0f s\ntables: %s\n",
+      spec.name.c_str(), budget.c_str(), summary.computed.size(), summary.reused.size(),
+      summary.failed.size(), summary.blocked.size(), summary.not_selected.size(), summary.wall_s,
+      (fs::absolute(out) / "table.md").c_str());
+  return summary.failed.empty() && summary.blocked.empty() ? 0 : 1;
 }
 
 }  // namespace dnd

@@ -2,6 +2,7 @@
 
 #include "cli/commands.h"
 #include "ingest/kapture/kapture_ingest.h"
+#include "ingest/kapture/kapture_time_share.h"
 #include "util/error.h"
 #include "util/option_parser.h"
 #include "util/progress.h"
@@ -27,6 +28,7 @@ struct IngestKaptureFlags {
   int max_width = 0, max_features = 2048, sequential_overlap = 5, threads = 2;
   int colmap_max_image_size = 0, min_track_length = 3, sift_first_octave = 0;
   double min_tri_angle_deg = 2.0;
+  double test_last_share = 0.0;
   int64_t max_frames = 0;
   bool quiet = false, colmap_verbose = false, keep_dynamic_points = false;
 
@@ -94,6 +96,12 @@ struct IngestKaptureFlags {
       dnd::Check(parts.size() == 2 && ParseInt64(parts[0]) && ParseInt64(parts[1]),
                  "--test-time-range must be START,END (raw kapture timestamps)");
       o.test_time_range = std::make_pair(*ParseInt64(parts[0]), *ParseInt64(parts[1]));
+    }
+    if (test_last_share != 0.0) {
+      dnd::Check(test_time_range.empty(), "give --test-last-share or --test-time-range, not both");
+      dnd::Check(test_last_share > 0.0 && test_last_share < 1.0,
+                 "--test-last-share must be in (0, 1)");
+      o.test_time_range = LastShareOfImageTimes(input, test_last_share);
     }
     o.num_threads = threads;
     o.max_frames_per_sensor = max_frames;
@@ -208,6 +216,8 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddString("test-sequences", &f.test_sequences, "Comma list of sensors that are test.");
   parser.AddString("test-time-range", &f.test_time_range,
                    "START,END raw timestamps (inclusive) that are test.");
+  parser.AddDouble("test-last-share", &f.test_last_share,
+                   "The last share (0..1) of the distinct image times is test (0: not used).");
   parser.AddInt("threads", &f.threads, "Worker threads.");
   parser.AddInt("frames-per-camera", &f.max_frames,
                 "Only the first N frames of each camera (0 = all).");

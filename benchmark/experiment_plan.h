@@ -1,0 +1,70 @@
+// The cells of an experiment at one budget, with their commands and dependencies.
+//
+// Cells, in the order they run (each folder is DIR/cells/<name>/):
+//   data.<dataset>[.s<seed>]      kind synth: `dnd synth` into synth/, `dnd ingest kapture` into
+//                                 split/ (COLMAP runs once; every method cell reuses it);
+//                                 kind split: no command, the split's split.json is hashed
+//   pack.<dataset>[.s<seed>]      `dnd pack` of the train and test partitions into train/, test/
+//                                 (only when a dnd method exists)
+//   <dataset>[.s<seed>].<method>[.t<train seed>]
+//                                 baseline: `dnd baseline` into pred/; dnd: `dnd train` into run/
+//                                 (step budget) and `dnd predict` into pred/; external: nothing;
+//                                 then `dnd eval` per protocol into RESULT.json (the first
+//                                 protocol) and RESULT.<protocol>.json (the others)
+//   compare.<method cell>         `dnd compare` of the compare_to method's cell against this one
+//                                 into compare.json
+// Commands name the dnd binary "{dnd}" and the output folder "{out}", so the config hash does not
+// depend on where the run is written.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "benchmark/experiment_spec.h"
+
+namespace dnd {
+
+// One cell of a plan.
+struct PlannedCell {
+  std::string name;
+  // data | pack | method | compare
+  std::string kind;
+  std::string dataset;
+  std::string method;
+  int64_t data_seed = 0;
+  int64_t train_seed = 0;
+  // Names of the cells whose outputs this one reads (they come earlier in the plan).
+  std::vector<std::string> dependencies;
+  // What decides the outputs besides the dependencies (see cell.json's config).
+  nlohmann::json config = nlohmann::json::object();
+  // Command lines with the "{dnd}" and "{out}" placeholders.
+  std::vector<std::vector<std::string>> commands;
+  // method cells: the RESULT file of each protocol, relative to the cell folder.
+  std::vector<std::string> result_files;
+};
+
+// All cells of an experiment at one budget.
+struct ExperimentPlan {
+  std::string budget;
+  std::vector<PlannedCell> cells;
+
+  // Returns the cell named `name`, or nullptr.
+  const PlannedCell* Find(const std::string& name) const;
+};
+
+// Expands `spec` at `budget` (smoke | quick | full) into cells; throws dnd::Error for an unknown
+// budget.
+ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& budget);
+
+// Returns the name of the method cell of (dataset, data seed, method, training seed).
+std::string MethodCellName(const ExperimentSpec& spec, const ExperimentDataset& dataset,
+                           int64_t data_seed, const ExperimentMethod& method, int64_t train_seed);
+
+// Replaces "{dnd}" and "{out}" in `command`.
+std::vector<std::string> ExpandCommand(const std::vector<std::string>& command,
+                                       const std::string& dnd_binary, const std::string& out_dir);
+
+}  // namespace dnd

@@ -1,0 +1,296 @@
+#include "benchmark/experiment_runner.h"
+
+#include <fcntl.h>
+#include <fnmatch.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <map>
+#include <set>
+
+#include "benchmark/experiment_cell.h"
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/provenance.h"
+#include "util/version.h"
+
+namespace dnd {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// ISO-8601 UTC time of now, for cell.json.
+std::string UtcNowText() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof(text), "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+std::string Join(const std::vector<std::string>& args) {
+  std::string text;
+  for (const std::string& arg : args) {
+    const bool quote = arg.empty() || arg.find_first_of(" \t\"'") != std::string::npos;
+    text += (text.empty() ? "" : " ") + (quote ? "'" + arg + "'" : arg);
+  }
+  return text;
+}
+
+bool MatchesAny(const std::vector<std::string>& patterns, const std::string& name) {
+  for (const std::string& pattern : patterns) {
+    if (CellMatches(pattern, name)) return true;
+  }
+  return false;
+}
+
+// The cells --only selects, with everything they depend on.
+std::set<std::string> SelectedCells(const ExperimentPlan& plan,
+                                    const std::vector<std::string>& only) {
+  std::set<std::string> selected;
+  for (const PlannedCell& cell : plan.cells) {
+    if (only.empty() || MatchesAny(only, cell.name)) selected.insert(cell.name);
+  }
+  // Dependencies come earlier in the plan: walk backwards once.
+  for (auto it = plan.cells.rbegin(); it != plan.cells.rend(); ++it) {
+    if (selected.count(it->name) == 0) continue;
+    for (const std::string& dependency : it->dependencies) selected.insert(dependency);
+  }
+  return selected;
+}
+
+void ClearCellFolder(const fs::path& dir) {
+  std::error_code error;
+  fs::remove_all(dir, error);
+  Check(!error, dir.string(), ": cannot clear the cell folder: ", error.message());
+  CreateDirectories(dir);
+}
+
+json SummaryToJson(const ExperimentRunSummary& s, const std::string& budget) {
+  json j;
+  j["budget"] = budget;
+  j["computed"] = s.computed;
+  j["reused"] = s.reused;
+  j["failed"] = s.failed;
+  j["blocked"] = s.blocked;
+  j["not_selected"] = s.not_selected;
+  j["wall_s"] = s.wall_s;
+  return j;
+}
+
+// Collects the method cells with a current result, for one protocol index.
+TableInput CollectTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
+                        const fs::path& cells_dir, size_t protocol,
+                        const std::map<std::string, bool>& done) {
+  TableInput input;
+  input.spec = &spec;
+  input.budget = plan.budget;
+  input.protocol = spec.protocols[protocol];
+  for (const PlannedCell& cell : plan.cells) {
+    if (cell.kind != "method") continue;
+    const fs::path result = cells_dir / cell.name / cell.result_files[protocol];
+    const auto it = done.find(cell.name);
+    if (it == done.end() || !it->second || !fs::is_regular_file(result)) {
+      input.missing.push_back(cell.name);
+      continue;
+    }
+    TableCell table_cell;
+    table_cell.cell = cell.name;
+    table_cell.dataset = cell.dataset;
+    table_cell.method = cell.method;
+    table_cell.data_seed = cell.data_seed;
+    table_cell.train_seed = cell.train_seed;
+    table_cell.result = ReadResult(result);
+    input.cells.push_back(std::move(table_cell));
+  }
+  return input;
+}
+
+}  // namespace
+
+void ExperimentRunOptions::Check() const {
+  dnd::Check(!out.empty(), "--out is required");
+  dnd::Check(fs::is_regular_file(dnd_binary), dnd_binary.string(), ": the dnd binary is missing");
+}
+
+bool CellMatches(const std::string& pattern, const std::string& name) {
+  return pattern == name || fnmatch(pattern.c_str(), name.c_str(), 0) == 0;
+}
+
+int RunSubprocess(const std::vector<std::string>& argv, const fs::path& log) {
+  Check(!argv.empty(), "RunSubprocess: empty command");
+  std::vector<char*> args;
+  for (const std::string& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
+  args.push_back(nullptr);
+  const int log_fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  Check(log_fd >= 0, log.string(), ": cannot open the log: ", std::strerror(errno));
+  const pid_t parent = getpid();
+  std::fflush(nullptr);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(log_fd);
+    Fail("cannot fork for '", argv[0], "': ", std::strerror(errno));
+  }
+  if (pid == 0) {
+    // The child: dies with the runner, so a killed run leaves no orphan writing into a cell.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
+    dup2(log_fd, STDOUT_FILENO);
+    dup2(log_fd, STDERR_FILENO);
+    const int null_fd = open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) dup2(null_fd, STDIN_FILENO);
+    execv(args[0], args.data());
+    const std::string message = "exec failed: " + argv[0] + ": " + std::strerror(errno) + "\n";
+    ssize_t ignored = write(STDERR_FILENO, message.data(), message.size());
+    (void)ignored;
+    _exit(127);
+  }
+  close(log_fd);
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) Fail("waitpid failed for '", argv[0], "': ", std::strerror(errno));
+  }
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 1;
+}
+
+ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentPlan& plan,
+                                   const ExperimentRunOptions& options) {
+  options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const fs::path out = fs::absolute(options.out).lexically_normal();
+  const fs::path cells_dir = out / "cells";
+  CreateDirectories(cells_dir);
+  {
+    json record = json::parse(ReadFileToString(spec.path));
+    json experiment;
+    experiment["file"] = spec.path.string();
+    experiment["budget"] = plan.budget;
+    experiment["experiment"] = record;
+    WriteFileAtomic(out / "experiment.json", experiment.dump(2) + "\n");
+  }
+  for (const std::string& pattern : options.only) {
+    bool any = false;
+    for (const PlannedCell& cell : plan.cells) any = any || CellMatches(pattern, cell.name);
+    Check(any, "--only ", pattern, ": no cell of ", spec.name, " matches (see ", out.string(),
+          "/cells or dnd experiment run --list)");
+  }
+  const std::set<std::string> selected = SelectedCells(plan, options.only);
+  ExperimentRunSummary summary;
+  std::map<std::string, std::string> output_ids;  // cell -> output_id of a finished cell
+  std::map<std::string, bool> done;
+  size_t index = 0;
+  for (const PlannedCell& cell : plan.cells) {
+    ++index;
+    const fs::path dir = cells_dir / cell.name;
+    const std::optional<CellRecord> existing = ReadCellRecord(dir);
+    if (selected.count(cell.name) == 0) {
+      summary.not_selected.push_back(cell.name);
+      // A cell outside --only still counts as finished for the tables when it is.
+      if (existing) output_ids[cell.name] = existing->output_id;
+      done[cell.name] = existing.has_value();
+      continue;
+    }
+    json config = cell.config;
+    bool blocked = false;
+    for (const std::string& dependency : cell.dependencies) {
+      const auto it = output_ids.find(dependency);
+      if (it == output_ids.end()) {
+        blocked = true;
+        break;
+      }
+      config["inputs"][dependency] = it->second;
+    }
+    if (blocked) {
+      std::printf("[%zu/%zu] %s: blocked (a cell it needs failed)\n", index, plan.cells.size(),
+                  cell.name.c_str());
+      summary.blocked.push_back(cell.name);
+      done[cell.name] = false;
+      continue;
+    }
+    const std::string hash = ConfigHash(config);
+    const bool forced = MatchesAny(options.force, cell.name);
+    if (existing && existing->config_hash == hash && !forced) {
+      std::printf("[%zu/%zu] %s: reused (cell.json matches)\n", index, plan.cells.size(),
+                  cell.name.c_str());
+      summary.reused.push_back(cell.name);
+      output_ids[cell.name] = existing->output_id;
+      done[cell.name] = true;
+      continue;
+    }
+    CellLock lock(cells_dir / (cell.name + ".lock"));
+    if (lock.took_over_stale()) {
+      std::printf("%s: took over a stale lock (its process is gone)\n", cell.name.c_str());
+    }
+    std::printf("[%zu/%zu] %s: computing (%s)\n", index, plan.cells.size(), cell.name.c_str(),
+                !existing ? "new"
+                : forced  ? "--force"
+                          : "its configuration changed");
+    std::fflush(stdout);
+    ClearCellFolder(dir);
+    CellRecord record;
+    record.cell = cell.name;
+    record.config_hash = hash;
+    record.config = config;
+    const auto cell_start = std::chrono::steady_clock::now();
+    bool ok = true;
+    for (const std::vector<std::string>& command : cell.commands) {
+      const std::vector<std::string> argv =
+          ExpandCommand(command, options.dnd_binary.string(), out.string());
+      record.commands.push_back(argv);
+      std::vector<std::string> shown(argv.begin(), argv.end());
+      shown[0] = "dnd";
+      std::printf("  $ %s\n", Join(shown).c_str());
+      std::fflush(stdout);
+      const int code = RunSubprocess(argv, dir / "log.txt");
+      if (code != 0) {
+        std::printf("  failed with exit code %d: see %s\n", code, (dir / "log.txt").c_str());
+        ok = false;
+        break;
+      }
+    }
+    if (!ok) {
+      summary.failed.push_back(cell.name);
+      done[cell.name] = false;
+      continue;
+    }
+    record.wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - cell_start).count();
+    record.output_id = NewOutputId();
+    record.created_utc = UtcNowText();
+    record.git_hash = DndGitHash();
+    record.version = DndVersion();
+    WriteCellRecord(dir, record);
+    std::printf("  done in %.1f s\n", record.wall_s);
+    summary.computed.push_back(cell.name);
+    output_ids[cell.name] = record.output_id;
+    done[cell.name] = true;
+  }
+  for (size_t p = 0; p < spec.protocols.size(); ++p) {
+    TableInput input = CollectTable(spec, plan, cells_dir, p, done);
+    if (options.paper_values && !spec.paper_table.empty()) {
+      input.paper = options.paper_values(spec.paper_table);
+    }
+    WriteExperimentTables(out, p == 0 ? "table" : "table." + spec.protocols[p], input);
+  }
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  WriteFileAtomic(out / "run_summary.json", SummaryToJson(summary, plan.budget).dump(2) + "\n");
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.AddInputFile("experiment", spec.path);
+  provenance.options["budget"] = plan.budget;
+  provenance.WriteToDirectory(out);
+  return summary;
+}
+
+}  // namespace dnd

@@ -1,0 +1,353 @@
+#include "benchmark/experiment_spec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "metrics/depth_metrics.h"
+#include "metrics/protocol.h"
+#include "util/error.h"
+#include "util/file_util.h"
+#include "util/string_util.h"
+
+namespace dnd {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// Flags the runner sets itself; an experiment may not set them (or, for wall caps, at all).
+const std::set<std::string>& RunnerOwnedFlags() {
+  static const std::set<std::string> flags = {"out",
+                                              "split",
+                                              "pack",
+                                              "model",
+                                              "pred",
+                                              "input",
+                                              "masks",
+                                              "preset",
+                                              "format",
+                                              "seed",
+                                              "max-minutes",
+                                              "quiet",
+                                              "name",
+                                              "resume",
+                                              "partition",
+                                              "method",
+                                              "protocol",
+                                              "test-last-share",
+                                              "test-time-range",
+                                              "overwrite"};
+  return flags;
+}
+
+void CheckKeys(const json& object, const std::set<std::string>& allowed, const std::string& where) {
+  Check(object.is_object(), where, ": must be a JSON object");
+  for (const auto& [key, value] : object.items()) {
+    if (allowed.count(key) == 0) {
+      std::string names;
+      for (const std::string& name : allowed) names += (names.empty() ? "" : ", ") + name;
+      Fail(where, ": unknown key '", key, "' (known: ", names, ")");
+    }
+  }
+}
+
+std::string GetString(const json& object, const char* key, const std::string& where,
+                      const std::string& fallback, bool required = false) {
+  if (!object.contains(key)) {
+    Check(!required, where, ": '", key, "' is required");
+    return fallback;
+  }
+  Check(object.at(key).is_string(), where, ": '", key, "' must be a string");
+  return object.at(key).get<std::string>();
+}
+
+std::string CheckedName(const json& object, const std::string& where) {
+  const std::string name = GetString(object, "name", where, "", true);
+  bool ok = !name.empty();
+  for (char c : name) {
+    ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-');
+  }
+  Check(ok, where, ": name '", name, "' must be [A-Za-z0-9_-]+");
+  return name;
+}
+
+std::vector<int64_t> GetSeeds(const json& object, const std::string& where) {
+  if (!object.contains("seeds")) return {1};
+  const json& seeds = object.at("seeds");
+  Check(seeds.is_array() && !seeds.empty(), where, ": 'seeds' must be a non-empty array");
+  std::vector<int64_t> out;
+  for (const json& seed : seeds) {
+    Check(seed.is_number_integer() && seed.get<int64_t>() >= 0, where,
+          ": 'seeds' must hold non-negative integers");
+    out.push_back(seed.get<int64_t>());
+  }
+  std::set<int64_t> unique(out.begin(), out.end());
+  Check(unique.size() == out.size(), where, ": 'seeds' repeats a seed");
+  return out;
+}
+
+// Reads a {flag: value} object and checks it against the runner's own flags.
+FlagMap GetFlags(const json& object, const char* key, const std::string& where,
+                 const std::set<std::string>& only = {}) {
+  if (!object.contains(key)) return json::object();
+  const json& flags = object.at(key);
+  const std::string inner = where + "." + key;
+  Check(flags.is_object(), inner, ": must be a JSON object of {flag: value}");
+  for (const auto& [flag, value] : flags.items()) {
+    Check(!flag.empty() && flag[0] != '-', inner, ": write flag '", flag, "' without dashes");
+    if (!only.empty()) {
+      Check(only.count(flag) == 1, inner, ": a budget may not set '", flag,
+            "' (only data size and training length)");
+    } else {
+      Check(RunnerOwnedFlags().count(flag) == 0, inner, ": '", flag,
+            "' is set by the runner (or not allowed: training uses step budgets)");
+    }
+  }
+  FlagsToArgs(flags, inner);  // checks the value types
+  return flags;
+}
+
+ExperimentBudget ParseBudget(const std::string& name, const json& object,
+                             const std::string& where) {
+  CheckKeys(object, {"data", "pack", "train"}, where);
+  ExperimentBudget budget;
+  budget.name = name;
+  budget.data = GetFlags(object, "data", where, {"frames", "cameras", "width", "height"});
+  budget.pack = GetFlags(object, "pack", where, {"size", "limit-frames"});
+  budget.train = GetFlags(object, "train", where, {"max-steps", "epochs"});
+  return budget;
+}
+
+ExperimentDataset ParseDataset(const json& object, const std::string& where, const fs::path& dir) {
+  CheckKeys(object,
+            {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
+             "paper_dataset"},
+            where);
+  ExperimentDataset d;
+  d.name = CheckedName(object, where);
+  const std::string at = where + " (" + d.name + ")";
+  d.label = GetString(object, "label", at, d.name);
+  d.paper_dataset = GetString(object, "paper_dataset", at, "");
+  d.kind = GetString(object, "kind", at, "", true);
+  if (d.kind == "synth") {
+    d.preset = GetString(object, "preset", at, "", true);
+    Check(d.preset == "metro" || d.preset == "store", at, ": preset must be metro or store");
+    d.seeds = GetSeeds(object, at);
+    if (object.contains("test_share")) {
+      Check(object.at("test_share").is_number(), at, ": 'test_share' must be a number");
+      d.test_share = object.at("test_share").get<double>();
+    }
+    Check(d.test_share > 0 && d.test_share < 1, at, ": 'test_share' must be in (0, 1)");
+    d.synth = GetFlags(object, "synth", at);
+    d.ingest = GetFlags(object, "ingest", at);
+    Check(!object.contains("path"), at, ": 'path' is for kind split");
+  } else if (d.kind == "split") {
+    const std::string path = GetString(object, "path", at, "", true);
+    d.split_path = fs::absolute(dir / path).lexically_normal();
+    d.seeds = {0};
+    for (const char* key : {"preset", "seeds", "test_share", "synth", "ingest"}) {
+      Check(!object.contains(key), at, ": '", key, "' is for kind synth");
+    }
+  } else {
+    Fail(at, ": kind must be synth or split, got '", d.kind, "'");
+  }
+  return d;
+}
+
+ExperimentMethod ParseMethod(const json& object, const std::string& where, const fs::path& dir) {
+  CheckKeys(object,
+            {"name", "label", "kind", "seeds", "baseline", "train", "predict", "eval", "pred",
+             "compare_to", "paper_row"},
+            where);
+  ExperimentMethod m;
+  m.name = CheckedName(object, where);
+  const std::string at = where + " (" + m.name + ")";
+  m.label = GetString(object, "label", at, m.name);
+  m.paper_row = GetString(object, "paper_row", at, "");
+  m.kind = GetString(object, "kind", at, "", true);
+  m.eval = GetFlags(object, "eval", at);
+  m.compare_to = GetString(object, "compare_to", at, "");
+  auto refuse = [&](const char* key) {
+    Check(!object.contains(key), at, ": '", key, "' does not apply to kind ", m.kind);
+  };
+  if (m.kind == "baseline") {
+    Check(object.contains("baseline") && object.at("baseline").is_object() &&
+              object.at("baseline").contains("method"),
+          at, ": kind baseline needs \"baseline\": {\"method\": NAME}");
+    json flags = object.at("baseline");
+    Check(flags.at("method").is_string(), at, ": baseline.method must be a string");
+    m.baseline = flags;
+    json rest = flags;
+    rest.erase("method");
+    GetFlags(json{{"baseline", rest}}, "baseline", at);
+    for (const char* key : {"seeds", "train", "predict", "pred"}) refuse(key);
+    m.seeds = {0};
+  } else if (m.kind == "dnd") {
+    m.seeds = GetSeeds(object, at);
+    m.train = GetFlags(object, "train", at);
+    m.predict = GetFlags(object, "predict", at);
+    for (const char* key : {"baseline", "pred"}) refuse(key);
+  } else if (m.kind == "external") {
+    const std::string pred = GetString(object, "pred", at, "", true);
+    m.pred = pred.empty() || pred[0] == '/' ? pred : (dir / pred).lexically_normal().string();
+    m.seeds = {0};
+    for (const char* key : {"seeds", "baseline", "train", "predict"}) refuse(key);
+  } else {
+    Fail(at, ": kind must be baseline, dnd or external, got '", m.kind, "'");
+  }
+  return m;
+}
+
+}  // namespace
+
+const ExperimentMethod* ExperimentSpec::FindMethod(const std::string& method_name) const {
+  for (const ExperimentMethod& method : methods) {
+    if (method.name == method_name) return &method;
+  }
+  return nullptr;
+}
+
+std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& source) {
+  std::vector<std::string> args;
+  for (const auto& [flag, value] : flags.items()) {  // nlohmann objects iterate sorted
+    if (value.is_boolean()) {
+      if (value.get<bool>()) args.push_back("--" + flag);
+      continue;
+    }
+    std::string text;
+    if (value.is_string()) {
+      text = value.get<std::string>();
+    } else if (value.is_number_integer()) {
+      text = std::to_string(value.get<int64_t>());
+    } else if (value.is_number()) {
+      std::ostringstream stream;
+      stream.precision(17);
+      stream << value.get<double>();
+      text = stream.str();
+    } else {
+      Fail(source, ": flag '", flag, "' must be a string, number or boolean");
+    }
+    args.push_back("--" + flag);
+    args.push_back(text);
+  }
+  return args;
+}
+
+ExperimentSpec ParseExperimentSpec(const json& j, const std::string& source, const fs::path& dir) {
+  CheckKeys(j,
+            {"schema", "schema_version", "name", "title", "paper_table", "protocols", "budgets",
+             "datasets", "methods", "metrics"},
+            source);
+  Check(GetString(j, "schema", source, "", true) == "dnd.experiment", source,
+        ": schema must be \"dnd.experiment\"");
+  Check(j.contains("schema_version") && j.at("schema_version") == 1, source,
+        ": schema_version must be 1");
+  ExperimentSpec spec;
+  spec.name = CheckedName(j, source);
+  spec.title = GetString(j, "title", source, spec.name);
+  spec.paper_table = GetString(j, "paper_table", source, "");
+  if (j.contains("protocols")) {
+    Check(j.at("protocols").is_array() && !j.at("protocols").empty(), source,
+          ": 'protocols' must be a non-empty array of names");
+    for (const json& name : j.at("protocols")) {
+      Check(name.is_string(), source, ": 'protocols' must hold names");
+      ProtocolByName(name.get<std::string>());  // throws listing the names
+      spec.protocols.push_back(name.get<std::string>());
+    }
+  } else {
+    spec.protocols = {"dnd"};
+  }
+  Check(j.contains("budgets") && j.at("budgets").is_object(), source,
+        ": 'budgets' must be an object {smoke, quick, full}");
+  for (const auto& [name, budget] : j.at("budgets").items()) {
+    Check(name == "smoke" || name == "quick" || name == "full", source, ": budget '", name,
+          "' is not one of smoke, quick, full");
+    spec.budgets[name] = ParseBudget(name, budget, source + ": budgets." + name);
+  }
+  for (const char* name : {"smoke", "quick", "full"}) {
+    Check(spec.budgets.count(name) == 1, source, ": budgets.", name, " is missing");
+  }
+  Check(j.contains("datasets") && j.at("datasets").is_array() && !j.at("datasets").empty(), source,
+        ": 'datasets' must be a non-empty array");
+  std::set<std::string> names;
+  for (size_t i = 0; i < j.at("datasets").size(); ++i) {
+    spec.datasets.push_back(
+        ParseDataset(j.at("datasets")[i], source + ": datasets[" + std::to_string(i) + "]", dir));
+    Check(names.insert(spec.datasets.back().name).second, source, ": dataset '",
+          spec.datasets.back().name, "' appears twice");
+  }
+  Check(j.contains("methods") && j.at("methods").is_array() && !j.at("methods").empty(), source,
+        ": 'methods' must be a non-empty array");
+  names.clear();
+  for (size_t i = 0; i < j.at("methods").size(); ++i) {
+    spec.methods.push_back(
+        ParseMethod(j.at("methods")[i], source + ": methods[" + std::to_string(i) + "]", dir));
+    Check(names.insert(spec.methods.back().name).second, source, ": method '",
+          spec.methods.back().name, "' appears twice");
+  }
+  for (const ExperimentMethod& method : spec.methods) {
+    if (method.compare_to.empty()) continue;
+    const ExperimentMethod* other = spec.FindMethod(method.compare_to);
+    Check(other != nullptr && other != &method, source, ": method '", method.name,
+          "': compare_to '", method.compare_to, "' is not another method of this file");
+    Check(other->seeds == method.seeds, source, ": method '", method.name,
+          "': compare_to needs the same seeds as '", other->name, "'");
+  }
+  std::set<std::string> known;
+  for (const MetricField& field : MetricFields()) known.insert(field.name);
+  if (j.contains("metrics")) {
+    Check(j.at("metrics").is_array() && !j.at("metrics").empty(), source,
+          ": 'metrics' must be a non-empty array");
+    for (const json& metric : j.at("metrics")) {
+      Check(metric.is_string() && known.count(metric.get<std::string>()) == 1, source,
+            ": 'metrics' holds an unknown metric ", metric.dump());
+      spec.metrics.push_back(metric.get<std::string>());
+    }
+  } else {
+    spec.metrics = {"abs_rel", "sq_rel", "rmse_m", "rmse_log", "delta1", "delta2", "delta3"};
+  }
+  return spec;
+}
+
+ExperimentSpec ReadExperimentSpec(const fs::path& path) {
+  json j;
+  try {
+    j = json::parse(ReadFileToString(path));
+  } catch (const json::parse_error& e) {
+    Fail(path.string(), ": not valid JSON: ", e.what());
+  }
+  ExperimentSpec spec =
+      ParseExperimentSpec(j, path.string(), fs::absolute(path).parent_path().lexically_normal());
+  spec.path = fs::absolute(path).lexically_normal();
+  return spec;
+}
+
+fs::path ExperimentsDirectory() { return fs::path(DND_SOURCE_DIR) / "benchmark" / "experiments"; }
+
+std::vector<std::string> ShippedExperimentNames() {
+  std::vector<std::string> names;
+  std::error_code error;
+  for (const fs::directory_entry& entry : fs::directory_iterator(ExperimentsDirectory(), error)) {
+    if (entry.path().extension() == ".json") names.push_back(entry.path().stem().string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+fs::path ResolveExperimentFile(const std::string& name_or_file) {
+  Check(!name_or_file.empty(), "dnd experiment run: give an experiment NAME or FILE");
+  if (fs::is_regular_file(name_or_file)) return name_or_file;
+  const fs::path shipped = ExperimentsDirectory() / (name_or_file + ".json");
+  if (IsFileNameSafe(name_or_file) && fs::is_regular_file(shipped)) return shipped;
+  std::string names;
+  for (const std::string& name : ShippedExperimentNames()) {
+    names += (names.empty() ? "" : ", ") + name;
+  }
+  Fail(name_or_file, ": no such experiment file, and not a shipped experiment (", names, " in ",
+       ExperimentsDirectory().string(), ")");
+}
+
+}  // namespace dnd

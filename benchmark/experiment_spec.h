@@ -1,0 +1,136 @@
+// Experiment files (`benchmark/experiments/NAME.json`), read by `dnd experiment run`.
+//
+// An experiment file is one JSON object (schema "dnd.experiment", version 1):
+//   schema, schema_version  "dnd.experiment", 1
+//   name          the experiment's name (file stem by convention), [A-Za-z0-9._-]+
+//   title         the table's caption text (the budget and protocol are appended)
+//   paper_table   id of the paper's table in paper_values/ ("table1"; "" for none)
+//   protocols     [protocol names of `dnd eval --protocol`], the first is the main table
+//   budgets       {"smoke"|"quick"|"full": budget}; a budget may set only data size and
+//                 training length:
+//                   data   {frames, cameras, width, height}  (`dnd synth` flags)
+//                   pack   {size, limit-frames}              (`dnd pack` flags)
+//                   train  {max-steps, epochs}               (`dnd train` flags)
+//   datasets      [dataset], each:
+//                   name    [A-Za-z0-9_-]+ (cell names use it)
+//                   label   column/block heading in tables (default: name)
+//                   paper_dataset  the paper's dataset these rows stand beside ("MS", "Dept")
+//                   kind    synth: generate with `dnd synth`, ingest with `dnd ingest kapture`
+//                           split: an existing split folder, evaluated as given
+//                   preset  synth: the generator preset (metro | store)
+//                   seeds   synth: [generator seeds], one data cell each (default [1])
+//                   test_share  synth: the last share of the capture's time that is test (0.3)
+//                   synth   synth: {flag: value} more `dnd synth` flags (e.g. crowd)
+//                   ingest  synth: {flag: value} more `dnd ingest kapture` flags
+//                   path    split: the split folder (relative to the experiment file)
+//   methods       [method], each:
+//                   name    [A-Za-z0-9_-]+ (cell names use it)
+//                   label   row heading in tables (default: name)
+//                   paper_row  the paper's row this method reproduces (informative)
+//                   kind    baseline: `dnd baseline` (flags in "baseline", "method" required)
+//                           dnd: `dnd pack` + `dnd train` + `dnd predict` (flags in "train",
+//                                "predict"), one cell per training seed
+//                           external: predictions made elsewhere, folder in "pred" ("{dataset}"
+//                                and "{seed}" are replaced; relative to the experiment file)
+//                   seeds   dnd: [training seeds] (default [1]); spread is over data and
+//                           training seeds
+//                   baseline / train / predict / eval  {flag: value} flags of that command
+//                           (strings, numbers, or true for a bare flag); the runner's own
+//                           flags (--out, --split, --pack, --model, --pred, --max-minutes...)
+//                           are refused
+//                   compare_to  name of a method: each cell is also compared with that
+//                           method's cell of the same dataset and seeds (`dnd compare`)
+//   metrics       [metric names of RESULT.json] table columns, in order (default: the paper's
+//                 seven: abs_rel, sq_rel, rmse_m, rmse_log, delta1, delta2, delta3)
+// Unknown keys are errors (a typo must not silently fall back to a default).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace dnd {
+
+// Command flags of a method or dataset, as written in the file ({flag: value}).
+using FlagMap = nlohmann::json;
+
+// What one budget may change: data size and training length.
+struct ExperimentBudget {
+  std::string name;
+  FlagMap data = nlohmann::json::object();
+  FlagMap pack = nlohmann::json::object();
+  FlagMap train = nlohmann::json::object();
+};
+
+// One dataset of an experiment.
+struct ExperimentDataset {
+  std::string name;
+  std::string label;
+  std::string paper_dataset;
+  std::string kind;  // synth | split
+  std::string preset;
+  std::vector<int64_t> seeds;
+  double test_share = 0.3;
+  FlagMap synth = nlohmann::json::object();
+  FlagMap ingest = nlohmann::json::object();
+  std::filesystem::path split_path;  // kind split, absolute
+};
+
+// One method (a table row) of an experiment.
+struct ExperimentMethod {
+  std::string name;
+  std::string label;
+  std::string paper_row;
+  std::string kind;  // baseline | dnd | external
+  std::vector<int64_t> seeds;
+  FlagMap baseline = nlohmann::json::object();
+  FlagMap train = nlohmann::json::object();
+  FlagMap predict = nlohmann::json::object();
+  FlagMap eval = nlohmann::json::object();
+  std::string pred;  // external: folder pattern, absolute after reading
+  std::string compare_to;
+};
+
+// A whole experiment file.
+struct ExperimentSpec {
+  std::filesystem::path path;
+  std::string name;
+  std::string title;
+  std::string paper_table;
+  std::vector<std::string> protocols;
+  std::map<std::string, ExperimentBudget> budgets;
+  std::vector<ExperimentDataset> datasets;
+  std::vector<ExperimentMethod> methods;
+  std::vector<std::string> metrics;
+
+  // Returns the method named `name`, or nullptr.
+  const ExperimentMethod* FindMethod(const std::string& name) const;
+};
+
+// Parses an experiment; `source` names it in errors, relative paths are taken from `dir`.
+// Throws dnd::Error naming the file and the first bad field.
+ExperimentSpec ParseExperimentSpec(const nlohmann::json& json, const std::string& source,
+                                   const std::filesystem::path& dir);
+
+// Reads and parses an experiment file.
+ExperimentSpec ReadExperimentSpec(const std::filesystem::path& path);
+
+// The folder of the shipped experiment files (benchmark/experiments in the source tree).
+std::filesystem::path ExperimentsDirectory();
+
+// Returns the file of NAME|FILE: an existing path as given, else ExperimentsDirectory()/NAME.json;
+// throws dnd::Error listing the shipped names when neither exists.
+std::filesystem::path ResolveExperimentFile(const std::string& name_or_file);
+
+// Returns the names of the shipped experiment files, sorted.
+std::vector<std::string> ShippedExperimentNames();
+
+// Returns `flags` as command-line arguments: {"resnet": 18} -> "--resnet 18"; true -> "--flag";
+// false -> nothing; keys in sorted order. Throws dnd::Error naming `source` for other types.
+std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& source);
+
+}  // namespace dnd

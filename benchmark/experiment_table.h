@@ -1,0 +1,73 @@
+// The tables of an experiment run: Markdown, LaTeX (booktabs) and CSV.
+//
+// table.md / table.tex: one block per dataset, one row per method in the experiment's order,
+// the columns of the experiment's `metrics` (the paper's order by default); each entry is
+// "F+B / F" of the per-image means, "mean +- spread" where a row has several cells (seeds;
+// spread = sample standard deviation); the best value of each column and region within a
+// dataset block is bold. The paper's rows for the block's paper_dataset follow, marked
+// "(paper, real data)". The caption states the experiment, budget and protocol.
+//
+// table.csv: one row per method cell: experiment, budget, protocol, dataset, method, label,
+// data_seed, train_seed, cell, then for each region FB, F, B and each metric of MetricFields()
+// three columns <region>_<metric>, <region>_<metric>_ci_low, <region>_<metric>_ci_high (the
+// bootstrap interval of RESULT.json), values with 17 significant digits, empty when undefined.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "benchmark/experiment_spec.h"
+#include "metrics/eval_result.h"
+
+namespace dnd {
+
+// One published row of the paper: its F+B and F values by metric name.
+struct PaperTableRow {
+  // The paper's dataset ("MS", "Dept") and row label ("DnD (ours)").
+  std::string dataset;
+  std::string method;
+  std::map<std::string, double> fb;
+  std::map<std::string, double> f;
+};
+
+// Returns the paper's rows of `paper_table` (e.g. "table1"); empty when there are none.
+using PaperValuesLoader = std::function<std::vector<PaperTableRow>(const std::string& paper_table)>;
+
+// One evaluated method cell.
+struct TableCell {
+  std::string cell;
+  std::string dataset;
+  std::string method;
+  int64_t data_seed = 0;
+  int64_t train_seed = 0;
+  EvaluationResult result;
+};
+
+// What one set of tables shows.
+struct TableInput {
+  const ExperimentSpec* spec = nullptr;
+  std::string budget;
+  std::string protocol;
+  std::vector<TableCell> cells;
+  std::vector<PaperTableRow> paper;
+  // Cells of the plan without a result (not run, failed): named in a note.
+  std::vector<std::string> missing;
+};
+
+// Returns the Markdown table.
+std::string FormatExperimentMarkdown(const TableInput& input);
+
+// Returns the LaTeX table (booktabs; needs \usepackage{booktabs}).
+std::string FormatExperimentLatex(const TableInput& input);
+
+// Returns the CSV (header and one row per cell).
+std::string FormatExperimentCsv(const TableInput& input);
+
+// Writes `stem`.md, .tex and .csv into `dir` atomically.
+void WriteExperimentTables(const std::filesystem::path& dir, const std::string& stem,
+                           const TableInput& input);
+
+}  // namespace dnd
