@@ -279,9 +279,7 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
   }
   for (size_t p = 0; p < spec.protocols.size(); ++p) {
     TableInput input = CollectTable(spec, plan, cells_dir, p, done);
-    if (options.paper_values && !spec.paper_table.empty()) {
-      input.paper = options.paper_values(spec.paper_table);
-    }
+    input.paper = PaperRowsOfExperiment(options.paper_values_dir, spec.paper_table);
     WriteExperimentTables(out, p == 0 ? "table" : "table." + spec.protocols[p], input);
   }
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

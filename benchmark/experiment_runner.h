@@ -14,7 +14,6 @@
 #pragma once
 
 #include <filesystem>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -33,8 +32,8 @@ struct ExperimentRunOptions {
   std::vector<std::string> only;
   // Recompute the cells matching one of these even when their cell.json matches.
   std::vector<std::string> force;
-  // Supplies the paper's rows for a table (empty: no paper rows).
-  PaperValuesLoader paper_values;
+  // The paper_values folder whose rows stand beside the suite's (empty: none).
+  std::filesystem::path paper_values_dir;
 
   // Throws dnd::Error naming the first bad field.
   void Check() const;

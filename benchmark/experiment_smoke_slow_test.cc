@@ -71,6 +71,10 @@ std::vector<std::string> Fields(const std::string& line) {
 TEST(ExperimentSmoke, Table1RunsRerunsResumesAndMatchesItsResults) {
   const fs::path dnd = fs::path(DND_BINARY_DIR) / "bin" / "dnd";
   if (!fs::exists(dnd)) GTEST_SKIP() << dnd << " is not built";
+  // table1 trains DnD: a build without Torch has no `dnd train`.
+  if (Wait(Start(dnd, {"train", "--help"}, "/dev/null")) != 0) {
+    GTEST_SKIP() << "dnd train is not in this build";
+  }
   const fs::path dir = fs::temp_directory_path() / "experiment_smoke";
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -140,6 +144,12 @@ TEST(ExperimentSmoke, Table1RunsRerunsResumesAndMatchesItsResults) {
           << table << " lacks " << method.label;
     }
   }
+
+  // The paper's values (paper_values/table1_ms.json, DnD) stand beside the suite's rows.
+  EXPECT_NE(ReadFileToString(out / "table.md").find("| DnD (paper, real data) | 0.189 / 0.240 |"),
+            std::string::npos);
+  EXPECT_NE(ReadFileToString(out / "table.tex").find("DnD (paper, real data) & 0.189 / 0.240"),
+            std::string::npos);
 
   // 4. Changing one method's option reruns that method's cells (one per dataset) alone.
   nlohmann::json changed = nlohmann::json::parse(ReadFileToString(spec.path));

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <map>
 
+#include "benchmark/paper_values.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -21,6 +22,8 @@ const MetricField& FieldByName(const std::string& name) {
 
 // Mean and sample standard deviation of one metric over a row's cells.
 struct Statistic {
+  // As printed by the paper (its rows only).
+  std::string text;
   double mean = std::nan("");
   double spread = std::nan("");
   int count = 0;
@@ -104,8 +107,8 @@ std::vector<Block> BuildBlocks(const TableInput& input) {
         std::array<Statistic, 2> pair;
         const auto fb = paper.fb.find(metric);
         const auto f = paper.f.find(metric);
-        if (fb != paper.fb.end()) pair[0].mean = fb->second, pair[0].count = 1;
-        if (f != paper.f.end()) pair[1].mean = f->second, pair[1].count = 1;
+        pair[0].text = fb != paper.fb.end() ? fb->second : "-";
+        pair[1].text = f != paper.f.end() ? f->second : "-";
         row.values.push_back(pair);
       }
       block.rows.push_back(row);
@@ -143,6 +146,10 @@ std::string Entry(const Row& row, size_t metric, const Block& block, Bold bold, 
   std::string parts[2];
   for (int r = 0; r < 2; ++r) {
     const Statistic& s = row.values[metric][r];
+    if (row.paper) {
+      parts[r] = s.text;
+      continue;
+    }
     std::string text = Number(s.mean);
     if (std::isfinite(s.spread)) text += spread(Number(s.spread));
     if (!row.paper && std::isfinite(s.mean) && Number(s.mean) == Number(block.best[metric][r])) {
@@ -186,6 +193,26 @@ std::string CsvField(const std::string& text) {
 }
 
 }  // namespace
+
+std::vector<PaperTableRow> PaperRowsOfExperiment(const std::filesystem::path& paper_values_dir,
+                                                 const std::string& experiment) {
+  std::vector<PaperTableRow> rows;
+  if (paper_values_dir.empty() || experiment.empty()) return rows;
+  for (const PaperTable& table : PaperTablesOf(ReadPaperTables(paper_values_dir), experiment)) {
+    for (const PaperRow& paper : table.rows) {
+      PaperTableRow row;
+      row.dataset = table.dataset;
+      row.method = paper.Label();
+      for (const auto& [region, metrics] : paper.values) {
+        for (const auto& [metric, value] : metrics) {
+          (region == "F" ? row.f : row.fb)[metric] = value.text;
+        }
+      }
+      rows.push_back(row);
+    }
+  }
+  return rows;
+}
 
 std::string FormatExperimentMarkdown(const TableInput& input) {
   const ExperimentSpec& spec = *input.spec;

@@ -14,7 +14,6 @@
 #pragma once
 
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -24,17 +23,19 @@
 
 namespace dnd {
 
-// One published row of the paper: its F+B and F values by metric name.
+// One published row of the paper: its F+B and F values by metric name, as printed ("0.20").
 struct PaperTableRow {
-  // The paper's dataset ("MS", "Dept") and row label ("DnD (ours)").
+  // The paper's dataset ("MS", "Dept") and row label ("DnD").
   std::string dataset;
   std::string method;
-  std::map<std::string, double> fb;
-  std::map<std::string, double> f;
+  std::map<std::string, std::string> fb;
+  std::map<std::string, std::string> f;
 };
 
-// Returns the paper's rows of `paper_table` (e.g. "table1"); empty when there are none.
-using PaperValuesLoader = std::function<std::vector<PaperTableRow>(const std::string& paper_table)>;
+// Returns the rows of every paper_values table of `experiment` in `paper_values_dir`
+// (benchmark/paper_values.h); empty for an empty folder name or no such table.
+std::vector<PaperTableRow> PaperRowsOfExperiment(const std::filesystem::path& paper_values_dir,
+                                                 const std::string& experiment);
 
 // One evaluated method cell.
 struct TableCell {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "benchmark/paper_values.h"
 #include "util/string_util.h"
 
 namespace dnd {
@@ -46,8 +47,8 @@ TableInput Input(const ExperimentSpec& spec) {
   PaperTableRow paper;
   paper.dataset = "MS";
   paper.method = "DnD";
-  paper.fb = {{"abs_rel", 0.05}, {"delta1", 0.95}};
-  paper.f = {{"abs_rel", 0.06}};
+  paper.fb = {{"abs_rel", "0.05"}, {"delta1", "0.950"}};
+  paper.f = {{"abs_rel", "0.060"}};
   input.paper = {paper};
   return input;
 }
@@ -63,7 +64,7 @@ TEST(ExperimentTable, MarkdownShowsMeanSpreadBestAndPaperRows) {
   // Nearest is best on Abs Rel, DnD on delta; the paper's (better) row is never bold.
   EXPECT_NE(md.find("| Nearest | **0.150** / **0.300** | 0.650 / 0.325 |"), std::string::npos)
       << md;
-  EXPECT_NE(md.find("| DnD (paper, real data) | 0.050 / 0.060 | 0.950 / - |"), std::string::npos)
+  EXPECT_NE(md.find("| DnD (paper, real data) | 0.05 / 0.060 | 0.950 / - |"), std::string::npos)
       << md;
   EXPECT_NE(md.find("Budget smoke, protocol dnd"), std::string::npos);
   EXPECT_NE(md.find("mean +- sample standard deviation"), std::string::npos);
@@ -104,6 +105,21 @@ TEST(ExperimentTable, CsvHasOneRowPerCellWithIntervals) {
   EXPECT_EQ(std::stod(column("F_abs_rel")), 0.2);
   EXPECT_EQ(std::stod(column("FB_abs_rel_ci_low")), 0.1 - 0.01);
   EXPECT_EQ(std::stod(column("FB_abs_rel_ci_high")), 0.1 + 0.01);
+}
+
+TEST(ExperimentTable, PaperRowsOfTable1AreTheShippedOnes) {
+  const std::vector<PaperTableRow> rows = PaperRowsOfExperiment(DefaultPaperValuesDir(), "table1");
+  bool found = false;
+  for (const PaperTableRow& row : rows) {
+    if (row.dataset == "MS" && row.method == "DnD") {
+      found = true;
+      EXPECT_EQ(row.fb.at("rmse_log"), "0.084");
+      EXPECT_EQ(row.f.at("abs_rel"), "0.240");
+    }
+  }
+  EXPECT_TRUE(found);
+  EXPECT_TRUE(PaperRowsOfExperiment("", "table1").empty());
+  EXPECT_TRUE(PaperRowsOfExperiment(DefaultPaperValuesDir(), "no_such_experiment").empty());
 }
 
 }  // namespace

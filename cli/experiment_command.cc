@@ -50,6 +50,7 @@ namespace fs = std::filesystem;
 
 int RunExperimentRunCommand(const CommandArgs& args) {
   std::string experiment, out, budget = "smoke", only, force;
+  std::string paper_values = DefaultPaperValuesDir().string();
   bool list = false;
   OptionParser parser(
       "dnd experiment run NAME|FILE --out DIR [--budget smoke|quick|full] [--only CELL,...] "
@@ -73,6 +74,8 @@ int RunExperimentRunCommand(const CommandArgs& args) {
   parser.AddString("only", &only,
                    "Comma list of cell names or globs: run only these (and what they need).");
   parser.AddString("force", &force, "Comma list of cell names or globs to recompute anyway.");
+  parser.AddString("paper-values", &paper_values,
+                   "Folder of the paper's values shown beside the rows (\"\": none).");
   parser.AddFlag("list", &list, "Print the cells and their commands; run nothing.");
   if (!parser.Parse(args)) return 0;
   const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile(experiment));
@@ -91,6 +94,7 @@ int RunExperimentRunCommand(const CommandArgs& args) {
   ExperimentRunOptions options;
   options.out = out;
   options.dnd_binary = fs::read_symlink("/proc/self/exe");
+  options.paper_values_dir = paper_values;
   if (!only.empty()) options.only = SplitAndTrim(only, ',');
   if (!force.empty()) options.force = SplitAndTrim(force, ',');
   const ExperimentRunSummary summary = RunExperiment(spec, plan, options);
