@@ -68,6 +68,8 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
                       dir + "/split",
                       "--test-last-share",
                       std::to_string(dataset.test_share),
+                      "--world-up-from",
+                      dir + "/synth/oracle/scene.json",
                       "--quiet"};
     Append(ingest, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
     cell.commands = {synth, ingest};

@@ -39,7 +39,8 @@ const std::set<std::string>& RunnerOwnedFlags() {
                                               "protocol",
                                               "test-last-share",
                                               "test-time-range",
-                                              "overwrite"};
+                                              "overwrite",
+                                              "world-up-from"};
   return flags;
 }
 

@@ -1,9 +1,12 @@
 #include <cstdio>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/commands.h"
 #include "ingest/kapture/kapture_ingest.h"
 #include "ingest/kapture/kapture_time_share.h"
 #include "util/error.h"
+#include "util/file_util.h"
 #include "util/option_parser.h"
 #include "util/progress.h"
 #include "util/string_util.h"
@@ -29,6 +32,7 @@ struct IngestKaptureFlags {
   int colmap_max_image_size = 0, min_track_length = 3, sift_first_octave = 0;
   double min_tri_angle_deg = 2.0;
   double test_last_share = 0.0;
+  std::string world_up_from;
   int64_t max_frames = 0;
   bool quiet = false, colmap_verbose = false, keep_dynamic_points = false;
 
@@ -40,9 +44,20 @@ struct IngestKaptureFlags {
     o.dataset = dataset;
     if (!sensors.empty()) o.sensors = SplitAndTrim(sensors, ',');
     o.timestamp_unit = TimestampUnitFromName(timestamp_unit);
-    if (!world_up.empty()) {
-      const std::vector<std::string> parts = SplitAndTrim(world_up, ',');
-      dnd::Check(parts.size() == 3, "--world-up must be X,Y,Z, got '", world_up, "'");
+    std::string up_text = world_up;
+    if (!world_up_from.empty()) {
+      dnd::Check(world_up.empty(), "give --world-up or --world-up-from, not both");
+      const nlohmann::json scene = nlohmann::json::parse(ReadFileToString(world_up_from));
+      const auto it = scene.find("world_up");
+      dnd::Check(it != scene.end() && it->is_array() && it->size() == 3 && (*it)[0].is_number() &&
+                     (*it)[1].is_number() && (*it)[2].is_number(),
+                 world_up_from, ": no world_up [x, y, z]");
+      up_text =
+          StrCat((*it)[0].get<double>(), ",", (*it)[1].get<double>(), ",", (*it)[2].get<double>());
+    }
+    if (!up_text.empty()) {
+      const std::vector<std::string> parts = SplitAndTrim(up_text, ',');
+      dnd::Check(parts.size() == 3, "--world-up must be X,Y,Z, got '", up_text, "'");
       Eigen::Vector3d up;
       for (int i = 0; i < 3; ++i) {
         const std::optional<double> v = ParseDouble(parts[i]);
@@ -150,6 +165,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
       "World up vector X,Y,Z in the kapture world frame (default: unknown; the "
       "normal-guided scale loss and the spatial matcher's ignore-z need it; `dnd synth` "
       "prints its capture's).");
+  parser.AddString("world-up-from", &f.world_up_from,
+                   "JSON file whose world_up [x, y, z] is --world-up (a synthetic capture's "
+                   "oracle/scene.json).");
   parser.AddDouble("max-pose-gap", &f.max_pose_gap_s,
                    "Largest gap between trajectory rows that is interpolated, seconds.");
   parser.AddChoice("gt-source", &f.gt_source, {"auto", "lidar", "depth", "none"},
