@@ -81,6 +81,23 @@ torch::Tensor ResizeRgb(const torch::Tensor& rgb, int64_t height, int64_t width)
                                  .align_corners(false));
 }
 
+// The network of a run, from config.json's "network" object (`source` names the file in errors).
+NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std::string& source) {
+  const nlohmann::json& nj = RequireField(config, "network", source);
+  const std::string network_source = source + ": network";
+  NetworkOptions network;
+  network.resnet_layers = static_cast<int>(RequireInt(nj, "resnet_layers", network_source));
+  network.base_channels = static_cast<int>(RequireInt(nj, "base_channels", network_source));
+  network.use_depth_encoder = RequireBool(nj, "use_depth_encoder", network_source);
+  network.min_depth_m = RequireDouble(nj, "min_depth_m", network_source);
+  network.max_depth_m = RequireDouble(nj, "max_depth_m", network_source);
+  // Runs written before --sparse-input existed used the range scaling.
+  if (nj.contains("sparse_input")) {
+    network.sparse_input = RequireString(nj, "sparse_input", network_source);
+  }
+  return network;
+}
+
 }  // namespace
 
 void PredictOptions::Check() const {
@@ -107,18 +124,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   Check(fs::exists(config_path), run.string(), ": not a run folder (no config.json)");
   const std::string source = config_path.string();
   const nlohmann::json config = ParseJsonText(ReadFileToString(config_path), source);
-  const nlohmann::json& nj = RequireField(config, "network", source);
-  const std::string network_source = source + ": network";
-  NetworkOptions network;
-  network.resnet_layers = static_cast<int>(RequireInt(nj, "resnet_layers", network_source));
-  network.base_channels = static_cast<int>(RequireInt(nj, "base_channels", network_source));
-  network.use_depth_encoder = RequireBool(nj, "use_depth_encoder", network_source);
-  network.min_depth_m = RequireDouble(nj, "min_depth_m", network_source);
-  network.max_depth_m = RequireDouble(nj, "max_depth_m", network_source);
-  // Runs written before --sparse-input existed used the range scaling.
-  if (nj.contains("sparse_input")) {
-    network.sparse_input = RequireString(nj, "sparse_input", network_source);
-  }
+  const NetworkOptions network = NetworkOptionsFromConfig(config, source);
   const std::string kind = RequireString(config, "kind", source);
   const std::string variant = RequireString(config, "variant", source);
 

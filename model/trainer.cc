@@ -243,6 +243,30 @@ void SetThreads(int threads) {
   torch::set_num_threads(n);
 }
 
+// With --resume: loads the weights, the optimizer and the epoch / step of the run's last
+// checkpoint, when there is one; throws dnd::Error when the run has a log but no checkpoint, or
+// the checkpoint cannot be read.
+void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndNet& net,
+                          torch::optim::Adam& optimizer, int* start_epoch, int64_t* step) {
+  const fs::path state_path = run / "checkpoint_state.json";
+  if (!fs::exists(state_path)) {
+    Check(!fs::exists(run / "log.csv"), run.string(),
+          ": --resume given but there is no checkpoint_state.json");
+    return;
+  }
+  const nlohmann::json state = ParseJsonText(ReadFileToString(state_path), state_path.string());
+  *start_epoch = static_cast<int>(RequireInt(state, "epoch", state_path.string()));
+  *step = RequireInt(state, "step", state_path.string());
+  try {
+    torch::load(net, (run / "checkpoint_model.pt").string(), device);
+    torch::load(optimizer, (run / "checkpoint_optimizer.pt").string(), device);
+  } catch (const c10::Error& e) {
+    Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
+  }
+  std::fprintf(stderr, "resuming %s after epoch %d (step %lld)\n", run.string().c_str(),
+               *start_epoch, static_cast<long long>(*step));
+}
+
 }  // namespace
 
 void TrainOptions::Check() const {
@@ -317,23 +341,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
 
   int start_epoch = 0;
   int64_t step = 0;
-  const fs::path state_path = run / "checkpoint_state.json";
-  if (options.resume && fs::exists(state_path)) {
-    const nlohmann::json state = ParseJsonText(ReadFileToString(state_path), state_path.string());
-    start_epoch = static_cast<int>(RequireInt(state, "epoch", state_path.string()));
-    step = RequireInt(state, "step", state_path.string());
-    try {
-      torch::load(net, (run / "checkpoint_model.pt").string(), device);
-      torch::load(optimizer, (run / "checkpoint_optimizer.pt").string(), device);
-    } catch (const c10::Error& e) {
-      Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
-    }
-    std::fprintf(stderr, "resuming %s after epoch %d (step %lld)\n", run.string().c_str(),
-                 start_epoch, static_cast<long long>(step));
-  } else {
-    Check(!options.resume || !fs::exists(run / "log.csv"), run.string(),
-          ": --resume given but there is no checkpoint_state.json");
-  }
+  if (options.resume) ResumeFromCheckpoint(run, device, net, optimizer, &start_epoch, &step);
   WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, range, m));
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);
