@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -100,30 +101,40 @@ std::string SceneWorldUp(const fs::path& synth) {
   return StrCat((*it)[0].get<double>(), ",", (*it)[1].get<double>(), ",", (*it)[2].get<double>());
 }
 
-}  // namespace
-
-int RunDemoCommand(const CommandArgs& args) {
-  DemoOptions options;
+// Parses the demo's flags into `options` and their values (for the provenance) into `values`;
+// false when --help was printed.
+bool ParseDemoOptions(const CommandArgs& args, DemoOptions* options,
+                      std::map<std::string, std::string>* values) {
   OptionParser parser("dnd demo --out DIR [options]",
                       "Run the embedded synthetic dataset end to end: generate a metro capture, "
                       "ingest it (COLMAP with known poses, LiDAR ground truth, oracle masks), run "
                       "the classical baselines and a short DnD training, evaluate, and write the "
                       "table and an HTML page.");
-  parser.AddString("out", &options.out, "Output folder (created; stages write sub-folders).", true);
-  parser.AddInt("frames", &options.frames, "Frames per camera.");
-  parser.AddInt("cameras", &options.cameras, "Cameras on the rig.");
-  parser.AddInt("width", &options.width, "Image width.");
-  parser.AddInt("height", &options.height, "Image height.");
-  parser.AddInt("seed", &options.seed, "Seed of the synthetic scene.");
-  parser.AddFlag("no-train", &options.no_train, "Skip the DnD training run.");
-  parser.AddString("model", &options.model, "Use this trained run instead of training.");
-  parser.AddInt("epochs", &options.epochs, "Epochs of the short training run (at most).");
-  parser.AddInt("max-steps", &options.max_steps,
+  parser.AddString("out", &options->out, "Output folder (created; stages write sub-folders).", true);
+  parser.AddInt("frames", &options->frames, "Frames per camera.");
+  parser.AddInt("cameras", &options->cameras, "Cameras on the rig.");
+  parser.AddInt("width", &options->width, "Image width.");
+  parser.AddInt("height", &options->height, "Image height.");
+  parser.AddInt("seed", &options->seed, "Seed of the synthetic scene.");
+  parser.AddFlag("no-train", &options->no_train, "Skip the DnD training run.");
+  parser.AddString("model", &options->model, "Use this trained run instead of training.");
+  parser.AddInt("epochs", &options->epochs, "Epochs of the short training run (at most).");
+  parser.AddInt("max-steps", &options->max_steps,
                 "Training budget in steps (batch 4); sized for the 10-minute demo on 2 cores.");
-  parser.AddInt("train-minutes", &options.train_minutes,
+  parser.AddInt("train-minutes", &options->train_minutes,
                 "Safety cap on the training run's wall time (minutes); --max-steps decides.");
-  parser.AddString("train-size", &options.train_size, "Training resolution WxH.");
-  if (!parser.Parse(args)) return 0;
+  parser.AddString("train-size", &options->train_size, "Training resolution WxH.");
+  if (!parser.Parse(args)) return false;
+  *values = parser.Values();
+  return true;
+}
+
+}  // namespace
+
+int RunDemoCommand(const CommandArgs& args) {
+  DemoOptions options;
+  std::map<std::string, std::string> option_values;
+  if (!ParseDemoOptions(args, &options, &option_values)) return 0;
   options.Check();
   const fs::path out = options.out;
   CreateDirectories(out);
@@ -244,7 +255,7 @@ int RunDemoCommand(const CommandArgs& args) {
   for (const std::string& line : stages.lines()) std::printf("  %s\n", line.c_str());
   std::printf("  %-28s %d s\n", "total", static_cast<int>(stages.total_s() + 0.5));
   Provenance provenance = Provenance::ForCurrentProcess();
-  provenance.options = parser.Values();
+  provenance.options = option_values;
   provenance.notes = stages.lines();
   provenance.WriteToDirectory(out);
   if (fs::exists(out / "report" / "index.html")) {
