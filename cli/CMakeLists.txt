@@ -84,6 +84,10 @@ add_executable(dnd main.cc)
 target_compile_options(dnd PRIVATE ${DND_WARNING_FLAGS})
 target_link_libraries(dnd PRIVATE dnd_cli)
 
+# The localization chain test drives the ingest, sparsify, baseline and eval commands.
+if(NOT TARGET dnd_ingest OR NOT TARGET dnd_benchmark OR NOT TARGET dnd_metrics)
+  set(DND_TEST_EXCLUDE_REGEX "localize_chain_slow_test")
+endif()
 dnd_folder_tests(dnd_cli)
 if(TARGET cli_cli_test)
   add_dependencies(cli_cli_test dnd)
