@@ -120,7 +120,9 @@ TEST(PaperCheck, ThePapersRowsRuleOutNaturalLogAndFindTheTypo) {
   const PaperCheckResult result = CheckPaperDefinitions(tables, options);
   // The example: Table 1's DnD row on MS has delta3 = 0.919, so a pooled ln RMSE log
   // is at least ~0.2, where the paper prints 0.084.
-  const PaperTable& ms = PaperTablesOf(tables, "table1")[1];
+  const std::vector<PaperTable> table1 = PaperTablesOf(tables, "table1");  // a copy: keep it
+  ASSERT_GE(table1.size(), 2u);
+  const PaperTable& ms = table1[1];
   ASSERT_EQ(ms.dataset, "MS");
   const std::vector<DefinitionTest> dnd = CheckPaperRow(ms.rows.back(), "F+B", options);
   const DefinitionTest& ln_pooled = Find(dnd, "rmse_log", "ln, pooled");
