@@ -165,6 +165,8 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
     cell.commands.push_back(eval);
     cell.result_files.push_back(file);
   }
+  cell.split = split;
+  cell.prediction = pred;
   cell.config["kind"] = "method";
   cell.config["commands"] = cell.commands;
   return cell;

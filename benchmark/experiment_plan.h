@@ -44,6 +44,10 @@ struct PlannedCell {
   std::vector<std::vector<std::string>> commands;
   // method cells: the RESULT file of each protocol, relative to the cell folder.
   std::vector<std::string> result_files;
+  // method cells: the split and the prediction (folder or stack) their eval reads, with the
+  // "{out}" placeholder (not part of the config: the commands are).
+  std::string split;
+  std::string prediction;
 };
 
 // All cells of an experiment at one budget.

@@ -88,10 +88,41 @@ json SummaryToJson(const ExperimentRunSummary& s, const std::string& budget) {
   return j;
 }
 
-// Collects the method cells with a current result, for one protocol index.
-TableInput CollectTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
-                        const fs::path& cells_dir, size_t protocol,
-                        const std::map<std::string, bool>& done) {
+}  // namespace
+
+void ExperimentRunOptions::Check() const {
+  dnd::Check(!out.empty(), "--out is required");
+  dnd::Check(fs::is_regular_file(dnd_binary), dnd_binary.string(), ": the dnd binary is missing");
+}
+
+std::optional<json> CellConfigWithInputs(const PlannedCell& cell,
+                                         const std::map<std::string, std::string>& output_ids) {
+  json config = cell.config;
+  for (const std::string& dependency : cell.dependencies) {
+    const auto it = output_ids.find(dependency);
+    if (it == output_ids.end()) return std::nullopt;
+    config["inputs"][dependency] = it->second;
+  }
+  return config;
+}
+
+std::set<std::string> CurrentCells(const ExperimentPlan& plan, const fs::path& cells_dir) {
+  std::set<std::string> current;
+  std::map<std::string, std::string> output_ids;
+  for (const PlannedCell& cell : plan.cells) {
+    const std::optional<CellRecord> record = ReadCellRecord(cells_dir / cell.name);
+    const std::optional<json> config = CellConfigWithInputs(cell, output_ids);
+    if (!record || !config || record->config_hash != ConfigHash(*config)) continue;
+    current.insert(cell.name);
+    output_ids[cell.name] = record->output_id;
+  }
+  return current;
+}
+
+TableInput CollectExperimentTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
+                                  const fs::path& cells_dir, size_t protocol,
+                                  const std::set<std::string>& done) {
+  Check(protocol < spec.protocols.size(), spec.name, ": no protocol ", protocol);
   TableInput input;
   input.spec = &spec;
   input.budget = plan.budget;
@@ -99,8 +130,7 @@ TableInput CollectTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
   for (const PlannedCell& cell : plan.cells) {
     if (cell.kind != "method") continue;
     const fs::path result = cells_dir / cell.name / cell.result_files[protocol];
-    const auto it = done.find(cell.name);
-    if (it == done.end() || !it->second || !fs::is_regular_file(result)) {
+    if (done.count(cell.name) == 0 || !fs::is_regular_file(result)) {
       input.missing.push_back(cell.name);
       continue;
     }
@@ -116,11 +146,26 @@ TableInput CollectTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
   return input;
 }
 
-}  // namespace
-
-void ExperimentRunOptions::Check() const {
-  dnd::Check(!out.empty(), "--out is required");
-  dnd::Check(fs::is_regular_file(dnd_binary), dnd_binary.string(), ": the dnd binary is missing");
+ExperimentRunRecord ReadExperimentRunRecord(const fs::path& dir) {
+  const fs::path path = dir / "experiment.json";
+  Check(fs::is_regular_file(path), path.string(),
+        ": missing (not the --out folder of dnd experiment run)");
+  json j;
+  try {
+    j = json::parse(ReadFileToString(path));
+  } catch (const json::parse_error& e) {
+    Fail(path.string(), ": not valid JSON: ", e.what());
+  }
+  Check(j.is_object() && j.contains("file") && j.at("file").is_string() && j.contains("budget") &&
+            j.at("budget").is_string() && j.contains("experiment"),
+        path.string(), ": needs 'file', 'budget' and 'experiment'");
+  const fs::path file = j.at("file").get<std::string>();
+  ExperimentRunRecord record;
+  record.spec =
+      ParseExperimentSpec(j.at("experiment"), path.string() + ": experiment", file.parent_path());
+  record.spec.path = file;
+  record.budget = j.at("budget").get<std::string>();
+  return record;
 }
 
 bool CellMatches(const std::string& pattern, const std::string& name) {
@@ -189,7 +234,7 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
   const std::set<std::string> selected = SelectedCells(plan, options.only);
   ExperimentRunSummary summary;
   std::map<std::string, std::string> output_ids;  // cell -> output_id of a finished cell
-  std::map<std::string, bool> done;
+  std::set<std::string> done;
   size_t index = 0;
   for (const PlannedCell& cell : plan.cells) {
     ++index;
@@ -199,26 +244,17 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
       summary.not_selected.push_back(cell.name);
       // A cell outside --only still counts as finished for the tables when it is.
       if (existing) output_ids[cell.name] = existing->output_id;
-      done[cell.name] = existing.has_value();
+      if (existing) done.insert(cell.name);
       continue;
     }
-    json config = cell.config;
-    bool blocked = false;
-    for (const std::string& dependency : cell.dependencies) {
-      const auto it = output_ids.find(dependency);
-      if (it == output_ids.end()) {
-        blocked = true;
-        break;
-      }
-      config["inputs"][dependency] = it->second;
-    }
-    if (blocked) {
+    const std::optional<json> config_with_inputs = CellConfigWithInputs(cell, output_ids);
+    if (!config_with_inputs) {
       std::printf("[%zu/%zu] %s: blocked (a cell it needs failed)\n", index, plan.cells.size(),
                   cell.name.c_str());
       summary.blocked.push_back(cell.name);
-      done[cell.name] = false;
       continue;
     }
+    const json& config = *config_with_inputs;
     const std::string hash = ConfigHash(config);
     const bool forced = MatchesAny(options.force, cell.name);
     if (existing && existing->config_hash == hash && !forced) {
@@ -226,7 +262,7 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
                   cell.name.c_str());
       summary.reused.push_back(cell.name);
       output_ids[cell.name] = existing->output_id;
-      done[cell.name] = true;
+      done.insert(cell.name);
       continue;
     }
     CellLock lock(cells_dir / (cell.name + ".lock"));
@@ -262,7 +298,6 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
     }
     if (!ok) {
       summary.failed.push_back(cell.name);
-      done[cell.name] = false;
       continue;
     }
     record.wall_s =
@@ -275,10 +310,10 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
     std::printf("  done in %.1f s\n", record.wall_s);
     summary.computed.push_back(cell.name);
     output_ids[cell.name] = record.output_id;
-    done[cell.name] = true;
+    done.insert(cell.name);
   }
   for (size_t p = 0; p < spec.protocols.size(); ++p) {
-    TableInput input = CollectTable(spec, plan, cells_dir, p, done);
+    TableInput input = CollectExperimentTable(spec, plan, cells_dir, p, done);
     input.paper = PaperRowsOfExperiment(options.paper_values_dir, spec.paper_table);
     WriteExperimentTables(out, p == 0 ? "table" : "table." + spec.protocols[p], input);
   }

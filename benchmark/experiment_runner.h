@@ -13,7 +13,12 @@
 //   provenance.json
 #pragma once
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
+#include <map>
+#include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -53,6 +58,32 @@ struct ExperimentRunSummary {
 // thrown; a cell locked by another live process throws).
 ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentPlan& plan,
                                    const ExperimentRunOptions& options);
+
+// Returns `cell.config` with "inputs": {dependency: output_id} from `output_ids` (the finished
+// cells); nothing when a dependency is not finished (the cell is blocked).
+std::optional<nlohmann::json> CellConfigWithInputs(
+    const PlannedCell& cell, const std::map<std::string, std::string>& output_ids);
+
+// Returns the cells of `plan` whose `cells_dir`/<cell>/cell.json is current: its config hash is
+// the plan's with the output ids of current dependencies (what a rerun would reuse).
+std::set<std::string> CurrentCells(const ExperimentPlan& plan,
+                                   const std::filesystem::path& cells_dir);
+
+// Returns the table of protocol index `protocol`: the method cells in `done` with a RESULT file
+// of that protocol; the other method cells are listed in `missing`.
+TableInput CollectExperimentTable(const ExperimentSpec& spec, const ExperimentPlan& plan,
+                                  const std::filesystem::path& cells_dir, size_t protocol,
+                                  const std::set<std::string>& done);
+
+// What DIR/experiment.json records: the experiment as read and the budget of the last run.
+struct ExperimentRunRecord {
+  ExperimentSpec spec;
+  std::string budget;
+};
+
+// Reads `dir`/experiment.json (relative paths of the experiment are taken from its file's
+// folder); throws dnd::Error naming the file when it is missing or malformed.
+ExperimentRunRecord ReadExperimentRunRecord(const std::filesystem::path& dir);
 
 // Runs `argv` (argv[0] a path) with stdout and stderr appended to `log`; the child dies with
 // its parent. Returns the exit code (128 + signal for a signal).

@@ -107,6 +107,27 @@ TEST_F(ExperimentRunnerTest, RerunReusesAndAChangedOptionRerunsItsCellsAlone) {
   EXPECT_THROW(Run({"nope"}), Error);
 }
 
+TEST_F(ExperimentRunnerTest, DndReportExperimentReadsTheRun) {
+  Run();
+  const fs::path log = dir_ / "report.log";
+  ASSERT_EQ(RunSubprocess({dnd_.string(), "report", "--experiment", (dir_ / "out").string(),
+                           "--out", (dir_ / "report").string()},
+                          log),
+            0)
+      << ReadFileToString(log);
+  const std::string html = ReadFileToString(dir_ / "report/index.html");
+  // The reference is the method the others compare_to; both rows, the dataset's own report.
+  EXPECT_NE(html.find("Paired differences against Nearest on syn"), std::string::npos);
+  EXPECT_NE(html.find("<td>Delaunay</td>"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir_ / "report/syn/index.html"));
+  // Not a run folder: one line naming the file.
+  EXPECT_NE(RunSubprocess({dnd_.string(), "report", "--experiment", (dir_ / "split").string(),
+                           "--out", (dir_ / "report2").string()},
+                          log),
+            0);
+  EXPECT_NE(ReadFileToString(log).find("experiment.json: missing"), std::string::npos);
+}
+
 TEST_F(ExperimentRunnerTest, ALockedCellRefusesAndAStaleLockIsTakenOver) {
   Run();
   const fs::path lock = dir_ / "out/cells/syn.nn.lock";

@@ -13,41 +13,15 @@ namespace dnd {
 
 namespace {
 
-const MetricField& FieldByName(const std::string& name) {
-  for (const MetricField& field : MetricFields()) {
-    if (name == field.name) return field;
-  }
-  Fail("unknown metric '", name, "'");
-}
-
-// Mean and sample standard deviation of one metric over a row's cells.
-struct Statistic {
-  // As printed by the paper (its rows only).
+// Mean and spread of one metric over a row's cells; the paper's rows keep the printed text.
+struct Statistic : CellStatistic {
   std::string text;
-  double mean = std::nan("");
-  double spread = std::nan("");
-  int count = 0;
 };
 
 Statistic Summarise(const std::vector<const TableCell*>& cells, int region,
                     const MetricField& field) {
   Statistic s;
-  double sum = 0;
-  std::vector<double> values;
-  for (const TableCell* cell : cells) {
-    const double value = cell->result.regions[region].mean.*field.member;
-    if (!std::isfinite(value)) continue;
-    values.push_back(value);
-    sum += value;
-  }
-  s.count = static_cast<int>(values.size());
-  if (values.empty()) return s;
-  s.mean = sum / static_cast<double>(values.size());
-  if (values.size() >= 2) {
-    double squares = 0;
-    for (double v : values) squares += (v - s.mean) * (v - s.mean);
-    s.spread = std::sqrt(squares / static_cast<double>(values.size() - 1));
-  }
+  static_cast<CellStatistic&>(s) = SummarizeCells(cells, region, field);
   return s;
 }
 
@@ -83,7 +57,7 @@ std::vector<Block> BuildBlocks(const TableInput& input) {
       row.label = method.label;
       row.cells = static_cast<int>(cells.size());
       for (size_t m = 0; m < spec.metrics.size(); ++m) {
-        const MetricField& field = FieldByName(spec.metrics[m]);
+        const MetricField& field = MetricFieldByName(spec.metrics[m]);
         std::array<Statistic, 2> pair = {Summarise(cells, kRegionFB, field),
                                          Summarise(cells, kRegionF, field)};
         for (int r = 0; r < 2; ++r) {
@@ -175,7 +149,7 @@ std::string LatexHeading(const std::string& metric) {
   if (metric == "delta1") return "$\\delta<1.25$";
   if (metric == "delta2") return "$\\delta<1.25^2$";
   if (metric == "delta3") return "$\\delta<1.25^3$";
-  return LatexEscape(FieldByName(metric).heading);
+  return LatexEscape(MetricFieldByName(metric).heading);
 }
 
 std::string CsvNumber(double value) {
@@ -193,6 +167,35 @@ std::string CsvField(const std::string& text) {
 }
 
 }  // namespace
+
+const MetricField& MetricFieldByName(const std::string& name) {
+  for (const MetricField& field : MetricFields()) {
+    if (name == field.name) return field;
+  }
+  Fail("unknown metric '", name, "'");
+}
+
+CellStatistic SummarizeCells(const std::vector<const TableCell*>& cells, int region,
+                             const MetricField& field) {
+  CellStatistic s;
+  double sum = 0;
+  std::vector<double> values;
+  for (const TableCell* cell : cells) {
+    const double value = cell->result.regions[region].mean.*field.member;
+    if (!std::isfinite(value)) continue;
+    values.push_back(value);
+    sum += value;
+  }
+  s.count = static_cast<int>(values.size());
+  if (values.empty()) return s;
+  s.mean = sum / static_cast<double>(values.size());
+  if (values.size() >= 2) {
+    double squares = 0;
+    for (double v : values) squares += (v - s.mean) * (v - s.mean);
+    s.spread = std::sqrt(squares / static_cast<double>(values.size() - 1));
+  }
+  return s;
+}
 
 std::vector<PaperTableRow> PaperRowsOfExperiment(const std::filesystem::path& paper_values_dir,
                                                  const std::string& experiment) {
@@ -220,7 +223,7 @@ std::string FormatExperimentMarkdown(const TableInput& input) {
   for (const Block& block : BuildBlocks(input)) {
     text += "\n### " + block.label + "\n\n| Method |";
     for (const std::string& metric : spec.metrics) {
-      text += " " + std::string(FieldByName(metric).heading) + " |";
+      text += " " + std::string(MetricFieldByName(metric).heading) + " |";
     }
     text += "\n|---|";
     for (size_t m = 0; m < spec.metrics.size(); ++m) text += "---|";

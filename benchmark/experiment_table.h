@@ -14,6 +14,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -57,6 +58,21 @@ struct TableInput {
   // Cells of the plan without a result (not run, failed): named in a note.
   std::vector<std::string> missing;
 };
+
+// One metric and region over a row's cells: the mean of the cells' per-image means, their
+// sample standard deviation (NaN below two cells) and the number of finite values.
+struct CellStatistic {
+  double mean = std::numeric_limits<double>::quiet_NaN();
+  double spread = std::numeric_limits<double>::quiet_NaN();
+  int count = 0;
+};
+
+// Summarizes `field` in `region` over `cells` (non-finite values are left out).
+CellStatistic SummarizeCells(const std::vector<const TableCell*>& cells, int region,
+                             const MetricField& field);
+
+// Returns the field of MetricFields() named `name` ("abs_rel"); throws dnd::Error otherwise.
+const MetricField& MetricFieldByName(const std::string& name);
 
 // Returns the Markdown table.
 std::string FormatExperimentMarkdown(const TableInput& input);

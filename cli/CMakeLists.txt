@@ -80,6 +80,12 @@ if(TARGET dnd_model AND TARGET dnd_benchmark)
   target_compile_definitions(dnd_cli PRIVATE DND_PREDICT_GUIDED)
 endif()
 
+# `dnd report --experiment DIR` reads an experiment run (benchmark/experiment_report.h).
+if(TARGET dnd_reports AND TARGET dnd_benchmark)
+  target_link_libraries(dnd_cli PUBLIC dnd_benchmark)
+  target_compile_definitions(dnd_cli PRIVATE DND_REPORT_EXPERIMENT)
+endif()
+
 add_executable(dnd main.cc)
 target_compile_options(dnd PRIVATE ${DND_WARNING_FLAGS})
 target_link_libraries(dnd PRIVATE dnd_cli)

@@ -4,6 +4,10 @@
 
 #include "cli/commands.h"
 #include "reports/eval_report.h"
+#ifdef DND_REPORT_EXPERIMENT
+#include "benchmark/experiment_report.h"
+#include "benchmark/paper_values.h"
+#endif
 #include "util/error.h"
 #include "util/option_parser.h"
 #include "util/string_util.h"
@@ -13,14 +17,24 @@ namespace dnd {
 int RunReportCommand(const CommandArgs& args) {
   std::string split_dir, results, preds, out, title = "dnd evaluation", reference;
   int examples = 3, worst = 20, threads = 0;
-  std::string grid_frames;
+  std::string grid_frames, experiment;
   bool no_frame_pages = false;
-  OptionParser parser("dnd report --split SPLIT --results A.json,B.json [--preds PA,PB] --out DIR",
-                      "Write an HTML report: the paper's table (F+B / F) with intervals, paired "
-                      "differences, plots, a qualitative grid, a page per frame, conventions and "
-                      "provenance.");
-  parser.AddString("split", &split_dir, "The split the results were evaluated on.", true);
-  parser.AddString("results", &results, "Comma list of RESULT.json files (one row each).", true);
+  OptionParser parser(
+      "dnd report (--experiment DIR | --split SPLIT --results A.json,B.json [--preds PA,PB]) "
+      "--out REPORT",
+      "Write an HTML report: the paper's table (F+B / F) with intervals, paired differences, "
+      "plots, a qualitative grid, a page per frame, conventions and provenance. With "
+      "--experiment, from the cells of a `dnd experiment run` folder: one table per protocol "
+      "and dataset with the paper's values beside, and a report per dataset.");
+  parser.AddString("split", &split_dir, "The split the results were evaluated on.");
+  parser.AddString("results", &results, "Comma list of RESULT.json files (one row each).");
+#ifdef DND_REPORT_EXPERIMENT
+  std::string paper_values = DefaultPaperValuesDir().string();
+  parser.AddString("experiment", &experiment,
+                   "The --out folder of `dnd experiment run` (instead of --split/--results).");
+  parser.AddString("paper-values", &paper_values,
+                   "--experiment: folder of the paper's values shown beside (\"\": none).");
+#endif
   parser.AddString("preds", &preds,
                    "Comma list of the matching prediction folders/stacks for the figures "
                    "(same order; empty entries for none).");
@@ -37,6 +51,32 @@ int RunReportCommand(const CommandArgs& args) {
   parser.AddString("reference", &reference,
                    "Method the paired differences are taken against (empty: the first result).");
   if (!parser.Parse(args)) return 0;
+#ifdef DND_REPORT_EXPERIMENT
+  if (!experiment.empty()) {
+    Check(split_dir.empty() && results.empty() && preds.empty() && grid_frames.empty(),
+          "report: --experiment excludes --split, --results, --preds and --grid-frames");
+    ExperimentReportOptions options;
+    options.title = title == "dnd evaluation" ? "" : title;
+    options.reference = reference;
+    options.paper_values_dir = paper_values;
+    options.num_examples = examples;
+    options.frame_pages = !no_frame_pages;
+    options.worst_frames = worst;
+    options.threads = threads;
+    const ExperimentReportSummary summary = WriteExperimentReport(experiment, options, out);
+    std::printf("report: %s (%zu cells; %zu without a current result; %zu dataset reports)\n",
+                (std::filesystem::path(out) / "index.html").string().c_str(), summary.cells,
+                summary.missing.size(), summary.dataset_reports.size());
+    return 0;
+  }
+#endif
+#ifdef DND_REPORT_EXPERIMENT
+  const char* alternative = " (or --experiment DIR)";
+#else
+  const char* alternative = "";
+#endif
+  Check(!split_dir.empty() && !results.empty(), "report: --split and --results are required",
+        alternative);
   const std::vector<std::string> result_list = SplitAndTrim(results, ',');
   const std::vector<std::string> pred_list =
       preds.empty() ? std::vector<std::string>() : SplitAndTrim(preds, ',');

@@ -197,8 +197,15 @@ def check_report(browser, report, screenshot):
     check(os.path.exists(index), "index.html exists")
     if FAILURES:
         return
-    frames = sorted(p for p in os.listdir(os.path.join(report, "frames"))
-                    if p.endswith(".html")) if os.path.isdir(os.path.join(report, "frames")) else []
+    # Drill-down pages: frames/ of the report, or of its per-dataset reports (an experiment's).
+    subreports = sorted(d for d in os.listdir(report)
+                        if os.path.exists(os.path.join(report, d, "index.html")))
+    frames = []
+    for folder in [""] + subreports:
+        dir_ = os.path.join(report, folder, "frames")
+        if os.path.isdir(dir_):
+            frames += sorted(os.path.join(folder, "frames", p) for p in os.listdir(dir_)
+                             if p.endswith(".html"))
     check(len(frames) > 0, "the report has drill-down pages (%d)" % len(frames))
 
     # The check must be able to fail: a page with a script error is flagged.
@@ -213,13 +220,14 @@ def check_report(browser, report, screenshot):
     check(not errors, "index.html loads with no console error" + "".join("\n  " + e for e in errors))
     check("<table class=\"sortable\">" in index_dom, "index.html's DOM has the sortable table")
     if frames:
-        page = os.path.join(report, "frames", frames[len(frames) // 2])
+        page = os.path.join(report, frames[len(frames) // 2])
         page_dom, errors = dump_dom(browser, page)
         check(not errors and "<table" in page_dom,
               "drill-down page %s loads with no console error" % frames[len(frames) // 2])
 
     # Every local img / link of every page resolves; nothing points outside the machine.
-    pages = [index] + [os.path.join(report, "frames", p) for p in frames]
+    pages = [index] + [os.path.join(report, d, "index.html") for d in subreports] + \
+        [os.path.join(report, p) for p in frames]
     if os.path.exists(os.path.join(report, "audit.html")):
         pages.append(os.path.join(report, "audit.html"))
     missing, external, count = [], [], 0
@@ -247,7 +255,8 @@ def check_report(browser, report, screenshot):
             os.remove(copy)
         check(not errors, "clicking a heading (%d click(s)) raises no error" % clicks)
         orders.append(table_rows(dom, 1))
-    values = [[v for _, v in rows] for rows in orders]
+    # Rows without a value (a method with no result) sort last either way; the others in order.
+    values = [[v for _, v in rows if v is not None] for rows in orders]
     check(len(before) >= 2 and values[0] == sorted(values[0]) and
           values[1] == sorted(values[1], reverse=True) and
           [m for m, _ in orders[0]] != [m for m, _ in orders[1]],

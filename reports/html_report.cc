@@ -131,7 +131,8 @@ void HtmlReport::AddImageRow(
 
 namespace {
 
-// Sorts a table.sortable by the clicked column (data-v numbers, else text), toggling the order.
+// Sorts a table.sortable by the clicked column (data-v numbers, else text; cells without a
+// number after those with one), toggling the order.
 std::string SortScript() {
   return "<script>\n"
          "document.querySelectorAll('table.sortable th').forEach(function(th){"
@@ -142,7 +143,8 @@ std::string SortScript() {
          "var rows=Array.prototype.slice.call(body.rows);"
          "rows.sort(function(a,b){var p=a.cells[col],q=b.cells[col];"
          "var x=parseFloat(p.getAttribute('data-v')),y=parseFloat(q.getAttribute('data-v'));"
-         "var c=(isNaN(x)||isNaN(y))?p.textContent.localeCompare(q.textContent):x-y;"
+         "if(isNaN(x)!==isNaN(y))return isNaN(x)?1:-1;"
+         "var c=isNaN(x)?p.textContent.localeCompare(q.textContent):x-y;"
          "return up?c:-c;});"
          "rows.forEach(function(r){body.appendChild(r);});});});\n"
          "</script>\n";
@@ -166,7 +168,7 @@ std::string HtmlReport::Html() const {
          "figcaption{font-size:0.8em;color:#555;text-align:center}\n"
          "footer{margin-top:3em;font-size:0.8em;color:#777}\n"
          "table.sortable th{cursor:pointer}.ci{display:block;font-size:0.75em;color:#666}"
-         ".best{font-weight:bold}.better{background:#d8f0d8}.worse{background:#f6d6d6}"
+         ".best{font-weight:bold}td.paper{color:#555;font-style:italic;background:#fafafa}div.scroll{overflow-x:auto}.better{background:#d8f0d8}.worse{background:#f6d6d6}"
          "td{white-space:nowrap}nav a{margin-right:1.2em}img.composite{width:auto}"
          ".plots{display:flex;flex-wrap:wrap;gap:10px}svg.plot{border:1px solid #eee}\n"
          "</style>\n</head>\n<body>\n" +
