@@ -9,6 +9,8 @@ const std::vector<BenchEntry>& BenchTable() {
        RunReportBench},
 #endif
       {"eval", "metric kernel Mpixel/s, end-to-end images/s, NumPy side by side", RunEvalBench},
+      {"chain", "the demo's chain stage by stage (wall, CPU, peak RSS, throughput) beside its peers",
+       RunChainBench},
       {"ipbasic", "IP-Basic (and other baselines) ms/image at 640x480 and 1024x768",
        RunIpBasicBench},
   };

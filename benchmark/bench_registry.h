@@ -34,4 +34,8 @@ int RunIpBasicBench(const std::vector<std::string>& args);
 // (benchmark/report_bench.cc).
 int RunReportBench(const std::vector<std::string>& args);
 
+// The demo's chain on a generated capture, stage by stage, with its peers in the same run
+// (benchmark/chain_bench.cc).
+int RunChainBench(const std::vector<std::string>& args);
+
 }  // namespace dnd

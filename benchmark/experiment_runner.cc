@@ -15,6 +15,7 @@
 #include <map>
 #include <set>
 
+#include "benchmark/child_process.h"
 #include "benchmark/experiment_cell.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -173,41 +174,7 @@ bool CellMatches(const std::string& pattern, const std::string& name) {
 }
 
 int RunSubprocess(const std::vector<std::string>& argv, const fs::path& log) {
-  Check(!argv.empty(), "RunSubprocess: empty command");
-  std::vector<char*> args;
-  for (const std::string& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
-  args.push_back(nullptr);
-  const int log_fd = open(log.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  Check(log_fd >= 0, log.string(), ": cannot open the log: ", std::strerror(errno));
-  const pid_t parent = getpid();
-  std::fflush(nullptr);
-  const pid_t pid = fork();
-  if (pid < 0) {
-    close(log_fd);
-    Fail("cannot fork for '", argv[0], "': ", std::strerror(errno));
-  }
-  if (pid == 0) {
-    // The child: dies with the runner, so a killed run leaves no orphan writing into a cell.
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    dup2(log_fd, STDOUT_FILENO);
-    dup2(log_fd, STDERR_FILENO);
-    const int null_fd = open("/dev/null", O_RDONLY);
-    if (null_fd >= 0) dup2(null_fd, STDIN_FILENO);
-    execv(args[0], args.data());
-    const std::string message = "exec failed: " + argv[0] + ": " + std::strerror(errno) + "\n";
-    ssize_t ignored = write(STDERR_FILENO, message.data(), message.size());
-    (void)ignored;
-    _exit(127);
-  }
-  close(log_fd);
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) Fail("waitpid failed for '", argv[0], "': ", std::strerror(errno));
-  }
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
-  return 1;
+  return RunChildProcess(argv, log).exit_code;
 }
 
 ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentPlan& plan,

@@ -8,6 +8,7 @@ at --infer-size with batch 1 in ms/image. Run with Debian's python3 + python3-to
   /usr/bin/python3 model/bench/speed.py --size 256x192 --batch 4 --steps 10 --threads 2
 """
 import argparse
+import json
 import statistics
 import time
 
@@ -146,6 +147,7 @@ def main():
     parser.add_argument("--resnet", type=int, default=34)
     parser.add_argument("--threads", type=int, default=0)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--json", help="also write the numbers to this JSON file")
     a = parser.parse_args()
     if a.threads > 0:
         torch.set_num_threads(a.threads)
@@ -209,6 +211,12 @@ def main():
           f"inference {iw}x{ih} batch 1: {ms:.1f} ms/image (median of {a.infer_runs} runs)")
     med = [1000 * statistics.median(p[k] for p in phases) for k in range(3)]
     print(f"  median ms per train step: forward+loss {med[0]:.1f}, backward {med[1]:.1f}, adam {med[2]:.1f}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"torch": torch.__version__, "threads": torch.get_num_threads(),
+                       "train_images_per_s": ips, "infer_ms_per_image": ms,
+                       "size": a.size, "infer_size": a.infer_size, "batch": a.batch,
+                       "steps": a.steps, "resnet": a.resnet}, f)
 
 
 if __name__ == "__main__":
