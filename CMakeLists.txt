@@ -16,6 +16,8 @@ option(DND_WERROR "Treat compiler warnings in project code as errors" OFF)
 option(DND_BUILD_TESTS "Build the GoogleTest tests" ON)
 option(DND_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(DND_VENDORED_JSON "Use third_party/nlohmann_json even when the system has nlohmann-json" OFF)
+# libFuzzer harnesses of the readers (tests/fuzz/; clang only; `make fuzz` configures build-fuzz).
+option(DND_FUZZ "Build the libFuzzer harnesses with ASan + UBSan (clang)" OFF)
 # Folders to build (all by default); a subset speeds up work on one layer, e.g. "util;core;core_io".
 set(DND_FOLDERS "util;pack;core;core_io;synth;ingest;metrics;benchmark;reports;model" CACHE STRING
     "Library folders to build")
@@ -45,6 +47,15 @@ endif()
 
 if(DND_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(DND_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DND_FUZZ needs clang (CMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -119,5 +130,13 @@ if(DND_WITH_TORCH AND "model" IN_LIST DND_FOLDERS AND EXISTS ${PROJECT_SOURCE_DI
   add_subdirectory(model)
 endif()
 # The `dnd` Python module (when pybind11 is there).
-add_subdirectory(python)
-add_subdirectory(cli)
+if(NOT DND_FUZZ)
+  add_subdirectory(python)
+endif()
+# The readers' fuzz targets and their regression test (harnesses only with DND_FUZZ).
+if(DND_BUILD_TESTS OR DND_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
+if(NOT DND_FUZZ)
+  add_subdirectory(cli)
+endif()

@@ -5,8 +5,10 @@ JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 DND_FOLDERS ?= util;pack;core;core_io;synth;ingest;metrics;benchmark;reports;model
 CTEST_FLAGS ?=
+FUZZ_SECONDS ?= 60
+FUZZ_TARGETS ?=
 
-.PHONY: all deps configure build demo test test-fast format lint clean
+.PHONY: all deps configure build demo test test-fast fuzz format lint clean
 
 all: build
 
@@ -37,6 +39,10 @@ test: build
 # The same without tests labelled "slow" (COLMAP runs, long generator checks).
 test-fast: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) -LE slow $(CTEST_FLAGS)
+
+# Every reader's libFuzzer harness (clang, ASan + UBSan, build-fuzz/) for FUZZ_SECONDS each.
+fuzz: deps
+	@bash scripts/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
 PROJECT_SOURCES = $(shell git ls-files -- '*.cc' '*.h')
 

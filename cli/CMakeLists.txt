@@ -111,3 +111,6 @@ if(DND_BUILD_TESTS AND TARGET dnd_ingest AND TARGET dnd_synth)
   set_tests_properties(slurm_ingest_kapture PROPERTIES LABELS "slow;slurm" SKIP_RETURN_CODE 77
     TIMEOUT 1200 RESOURCE_LOCK slurm)
 endif()
+if(TARGET cli_bad_input_catalogue_slow_test)
+  add_dependencies(cli_bad_input_catalogue_slow_test dnd)
+endif()

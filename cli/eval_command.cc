@@ -21,6 +21,7 @@ struct EvalCommandOptions {
   std::string name;
   std::string per_image;
   bool allow_missing = false;
+  bool allow_scale = false;
   int threads = 0;
   int bootstrap = 1000;
   int64_t seed = 0;
@@ -61,6 +62,7 @@ struct EvalCommandOptions {
     if (min_person_pixels >= 0) p.min_person_pixels = min_person_pixels;
     options.method_name = name;
     options.allow_missing = allow_missing;
+    options.allow_scale = allow_scale;
     options.threads = threads;
     options.bootstrap.samples = bootstrap;
     options.bootstrap.seed = static_cast<uint64_t>(seed);
@@ -97,6 +99,9 @@ int RunEvalCommand(const CommandArgs& args) {
   parser.AddString("per-image", &o.per_image, "Also write per-image, per-region metrics as CSV.");
   parser.AddFlag("allow-missing", &o.allow_missing,
                  "Evaluate the frames with predictions and count the missing ones.");
+  parser.AddFlag("allow-scale", &o.allow_scale,
+                 "Score a metric prediction ~1000x the ground truth instead of refusing it as "
+                 "millimetres.");
   parser.AddInt("threads", &o.threads, "Threads over images (0: all cores).");
   parser.AddInt("bootstrap", &o.bootstrap, "Bootstrap resamples for 95 % intervals.");
   parser.AddInt("seed", &o.seed, "Bootstrap seed.");

@@ -401,6 +401,63 @@ std::array<int64_t, 2> Split::Neighbors(size_t i) const {
   return out;
 }
 
+namespace {
+
+// The folders that frames.jsonl paths may point into: the split itself and the parent splits
+// that split.json's `parent_split.path` declares (a subset's parent, its parent, ...; 8 levels).
+std::vector<fs::path> AllowedPathRoots(const fs::path& dir, const json& info_json) {
+  std::vector<fs::path> roots;
+  fs::path current = fs::absolute(dir).lexically_normal();
+  json info = info_json;
+  for (int level = 0; level < 8; ++level) {
+    roots.push_back(current);
+    const auto parent = info.is_object() ? info.find("parent_split") : info.end();
+    if (!info.is_object() || parent == info.end() || !parent->is_object()) break;
+    const auto path = parent->find("path");
+    if (path == parent->end() || !path->is_string()) break;
+    current = (current / path->get<std::string>()).lexically_normal();
+    info = json();
+    std::error_code error;
+    if (fs::is_regular_file(current / "split.json", error)) {
+      info = json::parse(ReadFileToString(current / "split.json"), nullptr, false);
+    }
+  }
+  return roots;
+}
+
+// Throws dnd::Error naming `where` when `relative` is absolute or leaves every allowed root.
+void CheckPathInside(const std::string& field, const std::string& relative,
+                     const fs::path& dir, const std::vector<fs::path>& roots,
+                     const std::string& where) {
+  if (relative.empty()) return;
+  const fs::path path(relative);
+  if (!path.is_absolute()) {
+    const fs::path resolved = (roots.front() / path).lexically_normal();
+    for (const fs::path& root : roots) {
+      const fs::path inside = resolved.lexically_relative(root);
+      if (!inside.empty() && *inside.begin() != "..") return;
+    }
+  }
+  Fail(where, ": ", field, " '", relative, "' points outside the split ", dir.string(),
+       roots.size() > 1 ? " and the parent splits its split.json declares" : "",
+       " (paths must be relative and stay inside)");
+}
+
+// Checks every path of a frame record against the allowed roots.
+void CheckFramePaths(const FrameRecord& frame, const fs::path& dir,
+                     const std::vector<fs::path>& roots, const std::string& where) {
+  const std::pair<const char*, const std::string*> fields[] = {
+      {"rgb", &frame.rgb},          {"sparse", &frame.sparse},
+      {"gt", &frame.gt},            {"gt_confidence", &frame.gt_confidence},
+      {"gt_reason", &frame.gt_reason}, {"mask", &frame.mask}};
+  for (const auto& [name, value] : fields) CheckPathInside(name, *value, dir, roots, where);
+  for (const auto& [name, value] : frame.sparse_variants) {
+    CheckPathInside("sparse_variants." + name, value, dir, roots, where);
+  }
+}
+
+}  // namespace
+
 Split ReadSplit(const fs::path& dir) {
   Split split;
   split.dir = dir;
@@ -416,6 +473,7 @@ Split ReadSplit(const fs::path& dir) {
   const fs::path frames_path = dir / "frames.jsonl";
   if (!fs::exists(frames_path)) Fail(frames_path.string(), ": missing");
   const std::vector<std::string> lines = ReadLines(frames_path);
+  std::vector<fs::path> roots;
   for (size_t i = 0; i < lines.size(); ++i) {
     if (lines[i].find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = frames_path.string() + ":" + std::to_string(i + 1);
@@ -426,8 +484,21 @@ Split ReadSplit(const fs::path& dir) {
       Fail(where, ": invalid JSON: ", error.what());
     }
     split.frames.push_back(FrameRecordFromJson(object, where));
+    if (roots.empty()) roots = AllowedPathRoots(dir, info_json);
+    CheckFramePaths(split.frames.back(), dir, roots, where);
   }
   return split;
+}
+
+void CheckUniqueFrameIds(const Split& split) {
+  std::map<std::string, size_t> first;
+  for (size_t i = 0; i < split.frames.size(); ++i) {
+    const auto [it, inserted] = first.emplace(split.frames[i].id, i);
+    if (!inserted) {
+      Fail((split.dir / "frames.jsonl").string(), ": duplicate frame id '", split.frames[i].id,
+           "' (records ", it->second + 1, " and ", i + 1, ")");
+    }
+  }
 }
 
 void WriteSplit(const fs::path& dir, SplitInfo info, const std::vector<FrameRecord>& frames) {

@@ -197,6 +197,10 @@ Rigid3d PoseFromJson(const nlohmann::json& json, const std::string& source);
 // Reads split.json and frames.jsonl of `dir`; throws dnd::Error naming the file and line.
 Split ReadSplit(const std::filesystem::path& dir);
 
+// Throws dnd::Error "<dir>/frames.jsonl: duplicate frame id 'X' (records N and M)" when two
+// frames share an id (`dnd validate` lists them instead; the commands that use a split refuse).
+void CheckUniqueFrameIds(const Split& split);
+
 // Writes split.json and frames.jsonl atomically (frames.jsonl first, split.json last, so a
 // folder with a split.json is complete); sets info.frame_count.
 void WriteSplit(const std::filesystem::path& dir, SplitInfo info,

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core_io/image_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -38,13 +39,17 @@ DepthMap ReadFloatImage(const fs::path& path) {
     Fail(path.string(), ": depth image has ", spec.nchannels, " channels, expected 1");
   }
   DepthMap depth(spec.width, spec.height, 1, 0.0f);
-  if (!input->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, depth.data.data())) {
-    Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", input->geterror());
+  const bool read = input->read_image(0, 0, 0, 1, OIIO::TypeDesc::FLOAT, depth.data.data());
+  // Some readers fill missing strips with zeros and only record an error. Every pending message
+  // is taken here: OpenImageIO prints the ones left at exit, after the one error line.
+  std::string error = input->geterror();
+  while (input->has_error()) (void)input->geterror();
+  (void)OIIO::geterror();
+  if (!read || !error.empty()) {
+    const size_t newline = error.find('\n');
+    if (newline != std::string::npos) error = error.substr(0, newline);
+    Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", error);
   }
-  // Some readers fill missing strips with zeros and only record an error.
-  const std::string late_error = input->geterror();
-  if (!late_error.empty())
-    Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", late_error);
   input->close();
   return depth;
 }
@@ -132,6 +137,7 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
     depth = ReadFloatImage(path);
   } else if (format == "png16") {
     if (encoding.scale <= 0) Fail(path.string(), ": png16 depth needs a scale (values per metre)");
+    CheckPngComplete(path);
     const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
     if (mat.empty()) Fail(path.string(), ": cannot decode PNG (truncated or corrupt?)");
     if (mat.type() != CV_16UC1) {

@@ -2,7 +2,9 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <cctype>
 #include <cstring>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -18,8 +20,23 @@ void CheckExists(const fs::path& path, const char* what) {
   const int64_t size = FileSizeOrMinusOne(path);
   if (size < 0) Fail(path.string(), ": ", what, " does not exist");
   if (size == 0) Fail(path.string(), ": ", what, " is empty (0 bytes)");
+  CheckPngComplete(path);
 }
 }  // namespace
+
+void CheckPngComplete(const fs::path& path) {
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension != ".png") return;
+  // A PNG ends with the 12-byte IEND chunk: length 0, "IEND", CRC ae 42 60 82.
+  static const char kIend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', '\xae', '\x42', '\x60', '\x82'};
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  char tail[12] = {};
+  if (!in || in.tellg() < 12 || !in.seekg(-12, std::ios::end) || !in.read(tail, 12) ||
+      std::memcmp(tail, kIend, 12) != 0) {
+    Fail(path.string(), ": truncated or corrupt PNG (it does not end with an IEND chunk)");
+  }
+}
 
 RgbImage ReadRgb(const fs::path& path) {
   CheckExists(path, "image");

@@ -13,6 +13,10 @@ namespace dnd {
 // Throws dnd::Error naming the file when it is missing or cannot be decoded.
 RgbImage ReadRgb(const std::filesystem::path& path);
 
+// Throws dnd::Error naming the file when a .png does not end with its IEND chunk (truncated:
+// libpng would print its own message to stderr before failing); other files pass.
+void CheckPngComplete(const std::filesystem::path& path);
+
 // Writes an RGB image atomically (format from the extension; PNG for .png).
 void WriteRgb(const std::filesystem::path& path, const RgbImage& image);
 

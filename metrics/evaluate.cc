@@ -8,6 +8,7 @@
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
 #include "metrics/depth_bins.h"
+#include "metrics/prediction_checks.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/parallel_for.h"
@@ -32,7 +33,7 @@ DepthMap ResizeDepth(DepthMap& depth, int width, int height, const std::string& 
 ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
                           const PredictionSource& pred, const ResolvedProtocol& protocol,
                           AlignmentMode mode, const std::vector<double>& bin_edges_m,
-                          bool* resized) {
+                          bool allow_scale, bool* resized) {
   ImageResult image;
   image.frame_id = frame.id;
   DepthEncoding gt_encoding;
@@ -60,6 +61,11 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
     }
     depth = ResizeDepth(depth, gt.width, gt.height, protocol.protocol.resize);
     *resized = true;
+  }
+  CheckPredictionHasValues(depth, frame.id);
+  if (pred.info().kind == PredictionKind::kMetricDepth && mode == AlignmentMode::kNone &&
+      !allow_scale) {
+    CheckMetricPredictionUnits(depth, gt, frame.id);
   }
   const KernelOptions kernel = MakeKernelOptions(protocol, gt.width, gt.height);
   image.alignment = AlignPrediction(&depth, gt, pred.info().kind, mode, kernel);
@@ -176,7 +182,8 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   ParallelFor(todo.size(), options.threads, [&](size_t k) {
     bool was_resized = false;
     result.images[k] = EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode,
-                                     options.depth_bin_edges_m, &was_resized);
+                                     options.depth_bin_edges_m, options.allow_scale,
+                                     &was_resized);
     resized[k] = was_resized ? 1 : 0;
     progress.Advance();
   });
@@ -206,6 +213,7 @@ EvaluationResult Evaluate(const fs::path& split_dir, const fs::path& pred_path,
                           const EvaluateOptions& options) {
   options.Check();
   const Split split = ReadSplit(split_dir);
+  CheckUniqueFrameIds(split);
   const PredictionSource pred = PredictionSource::Open(pred_path);
   return Evaluate(split, pred, options);
 }

@@ -28,6 +28,9 @@ struct EvaluateOptions {
   std::string method_name;
   // Evaluate the frames that have predictions and count the others instead of failing.
   bool allow_missing = false;
+  // Score a metric prediction whose median is ~1000x the ground truth's instead of refusing it
+  // as millimetres (metrics/prediction_checks.h).
+  bool allow_scale = false;
   // Worker threads over images (0: hardware concurrency).
   int threads = 0;
   BootstrapOptions bootstrap;
@@ -40,7 +43,8 @@ struct EvaluateOptions {
 
 // Evaluates `pred` on the test frames of `split`. Throws dnd::Error for bad input: a missing
 // prediction (unless allow_missing; the message lists them), unreadable files, size mismatches
-// without resizing, invalid predictions under invalid_prediction = error.
+// without resizing, invalid predictions under invalid_prediction = error, a prediction
+// without one finite positive value, a metric prediction in millimetres (unless allow_scale).
 EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
                           const EvaluateOptions& options);
 

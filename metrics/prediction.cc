@@ -118,7 +118,10 @@ PredictionSource PredictionSource::Open(const fs::path& path) {
     source.path_ = path;
     source.info_ = std::move(info);
     for (const fs::directory_entry& entry : fs::directory_iterator(path)) {
-      if (!entry.is_regular_file()) continue;
+      std::error_code error;
+      const bool regular = entry.is_regular_file(error);
+      if (error) Fail(entry.path().string(), ": cannot read (", error.message(), ")");
+      if (!regular) continue;
       const std::string ext = ToLower(entry.path().extension().string());
       if (!IsDepthExtension(ext)) continue;
       const std::string name = entry.path().filename().string();

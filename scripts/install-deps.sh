@@ -10,7 +10,7 @@ PACKAGES=(
   libpcl-dev libvtk9-dev libembree-dev libhdf5-dev libmatio-dev libsqlite3-dev
   libtorch-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
-  clang-format clang-tidy
+  clang-format clang-tidy clang libclang-rt-14-dev
   python3 python3-numpy python3-torch
   pybind11-dev
   xvfb xauth chromium-headless-shell

@@ -290,6 +290,7 @@ GroundTruthSource::Cloud GroundTruthSource::Load(size_t index) {
     const std::string message = error.what();
     std::lock_guard<std::mutex> lock(mutex_);
     failed_.insert(index);
+    if (stats_.first_failure.empty()) stats_.first_failure = message;
     GroundTruthRecordOutcome& outcome = outcomes_[index];
     if (message.find("missing") != std::string::npos ||
         message.find("empty") != std::string::npos) {

@@ -54,6 +54,8 @@ struct GroundTruthSourceStats {
   int64_t records_loaded = 0;
   int64_t records_missing_or_empty = 0;
   int64_t records_unreadable = 0;
+  // The error of the first record that could not be loaded ("" when none, or after a merge).
+  std::string first_failure;
   int64_t points_loaded = 0;
   int64_t points_without_pose = 0;
   // CPU seconds (of the worker threads, CLOCK_THREAD_CPUTIME_ID) spent reading + de-skewing

@@ -191,6 +191,15 @@ void CheckSomeFrameWritten(const IngestContext& ctx, const KaptureIngestSummary&
   Check(summary.frames_written > 0, ctx.options.input.string(), ": no frame could be ingested (",
         summary.skipped_no_pose, " without pose, ", summary.skipped_missing_image,
         " with missing images, ", summary.skipped_unreadable_image, " unreadable)");
+  // Ground-truth records that exist but of which not one could be read: no usable split.
+  const GroundTruthSourceStats& gt = summary.gt;
+  const int64_t failed = gt.records_missing_or_empty + gt.records_unreadable;
+  if (summary.frames_with_gt == 0 && failed > 0 && gt.points_loaded == 0) {
+    Fail(gt.first_failure.empty() ? ctx.options.input.string() : gt.first_failure,
+         " (not one of the ground-truth records could be read: ", gt.records_unreadable,
+         " unreadable, ", gt.records_missing_or_empty, " missing or empty; pass --gt-source none "
+         "to ingest without ground truth)");
+  }
 }
 
 void CountStatus(FrameStatus status, KaptureIngestSummary* summary) {

@@ -1,5 +1,6 @@
 #include "ingest/kapture/kapture_reader.h"
 
+#include <cmath>
 #include <cstring>
 #include <limits>
 
@@ -91,9 +92,11 @@ void ParseSensorCamera(const KaptureTable& table, const KaptureRow& row, Kapture
     values.push_back(KaptureDouble(table, row, 3 + i, "camera parameter"));
   }
   const double w = values[0], h = values[1];
-  if (w != static_cast<int>(w) || h != static_cast<int>(h) || w <= 0 || h <= 0) {
+  // Range first: casting a double beyond int's range is undefined (found by fuzzing).
+  if (!(w > 0 && h > 0 && w <= 100000 && h <= 100000) || w != std::floor(w) ||
+      h != std::floor(h)) {
     Fail(table.Where(row), ": sensor '", sensor->id, "': image size ", w, "x", h,
-         " is not a positive integer size");
+         " is not a positive integer size (at most 100000 a side)");
   }
   try {
     sensor->camera = Camera::Create(model, static_cast<int>(w), static_cast<int>(h),
@@ -177,6 +180,7 @@ KaptureCapture ReadKapture(const fs::path& root) {
       KaptureRequireFields(table, row, 9, "rig (rig_id, sensor_id, qw, qx, qy, qz, tx, ty, tz)");
       const std::string& rig_id = row.fields[0];
       const std::string& sensor_id = row.fields[1];
+      if (sensor_id == rig_id) Fail(table.Where(row), ": rig '", rig_id, "' refers to itself");
       if (capture.sensors.count(sensor_id) == 0) {
         Fail(table.Where(row), ": unknown sensor '", sensor_id, "' (not in sensors.txt)");
       }

@@ -77,8 +77,10 @@ KaptureIngestSummary IngestFramesStage(IngestContext& ctx, Provenance provenance
   const json plan = ReadPlan(ctx);
   const std::string plan_id = plan.at("plan_id").get<std::string>();
   const auto [shard, num_shards] = ParseShardSpec(options.shard);
-  const auto [begin, end] =
+  // Not a structured binding: lambdas below capture it (clang 14, the fuzz build, cannot).
+  const std::pair<int64_t, int64_t> range =
       ShardRange(static_cast<int64_t>(ctx.candidates.size()), shard, num_shards);
+  const int64_t begin = range.first, end = range.second;
   KaptureIngestSummary summary;
   summary.stage = StrCat("frames ", shard, "/", num_shards);
   summary.num_threads = options.num_threads;

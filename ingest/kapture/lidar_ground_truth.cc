@@ -10,6 +10,7 @@
 
 #ifdef DND_HAVE_PCL
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 #endif
 
@@ -123,20 +124,32 @@ double ReadPcdValue(const char* data, char type, int size) {
   return std::numeric_limits<double>::quiet_NaN();
 }
 
-// The common layout read without PCL: "DATA binary", x y z as 4-byte floats with count 1, an
-// optional `t` of any scalar type, POINTS = WIDTH * HEIGHT, complete data. Returns nullopt for
-// anything else (PCL then reads the file and reports problems). Same values as the PCL path.
+// Reads and checks the header (every line, before PCL sees the file: PCL crashes on some
+// malformed headers, found by fuzzing), then reads the common layout without PCL: "DATA
+// binary", x y z as 4-byte floats with count 1, an optional `t` of any scalar type. Returns
+// nullopt for other valid layouts (ascii, binary_compressed, other x y z types), which PCL
+// reads. Same values as the PCL path.
 std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
+  if (!in) Fail(path.string(), ": cannot open point cloud file");
   std::vector<PcdField> fields;
   std::vector<std::string> sizes, types, counts;
   int64_t width = -1, height = -1, points = -1;
-  bool binary = false;
+  std::string data_kind;
   std::string line;
-  for (int line_number = 0; line_number < 64 && std::getline(in, line); ++line_number) {
+  int line_number = 0;
+  auto bad = [&](const std::string& what) {
+    Fail(path.string(), ": PCD header line ", line_number, ": ", what);
+  };
+  while (data_kind.empty() && line_number < 64 && std::getline(in, line)) {
+    ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
+    for (char c : line) {
+      if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) {
+        bad("not printable ASCII");
+      }
+    }
     std::istringstream words(line);
     std::string key;
     words >> key;
@@ -152,22 +165,30 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
     } else if (key == "COUNT") {
       counts = values;
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
-      if (values.size() != 1) return std::nullopt;
-      const std::optional<int64_t> v = ParseInt64(values[0]);
-      if (!v || *v < 0) return std::nullopt;
+      const std::optional<int64_t> v = values.size() == 1 ? ParseInt64(values[0]) : std::nullopt;
+      if (!v || *v < 0) bad(key + " needs one non-negative integer");
       (key == "WIDTH" ? width : key == "HEIGHT" ? height : points) = *v;
     } else if (key == "DATA") {
-      binary = values.size() == 1 && values[0] == "binary";
-      break;
+      if (values.size() != 1 ||
+          (values[0] != "ascii" && values[0] != "binary" && values[0] != "binary_compressed")) {
+        bad("DATA must be ascii, binary or binary_compressed");
+      }
+      data_kind = values[0];
     } else {
-      return std::nullopt;
+      bad("unknown key '" + key.substr(0, 32) + "'");
     }
   }
-  if (!binary || fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
-      (!counts.empty() && counts.size() != fields.size()) || width <= 0 || height <= 0 ||
-      points != width * height) {
-    return std::nullopt;
+  if (data_kind.empty()) Fail(path.string(), ": PCD header has no DATA line in its first 64 lines");
+  if (fields.empty() || sizes.size() != fields.size() || types.size() != fields.size() ||
+      (!counts.empty() && counts.size() != fields.size())) {
+    bad("FIELDS, SIZE, TYPE and COUNT disagree in length");
   }
+  if (width <= 0 || height <= 0 || width > std::numeric_limits<int64_t>::max() / height ||
+      points != width * height) {
+    bad("POINTS must be WIDTH * HEIGHT > 0");
+  }
+  const std::streamoff header_bytes = in.tellg();
+  if (header_bytes < 0) Fail(path.string(), ": PCD file ends in its header");
   size_t step = 0;
   const PcdField* fx = nullptr;
   const PcdField* fy = nullptr;
@@ -178,16 +199,30 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
     PcdField& field = fields[i];
     const std::optional<int64_t> size = ParseInt64(sizes[i]);
     const std::optional<int64_t> count = counts.empty() ? 1 : ParseInt64(counts[i]);
-    if (!size || !count || *count < 1 || *count > 4096 || types[i].size() != 1) return std::nullopt;
+    if (!size || !count || *count < 1 || *count > 4096 || types[i].size() != 1) {
+      bad("field '" + field.name.substr(0, 32) + "' has a bad SIZE, TYPE or COUNT");
+    }
     field.size = static_cast<int>(*size);
     field.type = types[i][0];
     field.count = static_cast<int>(*count);
     const bool known = (field.type == 'F' && (field.size == 4 || field.size == 8)) ||
                        ((field.type == 'U' || field.type == 'I') &&
                         (field.size == 1 || field.size == 2 || field.size == 4 || field.size == 8));
-    if (!known) return std::nullopt;
+    if (!known) bad("field '" + field.name.substr(0, 32) + "' has an unknown SIZE/TYPE");
     field.offset = step;
     step += static_cast<size_t>(field.size) * static_cast<size_t>(field.count);
+  }
+  const size_t count = static_cast<size_t>(points);
+  if (data_kind == "binary") {
+    // The header must agree with the file's size before anything is allocated.
+    const uintmax_t data_bytes = fs::file_size(path) - static_cast<uintmax_t>(header_bytes);
+    if (count > data_bytes / step) {
+      Fail(path.string(), ": PCD header says ", points, " points of ", step, " bytes but the ",
+           "file holds ", data_bytes, " bytes of data (truncated, or a header that disagrees ",
+           "with its size)");
+    }
+  } else {
+    return std::nullopt;
   }
   for (const PcdField& field : fields) {
     if (field.name == "x") fx = &field;
@@ -201,10 +236,11 @@ std::optional<LidarSweep> ReadBinaryPcdFast(const fs::path& path) {
     if (f == nullptr || f->type != 'F' || f->size != 4 || f->count != 1) return std::nullopt;
   }
   if (ft != nullptr && ft->count != 1) return std::nullopt;
-  const size_t count = static_cast<size_t>(points);
   std::string data(count * step, '\0');
   in.read(data.data(), static_cast<std::streamsize>(data.size()));
-  if (static_cast<size_t>(in.gcount()) != data.size()) return std::nullopt;
+  if (static_cast<size_t>(in.gcount()) != data.size()) {
+    Fail(path.string(), ": cannot read ", data.size(), " bytes of PCD data");
+  }
   const bool time_is_float = ft != nullptr && ft->type == 'F';
   LidarSweep sweep;
   sweep.points.reserve(count);
@@ -245,7 +281,8 @@ LidarSweep ReadPcdSweepWithPcl(const fs::path& path) {
 #ifdef DND_HAVE_PCL
   pcl::PCLPointCloud2 cloud;
   pcl::PCDReader reader;
-  // PCL prints its own complaints to stderr; the error below names the file.
+  // PCL would print its own complaints to stderr; the error below names the file instead.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   int status = -1;
   try {
     status = reader.read(path.string(), cloud);

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <map>
 #include <set>
+#include <utility>
 
 #include "core/image.h"
 #include "core/split.h"
@@ -315,8 +316,11 @@ PackedFrame ReadPackedFrame(const Split& split, const FrameRecord& frame,
     ++summary->frames_without_mask;
     packed.mask = cv::Mat::zeros(h, w, CV_8UC1);
   } else {
-    packed.mask = ResizeMask(ReadInstanceMask(split.Resolve(frame.mask)), w, h,
-                             StrCat(frame.mask, ": frame ", frame.id));
+    InstanceMask mask = ReadInstanceMask(split.Resolve(frame.mask));
+    Check(mask.width == frame.camera.width && mask.height == frame.camera.height, frame.mask,
+          ": frame ", frame.id, " mask is ", mask.width, "x", mask.height, ", its camera ",
+          frame.camera.width, "x", frame.camera.height);
+    packed.mask = ResizeMask(std::move(mask), w, h, StrCat(frame.mask, ": frame ", frame.id));
   }
   return packed;
 }
@@ -408,6 +412,7 @@ void PackOptions::Check() const {
 PackSummary WritePack(const PackOptions& options) {
   options.Check();
   const Split split = ReadSplit(options.split_dir);
+  CheckUniqueFrameIds(split);
   const std::string split_hash = SplitHash(options.split_dir);
   const SplitInfo& info = split.info;
   if (!options.sparse_variant.empty()) {
