@@ -90,6 +90,14 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddInt("max-steps", &o.max_steps, "Stop after this many steps in total (-1: none).");
   parser.AddDouble("max-minutes", &o.max_minutes, "Stop after this many minutes (-1: none).");
   parser.AddFlag("resume", &o.resume, "Continue from RUN's last checkpoint.");
+  parser.AddFlag("distributed", &o.distributed,
+                 "Train as one rank of a c10d group: rendezvous from RANK/WORLD_SIZE/MASTER_ADDR/"
+                 "MASTER_PORT (torchrun) or SLURM_PROCID/SLURM_NTASKS (srun); --batch is per "
+                 "rank; only rank 0 writes RUN.");
+  parser.AddChoice("backend", &o.backend, {"gloo", "nccl"},
+                   "--distributed backend: gloo (CPU) or nccl (CUDA, if the LibTorch has it).");
+  parser.AddDouble("dist-timeout", &o.dist_timeout_s,
+                   "Seconds the ranks wait for each other (rendezvous and every collective).");
   parser.AddFlag("quiet", &quiet, "No progress display.");
   parser.AddString("speed-test", &speed_test,
                    "WxH: only time the network (train images/s, inference ms/image) on random "

@@ -15,8 +15,10 @@
 
 #include "model/batch.h"
 #include "model/depth_range.h"
+#include "model/distributed_env.h"
 #include "model/losses.h"
 #include "model/network.h"
+#include "model/process_group.h"
 #include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -95,7 +97,7 @@ nlohmann::ordered_json NetworkJson(const NetworkOptions& n) {
 }
 
 std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRange& range,
-                       const PackManifest& pack) {
+                       const PackManifest& pack, int world_size) {
   nlohmann::ordered_json json;
   auto str = [&](const char* key, const std::string& value) { json[key] = value; };
   auto num = [&](const char* key, double value) { json[key] = value; };
@@ -122,6 +124,12 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   num("nsc_threshold_deg", r.threshold_deg);
   integer("workers", o.workers);
   integer("prefetch", o.prefetch);
+  if (o.distributed) {
+    json["distributed"] = {{"world_size", world_size},
+                           {"backend", o.backend},
+                           {"global_batch", static_cast<int64_t>(o.batch) * world_size},
+                           {"batchnorm", "per process (LibTorch has no C++ SyncBatchNorm)"}};
+  }
   json["network"] = NetworkJson(r.network);
   json["depth_range"] = {{"min_source", range.min_source}, {"max_source", range.max_source}};
   str("split_sha256", pack.split_sha256);
@@ -267,12 +275,101 @@ void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndN
                *start_epoch, static_cast<long long>(*step));
 }
 
+// With --distributed: connects to the group the environment describes; nullptr otherwise.
+std::unique_ptr<DistributedGroup> ConnectIfDistributed(const TrainOptions& options) {
+  if (!options.distributed) return nullptr;
+  const DistributedEnv env = ParseDistributedEnv();
+  DistributedGroupOptions group_options;
+  group_options.backend = options.backend;
+  group_options.timeout_s = options.dist_timeout_s;
+  std::printf("distributed: rank %d of %d (local rank %d, from %s), %s at %s:%d, timeout %.0f s\n",
+              env.rank, env.world_size, env.local_rank, env.source.c_str(), options.backend.c_str(),
+              env.master_addr.c_str(), env.master_port, options.dist_timeout_s);
+  std::fflush(stdout);
+  return DistributedGroup::Connect(env, group_options);
+}
+
+// The network's parameters and buffers (BatchNorm's running statistics), in registration order.
+std::vector<torch::Tensor> ParametersAndBuffers(DndNet& net) {
+  std::vector<torch::Tensor> tensors = net->parameters();
+  for (const torch::Tensor& b : net->buffers()) tensors.push_back(b);
+  return tensors;
+}
+
+// Checks that every rank resumes from the same epoch and step as rank 0 (they read RUN's
+// checkpoint themselves), then gives every rank rank 0's weights.
+void JoinGroup(DistributedGroup& group, DndNet& net, int start_epoch, int64_t step) {
+  const torch::Tensor position =
+      torch::tensor({static_cast<double>(start_epoch), static_cast<double>(step)});
+  Check(group.MaxDifferenceFromRankZero({position}) == 0, "distributed (", group.Describe(),
+        "): the ranks resume from different checkpoints (this one: epoch ", start_epoch, ", step ",
+        step, "); RUN must be one folder every rank reads");
+  group.BroadcastFromRankZero(ParametersAndBuffers(net));
+}
+
+// Writes config.json and provenance.json (rank 0 only).
+void WriteRunFiles(const TrainOptions& options, const Resolved& resolved, const DepthRange& range,
+                   const PackManifest& m, int world_size, size_t centres, int64_t with_neighbour) {
+  const fs::path run(options.run_dir);
+  WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, range, m, world_size));
+  Provenance provenance = Provenance::ForCurrentProcess();
+  provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);
+  provenance.AddInputHash("split", m.split_dir, m.split_sha256);
+  provenance.versions["libtorch"] = TORCH_VERSION;
+  provenance.notes.push_back(StrCat("centres ", centres, ", with a neighbour ", with_neighbour,
+                                    ", variant ", options.variant));
+  if (options.distributed) {
+    provenance.notes.push_back(StrCat("distributed: ", world_size, " ranks (", options.backend,
+                                      "), batch ", options.batch, " per rank"));
+  }
+  provenance.WriteToDirectory(run);
+}
+
+// Opens RUN/log.csv, appending when resuming after a finished epoch (rank 0 only).
+void OpenLog(const fs::path& run, bool append, std::ofstream* log) {
+  log->open(run / "log.csv", append ? std::ios::app : std::ios::trunc);
+  Check(static_cast<bool>(*log), (run / "log.csv").string(), ": cannot open for writing");
+  if (!append) {
+    *log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
+            "s,nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share\n";
+  }
+}
+
+// Replaces one step's losses by the ranks' means and NSC counts by their sums; `out_of_time`
+// becomes true on every rank when it is true on any (so that all stop at the same step).
+void MeanOverRanks(DistributedGroup& group, StepLosses* losses, double* total, bool* out_of_time) {
+  const std::vector<double> sums = group.SumAcrossRanks(
+      {*total, losses->depth, losses->photometric, losses->smoothness, losses->flow_shape,
+       losses->normal_scale, static_cast<double>(losses->nsc.people),
+       static_cast<double>(losses->nsc.active_people), *out_of_time ? 1.0 : 0.0});
+  const double n = group.world_size();
+  *total = sums[0] / n;
+  losses->depth = sums[1] / n;
+  losses->photometric = sums[2] / n;
+  losses->smoothness = sums[3] / n;
+  losses->flow_shape = sums[4] / n;
+  losses->normal_scale = sums[5] / n;
+  losses->nsc.people = static_cast<int64_t>(sums[6]);
+  losses->nsc.active_people = static_cast<int64_t>(sums[7]);
+  *out_of_time = sums[8] > 0;
+}
+
+// Prints how far this rank's parameters are from rank 0's (0: the same weights) and fails when
+// they differ (BatchNorm's running statistics are per rank and not compared).
+void CheckRanksAgree(DistributedGroup& group, DndNet& net) {
+  const double difference = group.MaxDifferenceFromRankZero(net->parameters());
+  std::printf("distributed (%s): max |weight - rank 0's| = %.3g\n", group.Describe().c_str(),
+              difference);
+  Check(difference <= 1e-6, "distributed (", group.Describe(),
+        "): the ranks' weights differ from rank 0's by up to ", difference);
+}
+
 }  // namespace
 
 void TrainOptions::Check() const {
   dnd::Check(!pack_dir.empty(), "--pack is required");
-  dnd::Check(preset == "none" || preset == "paper", "--preset must be none or paper, got '",
-             preset, "'");
+  dnd::Check(preset == "none" || preset == "paper", "--preset must be none or paper, got '", preset,
+             "'");
   DepthLossKindFromName(depth_loss);
   NormalScaleRequiresGround(nsc_ground);
   dnd::Check(!run_dir.empty(), "--out is required");
@@ -287,6 +384,10 @@ void TrainOptions::Check() const {
   dnd::Check(nsc_threshold_deg < 90, "--nsc-threshold-deg must be < 90");
   dnd::Check(workers >= 1 && prefetch >= 1, "--workers and --prefetch must be >= 1");
   dnd::Check(threads >= 0, "--threads must be >= 0");
+  DistributedGroupOptions group;
+  group.backend = backend;
+  group.timeout_s = dist_timeout_s;
+  group.Check();
   dnd::Check(weights.depth >= 0 && weights.photometric >= 0 && weights.smoothness >= 0 &&
                  weights.flow_shape >= 0 && weights.normal_scale >= 0,
              "loss weights must be >= 0");
@@ -307,6 +408,10 @@ TrainSummary RunTraining(const TrainOptions& given) {
   const TrainOptions options = ApplyPreset(given);
   const torch::Device device = ParseDevice(options.device);
   SetThreads(options.threads);
+  const std::unique_ptr<DistributedGroup> group = ConnectIfDistributed(options);
+  const int rank = group ? group->rank() : 0;
+  const int world_size = group ? group->world_size() : 1;
+  if (rank != 0) Progress::SetQuiet(true);
   PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
   const DepthRange range = ChooseDepthRange(options.min_depth_m, options.max_depth_m, m);
@@ -323,6 +428,8 @@ TrainSummary RunTraining(const TrainOptions& given) {
   }
   const std::vector<int64_t> centres = pack.CentreIndices();
   Check(!centres.empty(), options.pack_dir, ": the pack has no centre frames");
+  Check(static_cast<int64_t>(centres.size()) >= world_size, options.pack_dir, ": ", centres.size(),
+        " centre frames cannot be shared by ", world_size, " ranks");
   int64_t with_neighbour = 0;
   for (int64_t i : centres) {
     const int32_t* nb = pack.neighbors.As<int32_t>() + 2 * i;
@@ -330,7 +437,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   }
 
   const fs::path run(options.run_dir);
-  CreateDirectories(run);
+  if (rank == 0) CreateDirectories(run);
   torch::manual_seed(static_cast<uint64_t>(options.seed));
   DndNet net(resolved.network);
   if (!options.init_weights.empty()) LoadEncoderWeights(net->rgb_encoder, options.init_weights);
@@ -342,29 +449,22 @@ TrainSummary RunTraining(const TrainOptions& given) {
   int start_epoch = 0;
   int64_t step = 0;
   if (options.resume) ResumeFromCheckpoint(run, device, net, optimizer, &start_epoch, &step);
-  WriteFileAtomic(run / "config.json", ConfigJson(options, resolved, range, m));
-  Provenance provenance = Provenance::ForCurrentProcess();
-  provenance.AddInputFile("pack_manifest", fs::path(options.pack_dir) / kPackManifestFileName);
-  provenance.AddInputHash("split", m.split_dir, m.split_sha256);
-  provenance.versions["libtorch"] = TORCH_VERSION;
-  provenance.notes.push_back(StrCat("centres ", centres.size(), ", with a neighbour ",
-                                    with_neighbour, ", variant ", options.variant));
-  provenance.WriteToDirectory(run);
+  if (group) JoinGroup(*group, net, start_epoch, step);
+  // The FSC coin differs per rank (the initialisation above does not: rank 0's is broadcast).
+  torch::manual_seed(static_cast<uint64_t>(options.seed) + 7919u * static_cast<uint64_t>(rank));
+  if (rank == 0)
+    WriteRunFiles(options, resolved, range, m, world_size, centres.size(), with_neighbour);
+  std::ofstream log;
+  if (rank == 0) OpenLog(run, options.resume && start_epoch > 0, &log);
 
-  const bool append = options.resume && start_epoch > 0;
-  std::ofstream log(run / "log.csv", append ? std::ios::app : std::ios::trunc);
-  Check(static_cast<bool>(log), (run / "log.csv").string(), ": cannot open for writing");
-  if (!append) {
-    log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
-           "s,nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share\n";
-  }
-
-  const int64_t batch = std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()));
-  const int64_t steps_per_epoch = static_cast<int64_t>(centres.size()) / batch;
+  const int64_t batch =
+      std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()) / world_size);
+  const int64_t steps_per_epoch = static_cast<int64_t>(centres.size()) / (batch * world_size);
   int64_t total_steps = steps_per_epoch * (options.epochs - start_epoch);
   if (options.max_steps >= 0) total_steps = std::min(total_steps, options.max_steps - step);
   total_steps = std::max<int64_t>(0, total_steps);
-  Progress progress(StrCat("train ", options.variant, " (images)"), total_steps * batch);
+  Progress progress(StrCat("train ", options.variant, " (images)"),
+                    total_steps * batch * world_size);
   const auto start = std::chrono::steady_clock::now();
   TrainSummary summary;
   summary.epochs_done = start_epoch;
@@ -381,27 +481,28 @@ TrainSummary RunTraining(const TrainOptions& given) {
     std::mt19937_64 rng(static_cast<uint64_t>(options.seed) * 1000003u +
                         static_cast<uint64_t>(epoch));
     std::shuffle(order.begin(), order.end(), rng);
-    std::vector<std::vector<int64_t>> batches;
-    for (int64_t s = 0; s < steps_per_epoch; ++s) {
-      batches.emplace_back(order.begin() + s * batch, order.begin() + (s + 1) * batch);
-    }
-    BatchLoader loader(pack, batches, options.workers, options.prefetch);
+    BatchLoader loader(pack, ShardBatches(order, batch, rank, world_size), options.workers,
+                       options.prefetch);
     Batch cpu_batch;
     NormalScaleStats epoch_nsc;  // this epoch so far
     int64_t epoch_steps = 0, epoch_active_steps = 0;
     while (loader.Next(&cpu_batch)) {
       const Batch b = cpu_batch.To(device);
       optimizer.zero_grad();
-      const StepLosses losses =
-          ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed) + step);
+      StepLosses losses = ComputeLosses(
+          net, b, resolved,
+          static_cast<uint64_t>(options.seed) + static_cast<uint64_t>(step * world_size + rank));
       losses.total.backward();
+      if (group) group->AverageGradients(net->parameters());
       optimizer.step();
       ++step;
-      images += b.rgb.size(0);
-      progress.Advance(b.rgb.size(0));
+      images += b.rgb.size(0) * world_size;
+      progress.Advance(b.rgb.size(0) * world_size);
       const double seconds =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       summary.last_total_loss = losses.total.item<double>();
+      bool out_of_time = options.max_minutes > 0 && seconds > 60.0 * options.max_minutes;
+      if (group) MeanOverRanks(*group, &losses, &summary.last_total_loss, &out_of_time);
       Check(std::isfinite(summary.last_total_loss), "step ", step, ": the loss is not finite (",
             summary.last_total_loss, "); lower --lr or check the pack");
       epoch_nsc.people += losses.nsc.people;
@@ -409,32 +510,35 @@ TrainSummary RunTraining(const TrainOptions& given) {
       ++epoch_steps;
       epoch_active_steps += losses.nsc.active_people > 0 ? 1 : 0;
       char line[512];
-      std::snprintf(
-          line, sizeof(line),
-          "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%lld,%lld,%.4f,%.4f\n",
-          static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
-          losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
-          seconds > 0 ? images / seconds : 0.0, static_cast<long long>(losses.nsc.people),
-          static_cast<long long>(losses.nsc.active_people),
-          epoch_nsc.people > 0 ? static_cast<double>(epoch_nsc.active_people) / epoch_nsc.people
-                               : 0.0,
-          static_cast<double>(epoch_active_steps) / static_cast<double>(epoch_steps));
-      log << line;
-      log.flush();
-      if ((options.max_steps >= 0 && step >= options.max_steps) ||
-          (options.max_minutes > 0 && seconds > 60.0 * options.max_minutes)) {
+      std::snprintf(line, sizeof(line),
+                    "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%lld,%lld,%.4f,%.4f\n",
+                    static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
+                    losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
+                    seconds > 0 ? images / seconds : 0.0, static_cast<long long>(losses.nsc.people),
+                    static_cast<long long>(losses.nsc.active_people),
+                    epoch_nsc.people > 0
+                        ? static_cast<double>(epoch_nsc.active_people) / epoch_nsc.people
+                        : 0.0,
+                    static_cast<double>(epoch_active_steps) / static_cast<double>(epoch_steps));
+      if (rank == 0) {
+        log << line;
+        log.flush();
+      }
+      if ((options.max_steps >= 0 && step >= options.max_steps) || out_of_time) {
         stop = true;
         break;
       }
     }
     summary.epochs_done = stop ? epoch : epoch + 1;
-    SaveCheckpoint(run, net, optimizer, summary.epochs_done, step);
+    if (rank == 0) SaveCheckpoint(run, net, optimizer, summary.epochs_done, step);
   }
   progress.Finish();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.steps = step;
   summary.images_per_s = seconds > 0 ? images / seconds : 0;
+  if (group) CheckRanksAgree(*group, net);
+  if (rank != 0) return summary;
   SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net, p); });
   std::printf("trained %s: %lld steps, %d epochs, %.2f images/s, last loss %.6g -> %s\n",
               options.variant.c_str(), static_cast<long long>(step), summary.epochs_done,

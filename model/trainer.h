@@ -8,13 +8,15 @@
 //                        "max_source"} (where the range came from: a flag, the pack's data, or
 //                        the fallback), the pack's split_sha256 and resolution
 //   provenance.json      util/provenance.h
-//   log.csv              one line per step: step, epoch, lr, total, depth, photometric,
-//                        smoothness, flow_shape, normal_scale (the weighted terms' unweighted
-//                        values), images_per_s, nsc_people and nsc_active_people (person
-//                        instances in the batch, and those whose patch B met the ground: NSC
-//                        had a target), nsc_epoch_people_share and nsc_epoch_step_share (over
-//                        the epoch so far: active / people, and steps with an active person;
-//                        an epoch's last line holds the epoch's shares); 0 without NSC
+//   log.csv              one line per step (with --distributed: the ranks' mean losses, the
+//                        sums of their NSC counts, the group's images/s): step, epoch, lr,
+//                        total, depth, photometric, smoothness, flow_shape, normal_scale (the
+//                        weighted terms' unweighted values), images_per_s, nsc_people and
+//                        nsc_active_people (person instances in the batch, and those whose patch B
+//                        met the ground: NSC had a target), nsc_epoch_people_share and
+//                        nsc_epoch_step_share (over the epoch so far: active / people, and steps
+//                        with an active person; an epoch's last line holds the epoch's shares); 0
+//                        without NSC
 //   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
 //                        "step": steps done}): written at the end of every epoch, state last;
 //                        --resume continues from them
@@ -105,6 +107,15 @@ struct TrainOptions {
   double max_minutes = -1;
   // Continue from RUN's checkpoint.
   bool resume = false;
+  // Train as one rank of a group (model/process_group.h), the rendezvous read from the
+  // environment (model/distributed_env.h): rank 0's weights are broadcast, each rank takes a
+  // disjoint shard of every epoch (--batch is per rank), gradients are averaged, and only
+  // rank 0 writes RUN. RUN must be on a filesystem every rank reads (for --resume).
+  bool distributed = false;
+  // gloo (CPU) | nccl (CUDA, where the LibTorch has it).
+  std::string backend = "gloo";
+  // Seconds the rendezvous and each collective wait for the other ranks.
+  double dist_timeout_s = 120;
 
   // Throws dnd::Error naming the option for a bad value.
   void Check() const;
@@ -125,11 +136,11 @@ TrainSummary RunTraining(const TrainOptions& options);
 // Upsamples one predicted map from the network's size to the split's: `inverse_depth_in`
 // (1/m, in_w x in_h, row-major) of the frame `frame_id` of the test pack's split into
 // `depth_out` (metres, out_w x out_h). `dnd predict` passes one guided by the frame's RGB
-// (benchmark/baselines/joint_bilateral_upsample.h); without one the inverse depth is upsampled bilinearly.
-using DepthUpsampler =
-    std::function<void(const std::string& frame_id, int64_t in_w, int64_t in_h,
-                       const float* inverse_depth_in, int64_t out_w, int64_t out_h,
-                       float* depth_out)>;
+// (benchmark/baselines/joint_bilateral_upsample.h); without one the inverse depth is upsampled
+// bilinearly.
+using DepthUpsampler = std::function<void(const std::string& frame_id, int64_t in_w, int64_t in_h,
+                                          const float* inverse_depth_in, int64_t out_w,
+                                          int64_t out_h, float* depth_out)>;
 
 // Everything `dnd predict` takes.
 struct PredictOptions {

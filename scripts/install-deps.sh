@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev nlohmann-json3-dev
   libopencv-dev libopenimageio-dev openimageio-tools
   libpcl-dev libvtk9-dev libembree-dev libhdf5-dev libmatio-dev libsqlite3-dev
-  libtorch-dev colmap
+  libtorch-dev libgloo-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format clang-tidy clang libclang-rt-14-dev
   python3 python3-numpy python3-torch
