@@ -4,7 +4,7 @@ if(NOT sources)
   return()
 endif()
 if(NOT "reports" IN_LIST DND_FOLDERS)
-  list(FILTER sources EXCLUDE REGEX "(report_bench|experiment_report)\\.cc$")
+  list(FILTER sources EXCLUDE REGEX "(report_bench|experiment_report|experiment_curves)\\.cc$")
 endif()
 dnd_library(dnd_benchmark ${sources})
 # dnd_metrics_testing: the synthetic data `dnd bench eval` and `dnd bench ipbasic` time.

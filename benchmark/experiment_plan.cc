@@ -73,6 +73,12 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
                       "--quiet"};
     Append(ingest, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
     cell.commands = {synth, ingest};
+    for (const auto& [variant, flags] : dataset.sparse_variants) {
+      Command sparsify = {"{dnd}",        "sparsify",         "--split",
+                          dir + "/split", "--sparse-variant", variant};
+      Append(sparsify, FlagsToArgs(flags, dataset.name + ".sparse_variants." + variant));
+      cell.commands.push_back(sparsify);
+    }
   }
   cell.config["kind"] = "data";
   cell.config["dataset"] = dataset.name;
@@ -104,16 +110,55 @@ PlannedCell PackCell(const ExperimentDataset& dataset, int64_t seed,
   return cell;
 }
 
+PlannedCell NewCell(const std::string& name, const char* kind, const std::string& dataset,
+                    const std::string& method, int64_t data_seed, int64_t train_seed) {
+  PlannedCell cell;
+  cell.name = name;
+  cell.kind = kind;
+  cell.dataset = dataset;
+  cell.method = method;
+  cell.data_seed = data_seed;
+  cell.train_seed = train_seed;
+  return cell;
+}
+
+Command TrainCommand(const std::string& pack, const std::string& run_dir,
+                     const ExperimentMethod& method, int64_t train_seed,
+                     const ExperimentBudget& budget) {
+  Command train = {"{dnd}",  "train", "--pack", pack + "/train",
+                   "--out",  run_dir, "--seed", std::to_string(train_seed),
+                   "--quiet"};
+  json train_flags = budget.train;
+  train_flags.update(method.train);
+  Append(train, FlagsToArgs(train_flags, method.name + ".train"));
+  return train;
+}
+
+// The training a sweep's points of one dnd method share.
+std::string TrainCellName(const ExperimentDataset& dataset, int64_t data_seed,
+                          const ExperimentMethod& method, int64_t train_seed) {
+  return "train." + dataset.name + SeedSuffix(dataset, data_seed) + "." + method.sweep_base + ".t" +
+         std::to_string(train_seed);
+}
+
+PlannedCell TrainCell(const ExperimentDataset& dataset, int64_t data_seed,
+                      const ExperimentMethod& method, int64_t train_seed,
+                      const ExperimentBudget& budget) {
+  PlannedCell cell = NewCell(TrainCellName(dataset, data_seed, method, train_seed), "train",
+                             dataset.name, method.sweep_base, data_seed, train_seed);
+  cell.dependencies = {PackCellName(dataset, data_seed)};
+  cell.commands = {TrainCommand(CellDir(PackCellName(dataset, data_seed)),
+                                CellDir(cell.name) + "/run", method, train_seed, budget)};
+  cell.config["kind"] = "train";
+  cell.config["commands"] = cell.commands;
+  return cell;
+}
+
 PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& dataset,
                        int64_t data_seed, const ExperimentMethod& method, int64_t train_seed,
                        const ExperimentBudget& budget) {
-  PlannedCell cell;
-  cell.name = MethodCellName(spec, dataset, data_seed, method, train_seed);
-  cell.kind = "method";
-  cell.dataset = dataset.name;
-  cell.method = method.name;
-  cell.data_seed = data_seed;
-  cell.train_seed = train_seed;
+  PlannedCell cell = NewCell(MethodCellName(spec, dataset, data_seed, method, train_seed), "method",
+                             dataset.name, method.name, data_seed, train_seed);
   cell.dependencies = {DataCellName(dataset, data_seed)};
   const std::string dir = CellDir(cell.name);
   const std::string split = SplitOf(dataset, data_seed);
@@ -130,16 +175,38 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
   } else if (method.kind == "dnd") {
     const std::string pack = CellDir(PackCellName(dataset, data_seed));
     cell.dependencies.push_back(PackCellName(dataset, data_seed));
-    Command train = {"{dnd}",  "train",      "--pack", pack + "/train",
-                     "--out",  dir + "/run", "--seed", std::to_string(train_seed),
-                     "--quiet"};
-    json train_flags = budget.train;
-    train_flags.update(method.train);
-    Append(train, FlagsToArgs(train_flags, method.name + ".train"));
-    Command predict = {"{dnd}",        "predict", "--model",     dir + "/run", "--pack",
-                       pack + "/test", "--out",   dir + "/pred", "--quiet"};
+    std::string model = dir + "/run";
+    std::string test_pack = pack + "/test";
+    if (method.sweep_base.empty()) {
+      cell.commands = {TrainCommand(pack, model, method, train_seed, budget)};
+    } else {
+      // A sweep's points share one training; each packs the test frames with its variant.
+      const std::string train_cell = TrainCellName(dataset, data_seed, method, train_seed);
+      cell.dependencies.push_back(train_cell);
+      model = CellDir(train_cell) + "/run";
+      if (!method.sparse_variant.empty()) {
+        test_pack = dir + "/test_pack";
+        Command test = {"{dnd}",
+                        "pack",
+                        "--split",
+                        split,
+                        "--partition",
+                        "test",
+                        "--out",
+                        test_pack,
+                        "--quiet",
+                        "--sparse-variant",
+                        method.sparse_variant};
+        json test_flags = budget.pack;
+        test_flags.erase("limit-frames");
+        Append(test, FlagsToArgs(test_flags, "budget.pack"));
+        cell.commands.push_back(test);
+      }
+    }
+    Command predict = {"{dnd}",   "predict", "--model",     model,    "--pack",
+                       test_pack, "--out",   dir + "/pred", "--quiet"};
     Append(predict, FlagsToArgs(method.predict, method.name + ".predict"));
-    cell.commands = {train, predict};
+    cell.commands.push_back(predict);
     pred = dir + "/pred/depth.npy";
   } else {  // external
     std::string pattern = method.pred;
@@ -208,6 +275,10 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
     for (int64_t data_seed : dataset.seeds) {
       for (const ExperimentMethod& method : spec.methods) {
         for (int64_t train_seed : method.seeds) {
+          if (method.kind == "dnd" && !method.sweep_base.empty()) {
+            PlannedCell train = TrainCell(dataset, data_seed, method, train_seed, budget);
+            if (plan.Find(train.name) == nullptr) plan.cells.push_back(std::move(train));
+          }
           plan.cells.push_back(MethodCell(spec, dataset, data_seed, method, train_seed, budget));
         }
       }

@@ -11,6 +11,10 @@
 //                                 (step budget) and `dnd predict` into pred/; external: nothing;
 //                                 then `dnd eval` per protocol into RESULT.json (the first
 //                                 protocol) and RESULT.<protocol>.json (the others)
+//   train.<dataset>[.s<seed>].<method>.t<train seed>
+//                                 sweeps only: the `dnd train` a dnd method's points share; each
+//                                 point's cell packs the test partition with its sparse variant
+//                                 into test_pack/ (none for the split's own sparse) and predicts
 //   compare.<method cell>         `dnd compare` of the compare_to method's cell against this one
 //                                 into compare.json
 // Commands name the dnd binary "{dnd}" and the output folder "{out}", so the config hash does not
@@ -30,7 +34,7 @@ namespace dnd {
 // One cell of a plan.
 struct PlannedCell {
   std::string name;
-  // data | pack | method | compare
+  // data | pack | train | method | compare
   std::string kind;
   std::string dataset;
   std::string method;

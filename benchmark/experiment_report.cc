@@ -6,6 +6,7 @@
 #include <map>
 #include <set>
 
+#include "benchmark/experiment_curves.h"
 #include "benchmark/experiment_plan.h"
 #include "benchmark/experiment_runner.h"
 #include "benchmark/experiment_table.h"
@@ -284,8 +285,10 @@ ExperimentReportSummary WriteExperimentReport(const fs::path& run_dir,
   const std::string last_run = ReadSummaryLine(run_dir);
   if (!last_run.empty()) report.AddParagraph(last_run);
   report.AddHtml(
-      "<nav><a href=\"#results\">results</a><a href=\"#compare\">paired differences</a><a "
-      "href=\"#plots\">plots</a><a href=\"#datasets\">per-dataset reports</a><a "
+      std::string("<nav><a href=\"#results\">results</a><a href=\"#compare\">paired "
+                  "differences</a>") +
+      (spec.sweep.points.empty() ? "" : "<a href=\"#sweep\">sweep</a>") +
+      "<a href=\"#plots\">plots</a><a href=\"#datasets\">per-dataset reports</a><a "
       "href=\"#conventions\">conventions</a><a href=\"#provenance\">provenance</a></nav>");
   report.AddHtml("<a id=\"results\"></a>");
   report.AddParagraph(
@@ -313,6 +316,19 @@ ExperimentReportSummary WriteExperimentReport(const fs::path& run_dir,
         "Cells without a current result (not run, failed, or from another "
         "configuration): " +
         names + ".");
+  }
+  if (!spec.sweep.points.empty()) {
+    report.AddHtml("<a id=\"sweep\"></a>");
+    for (const ExperimentDataset& dataset : spec.datasets) {
+      const std::string curves = SweepCurvesHtml(inputs[0], dataset);
+      report.AddHeading("Against " + spec.sweep.name + ", " + dataset.label + " (protocol " +
+                        inputs[0].protocol + "; mean over each point's cells)");
+      if (curves.empty()) {
+        report.AddParagraph("No sweep point with an x value has a result.");
+      } else {
+        report.AddHtml(curves);
+      }
+    }
   }
   report.AddHtml("<a id=\"compare\"></a>");
   AddComparisons(inputs[0], reference, &report);
@@ -352,6 +368,10 @@ ExperimentReportSummary WriteExperimentReport(const fs::path& run_dir,
     const Split split = ReadSplit(split_dir);
     report.AddHeading("Error against crowd density, " + where);
     report.AddHtml(CrowdDensityPlotHtml(results, split));
+    if (std::isfinite(spec.crowd_split)) {
+      report.AddHeading("Crowded frames against the rest, " + where);
+      AddCrowdSplitTables(results, split, spec.crowd_split, &report);
+    }
     // The dataset's own report: qualitative grid, worst frames, drill-down pages.
     const std::string name =
         dataset.name +

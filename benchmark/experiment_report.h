@@ -8,9 +8,10 @@
 //                     several seeds; best of the suite's rows bold; the paper's published values
 //                     as rows marked "(paper, real data)"; columns sort on a click. Then the
 //                     `dnd compare` matrix of every method against the reference per dataset
-//                     and seed pair, the plots per dataset (depth bins, crowd density,
-//                     histograms), the cells without a current result, conventions and
-//                     provenance
+//                     and seed pair, the sweep's curves (experiment_curves.h), the plots per
+//                     dataset (depth bins, crowd density, histograms; with crowd_split, the
+//                     tables on the crowded frames and on the rest), the cells without a current
+//                     result, conventions and provenance
 //   <dataset>[.s<seed>]/  the evaluation report of the dataset's first data seed and each
 //                     method's first training seed (reports/eval_report.h): qualitative grid,
 //                     worst frames, one drill-down page per frame; written when the split and the

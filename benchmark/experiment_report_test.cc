@@ -2,12 +2,17 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <functional>
+#include <map>
 
 #include "benchmark/experiment_cell.h"
 #include "benchmark/experiment_plan.h"
 #include "benchmark/experiment_runner.h"
 #include "benchmark/paper_values.h"
+#include "core/split.h"
 #include "core_io/depth_io.h"
 #include "metrics/evaluate.h"
 #include "metrics/testing/synthetic_eval_data.h"
@@ -37,7 +42,31 @@ struct FakeRun {
   ExperimentPlan plan;
 };
 
-FakeRun MakeFakeRun(const fs::path& dir) {
+const char* kFakeExperiment = R"({
+    "schema": "dnd.experiment", "schema_version": 1, "name": "fake", "title": "Fake <b>table</b>",
+    "paper_table": "table1", "protocols": ["dnd"],
+    "budgets": {"smoke": {}, "quick": {}, "full": {}},
+    "datasets": [{"name": "metro", "label": "Metro", "paper_dataset": "MS", "kind": "split",
+                  "path": "split"}],
+    "methods": [
+      {"name": "good", "label": "Good", "kind": "baseline", "baseline": {"method": "nearest"}},
+      {"name": "evil", "label": "<script>alert(1)</script>", "kind": "baseline",
+       "baseline": {"method": "delaunay"}},
+      {"name": "bad", "label": "Bad", "kind": "baseline", "baseline": {"method": "bilateral"}},
+      {"name": "dnd", "label": "DnD full", "paper_row": "DnD", "kind": "dnd", "seeds": [1, 2]}
+    ]})";
+
+// The log-noise of a method cell's prediction.
+double FakeNoise(const ExperimentMethod& method) {
+  const std::map<std::string, double> base = {
+      {"good", 0.02}, {"evil", 0.15}, {"bad", 0.4}, {"dnd", 0.08}};
+  const std::string name = method.sweep_base.empty() ? method.name : method.sweep_base;
+  return base.at(name) * (std::isfinite(method.sweep_x) ? method.sweep_x : 1.0);
+}
+
+// `edit` may change the experiment (given the split's folder) before it is written.
+FakeRun MakeFakeRun(const fs::path& dir,
+                    const std::function<void(json*, const fs::path&)>& edit = {}) {
   Progress::SetQuiet(true);
   fs::remove_all(dir);
   std::vector<SyntheticSplitFrame> frames;
@@ -52,19 +81,9 @@ FakeRun MakeFakeRun(const fs::path& dir) {
     frames.push_back(frame);
   }
   WriteSyntheticSplit(dir / "split", frames, {0.1, 100.0});
-  WriteFileAtomic(dir / "fake.json", R"({
-    "schema": "dnd.experiment", "schema_version": 1, "name": "fake", "title": "Fake <b>table</b>",
-    "paper_table": "table1", "protocols": ["dnd"],
-    "budgets": {"smoke": {}, "quick": {}, "full": {}},
-    "datasets": [{"name": "metro", "label": "Metro", "paper_dataset": "MS", "kind": "split",
-                  "path": "split"}],
-    "methods": [
-      {"name": "good", "label": "Good", "kind": "baseline", "baseline": {"method": "nearest"}},
-      {"name": "evil", "label": "<script>alert(1)</script>", "kind": "baseline",
-       "baseline": {"method": "delaunay"}},
-      {"name": "bad", "label": "Bad", "kind": "baseline", "baseline": {"method": "bilateral"}},
-      {"name": "dnd", "label": "DnD full", "paper_row": "DnD", "kind": "dnd", "seeds": [1, 2]}
-    ]})");
+  json experiment = json::parse(kFakeExperiment);
+  if (edit) edit(&experiment, dir / "split");
+  WriteFileAtomic(dir / "fake.json", experiment.dump(2));
   FakeRun run{dir / "run", ReadExperimentSpec(dir / "fake.json"), {}};
   run.plan = PlanExperiment(run.spec, "smoke");
   json record;
@@ -73,8 +92,6 @@ FakeRun MakeFakeRun(const fs::path& dir) {
   record["experiment"] = json::parse(ReadFileToString(run.spec.path));
   CreateDirectories(run.dir);
   WriteFileAtomic(run.dir / "experiment.json", record.dump(2));
-  const std::map<std::string, double> noise = {
-      {"good", 0.02}, {"evil", 0.15}, {"bad", 0.4}, {"dnd", 0.08}};
   std::map<std::string, std::string> ids;
   uint64_t seed = 0;
   for (const PlannedCell& cell : run.plan.cells) {
@@ -88,7 +105,8 @@ FakeRun MakeFakeRun(const fs::path& dir) {
       CreateDirectories(pred);
       for (const SyntheticSplitFrame& frame : frames) {
         WriteDepth(pred / (frame.id + ".tiff"),
-                   MakeNoisyPrediction(frame.gt, noise.at(cell.method), 40 + ++seed),
+                   MakeNoisyPrediction(frame.gt, FakeNoise(*run.spec.FindMethod(cell.method)),
+                                       40 + ++seed),
                    DefaultDepthEncoding());
       }
       WritePredictionInfo(pred, PredictionInfo());
@@ -184,6 +202,68 @@ TEST(ExperimentReport, TablesPaperRowsComparisonsPlotsAndDatasetReport) {
               Count(ReadFileToString(dir / "report" / "metro" / "index.html"), "_rgb.png") > 0);
   EXPECT_TRUE(fs::exists(dir / "report" / "provenance.json"));
   EXPECT_NE(html.find("metro.good/RESULT.json sha256"), std::string::npos);
+}
+
+TEST(ExperimentReport, SweepCurvesWithThePapersRowsAndCrowdTables) {
+  const fs::path dir = fs::path(DND_BINARY_DIR) / "test_tmp" / "experiment_report_sweep";
+  double median_density = 0;
+  const FakeRun run = MakeFakeRun(dir, [&](json* j, const fs::path& split_dir) {
+    (*j)["paper_table"] = "orientation_noise";
+    (*j)["methods"] = json::array({(*j)["methods"][0], (*j)["methods"][3]});  // good, dnd
+    (*j)["sweep"] = json::parse(R"({"name": "rotation <x>", "x_label": "deg",
+        "paper_parameter": "orientation_error_deg", "points": [
+        {"name": "a", "x": 1, "sparse_variant": "va"}, {"name": "b", "x": 2, "sparse_variant": "vb"},
+        {"name": "c", "x": 4}, {"name": "own", "label": "own"}]})");
+    // The split's median crowd density: both sides of the crowd split have frames.
+    std::vector<double> densities;
+    for (const FrameRecord& frame : ReadSplit(split_dir).frames) {
+      densities.push_back(frame.stats.crowd_density);
+    }
+    std::sort(densities.begin(), densities.end());
+    median_density = densities[densities.size() / 2];
+    (*j)["crowd_split"] = median_density;
+  });
+  ASSERT_GT(median_density, 0);
+  ASSERT_EQ(run.spec.methods.size(), 8u);
+  ExperimentReportOptions options;
+  options.paper_values_dir = DefaultPaperValuesDir();
+  options.frame_pages = false;
+  WriteExperimentReport(run.dir, options, dir / "report");
+  const std::string html = ReadFileToString(dir / "report" / "index.html");
+  // Four curves (delta1 and RMSE, F+B and F), each with the two swept methods and the paper's
+  // DnD row over its orientation errors; the sweep's name is escaped.
+  EXPECT_EQ(Count(html, "against rotation &lt;x&gt;</text>"), 4) << html.substr(0, 2000);
+  EXPECT_EQ(Count(html, "<polyline"), 4 * 3);
+  EXPECT_EQ(Count(html, "<title>DnD (paper, real data)</title>"), 4);
+  EXPECT_EQ(Count(html, "against rotation <x>"), 0);
+  // Noise grows with x: the good method's RMSE line rises from x = 1 to x = 4 (3 markers).
+  const EvaluationResult a = ReadResult(run.dir / "cells" / "metro.good-a" / "RESULT.json");
+  const EvaluationResult c = ReadResult(run.dir / "cells" / "metro.good-c" / "RESULT.json");
+  EXPECT_LT(a.regions[kRegionFB].mean.rmse_m, c.regions[kRegionFB].mean.rmse_m);
+  // Crowd tables: the frames at or above the split and the rest, every method in each.
+  EXPECT_NE(html.find("Crowded frames against the rest, Metro"), std::string::npos);
+  const size_t dense = html.find("Frames with crowd density &gt;=");
+  const size_t rest = html.find("The other frames (crowd density &lt;");
+  ASSERT_NE(dense, std::string::npos);
+  ASSERT_NE(rest, std::string::npos);
+  const std::string dense_table = html.substr(dense, rest - dense);
+  EXPECT_EQ(Count(dense_table, "<tr>") - 1, 8) << dense_table;
+  // Its entries are the means over those frames alone.
+  std::map<std::string, double> density;
+  for (const FrameRecord& frame : ReadSplit(dir / "split").frames) {
+    density[frame.id] = frame.stats.crowd_density;
+  }
+  double sum = 0;
+  int n = 0;
+  for (const ImageResult& image : a.images) {
+    if (!image.in_average[kRegionFB] || density.at(image.frame_id) < median_density) continue;
+    sum += image.metrics[kRegionFB].abs_rel;
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  ASSERT_LT(n, static_cast<int>(a.images.size()));
+  EXPECT_NE(dense_table.find(FormatMetric(sum / n) + "</span> / "), std::string::npos)
+      << FormatMetric(sum / n) << dense_table;
 }
 
 TEST(ExperimentReport, BadInputIsOneLineError) {

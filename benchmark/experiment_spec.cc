@@ -111,6 +111,91 @@ FlagMap GetFlags(const json& object, const char* key, const std::string& where,
   return flags;
 }
 
+// A dataset's sparse_variants: [{name, sparsify: {flag: value}}] of `dnd sparsify`.
+std::vector<std::pair<std::string, FlagMap>> GetSparseVariants(const json& object,
+                                                               const std::string& where) {
+  std::vector<std::pair<std::string, FlagMap>> variants;
+  if (!object.contains("sparse_variants")) return variants;
+  const json& list = object.at("sparse_variants");
+  Check(list.is_array(), where, ": 'sparse_variants' must be an array");
+  static const std::set<std::string> allowed = {
+      "from",        "uniform",    "seed",  "from-model", "colmap-model", "poses",
+      "pose-source", "rotate-deg", "top-k", "partition",  "format",       "scale"};
+  std::set<std::string> names;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string at = where + ": sparse_variants[" + std::to_string(i) + "]";
+    CheckKeys(list[i], {"name", "sparsify"}, at);
+    const std::string name = CheckedName(list[i], at);
+    Check(names.insert(name).second, at, ": variant '", name, "' appears twice");
+    const json flags = list[i].contains("sparsify") ? list[i].at("sparsify") : json::object();
+    Check(flags.is_object(), at, ": 'sparsify' must be a JSON object of {flag: value}");
+    for (const auto& [flag, value] : flags.items()) {
+      Check(allowed.count(flag) == 1, at, ": sparsify flag '", flag,
+            "' is not allowed (--split and --sparse-variant are set by the runner)");
+    }
+    FlagsToArgs(flags, at);  // checks the value types
+    variants.push_back({name, flags});
+  }
+  return variants;
+}
+
+ExperimentSweep ParseSweep(const json& object, const std::string& where) {
+  CheckKeys(object, {"name", "x_label", "log_x", "paper_parameter", "points"}, where);
+  ExperimentSweep sweep;
+  sweep.name = GetString(object, "name", where, "", true);
+  sweep.x_label = GetString(object, "x_label", where, sweep.name);
+  sweep.paper_parameter = GetString(object, "paper_parameter", where, "");
+  if (object.contains("log_x")) {
+    Check(object.at("log_x").is_boolean(), where, ": 'log_x' must be true or false");
+    sweep.log_x = object.at("log_x").get<bool>();
+  }
+  Check(object.contains("points") && object.at("points").is_array() && !object.at("points").empty(),
+        where, ": 'points' must be a non-empty array");
+  std::set<std::string> names;
+  for (size_t i = 0; i < object.at("points").size(); ++i) {
+    const json& p = object.at("points")[i];
+    const std::string at = where + ".points[" + std::to_string(i) + "]";
+    CheckKeys(p, {"name", "label", "x", "sparse_variant"}, at);
+    SweepPoint point;
+    point.name = CheckedName(p, at);
+    Check(names.insert(point.name).second, at, ": point '", point.name, "' appears twice");
+    point.label = GetString(p, "label", at, point.name);
+    point.sparse_variant = GetString(p, "sparse_variant", at, "");
+    if (p.contains("x")) {
+      Check(p.at("x").is_number() && std::isfinite(p.at("x").get<double>()), at,
+            ": 'x' must be a number");
+      point.x = p.at("x").get<double>();
+      Check(!sweep.log_x || point.x > 0, at, ": 'x' must be > 0 with log_x");
+    }
+    sweep.points.push_back(point);
+  }
+  return sweep;
+}
+
+// Every method at every point of the sweep (see the file format in experiment_spec.h).
+std::vector<ExperimentMethod> ExpandSweep(const std::vector<ExperimentMethod>& methods,
+                                          const ExperimentSweep& sweep) {
+  std::vector<ExperimentMethod> expanded;
+  for (const ExperimentMethod& method : methods) {
+    for (const SweepPoint& point : sweep.points) {
+      ExperimentMethod m = method;
+      m.name = method.name + "-" + point.name;
+      m.label = method.label + ", " + point.label;
+      if (!method.compare_to.empty()) m.compare_to = method.compare_to + "-" + point.name;
+      m.sweep_base = method.name;
+      m.sweep_base_label = method.label;
+      m.sweep_point = point.name;
+      m.sweep_x = point.x;
+      m.sparse_variant = point.sparse_variant;
+      if (m.kind == "baseline" && !point.sparse_variant.empty()) {
+        m.baseline["sparse-variant"] = point.sparse_variant;
+      }
+      expanded.push_back(m);
+    }
+  }
+  return expanded;
+}
+
 ExperimentBudget ParseBudget(const std::string& name, const json& object,
                              const std::string& where) {
   CheckKeys(object, {"data", "pack", "train"}, where);
@@ -125,7 +210,7 @@ ExperimentBudget ParseBudget(const std::string& name, const json& object,
 ExperimentDataset ParseDataset(const json& object, const std::string& where, const fs::path& dir) {
   CheckKeys(object,
             {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
-             "paper_dataset"},
+             "paper_dataset", "sparse_variants"},
             where);
   ExperimentDataset d;
   d.name = CheckedName(object, where);
@@ -144,13 +229,16 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
     Check(d.test_share > 0 && d.test_share < 1, at, ": 'test_share' must be in (0, 1)");
     d.synth = GetFlags(object, "synth", at);
     d.ingest = GetFlags(object, "ingest", at);
+    d.sparse_variants = GetSparseVariants(object, at);
     Check(!object.contains("path"), at, ": 'path' is for kind split");
   } else if (d.kind == "split") {
     const std::string path = GetString(object, "path", at, "", true);
     d.split_path = fs::absolute(dir / path).lexically_normal();
     d.seeds = {0};
-    for (const char* key : {"preset", "seeds", "test_share", "synth", "ingest"}) {
-      Check(!object.contains(key), at, ": '", key, "' is for kind synth");
+    for (const char* key :
+         {"preset", "seeds", "test_share", "synth", "ingest", "sparse_variants"}) {
+      Check(!object.contains(key), at, ": '", key,
+            "' is for kind synth (a given split is never rewritten)");
     }
   } else {
     Fail(at, ": kind must be synth or split, got '", d.kind, "'");
@@ -240,7 +328,7 @@ std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& so
 ExperimentSpec ParseExperimentSpec(const json& j, const std::string& source, const fs::path& dir) {
   CheckKeys(j,
             {"schema", "schema_version", "name", "title", "paper_table", "protocols", "budgets",
-             "datasets", "methods", "metrics"},
+             "datasets", "methods", "metrics", "sweep", "crowd_split"},
             source);
   Check(GetString(j, "schema", source, "", true) == "dnd.experiment", source,
         ": schema must be \"dnd.experiment\"");
@@ -288,6 +376,37 @@ ExperimentSpec ParseExperimentSpec(const json& j, const std::string& source, con
         ParseMethod(j.at("methods")[i], source + ": methods[" + std::to_string(i) + "]", dir));
     Check(names.insert(spec.methods.back().name).second, source, ": method '",
           spec.methods.back().name, "' appears twice");
+  }
+  if (j.contains("sweep")) {
+    spec.sweep = ParseSweep(j.at("sweep"), source + ": sweep");
+    for (const ExperimentMethod& method : spec.methods) {
+      Check(method.kind != "external", source, ": method '", method.name,
+            "': a sweep cannot vary the input of an external method");
+      Check(method.kind != "baseline" || !method.baseline.contains("sparse-variant"), source,
+            ": method '", method.name, "': the sweep sets --sparse-variant");
+    }
+    for (const SweepPoint& point : spec.sweep.points) {
+      for (const ExperimentDataset& dataset : spec.datasets) {
+        bool declared = point.sparse_variant.empty() || dataset.kind == "split";
+        for (const auto& variant : dataset.sparse_variants) {
+          declared = declared || variant.first == point.sparse_variant;
+        }
+        Check(declared, source, ": sweep point '", point.name, "' uses sparse variant '",
+              point.sparse_variant, "' that dataset '", dataset.name, "' does not declare");
+      }
+    }
+    spec.methods = ExpandSweep(spec.methods, spec.sweep);
+    names.clear();
+    for (const ExperimentMethod& method : spec.methods) {
+      Check(names.insert(method.name).second, source, ": the sweep makes method '", method.name,
+            "' twice");
+    }
+  }
+  if (j.contains("crowd_split")) {
+    Check(j.at("crowd_split").is_number() && j.at("crowd_split").get<double>() > 0 &&
+              j.at("crowd_split").get<double>() < 1,
+          source, ": 'crowd_split' must be a share in (0, 1)");
+    spec.crowd_split = j.at("crowd_split").get<double>();
   }
   for (const ExperimentMethod& method : spec.methods) {
     if (method.compare_to.empty()) continue;

@@ -42,6 +42,23 @@
 //                           method's cell of the same dataset and seeds (`dnd compare`)
 //   metrics       [metric names of RESULT.json] table columns, in order (default: the paper's
 //                 seven: abs_rel, sq_rel, rmse_m, rmse_log, delta1, delta2, delta3)
+//   sweep         optional: every method is run at each point of a sweep over sparse inputs
+//                 (a method "m" becomes "m-<point>", labelled "<label>, <point label>"):
+//                   name      what varies ("sparse points", "orientation error")
+//                   x_label   the curves' x axis ("uniform points per frame")
+//                   log_x     true: the curves' x axis is log10
+//                   paper_parameter  the paper rows' parameter that is x (orientation_error_deg)
+//                   points    [{name [A-Za-z0-9_-]+, label, x (number, or absent: a point in the
+//                             tables but not on the curves), sparse_variant (a variant of the
+//                             dataset's sparse_variants; "" or absent: the split's own sparse)}]
+//                 baselines get --sparse-variant; dnd methods train once per (dataset, seed,
+//                 method, training seed) in a cell train.<...> shared by the points, and each
+//                 point packs the test partition with its variant and predicts
+//   crowd_split   optional crowd density (share of person pixels, e.g. 0.12): the report adds
+//                 every method's table on the frames at or above it and on the rest
+// Datasets of kind synth may also give
+//   sparse_variants  [{name, sparsify: {flag: value}}]: `dnd sparsify` runs on the split in the
+//                 data cell after the ingest (--split and --sparse-variant set by the runner)
 // Unknown keys are errors (a typo must not silently fall back to a default).
 #pragma once
 
@@ -49,8 +66,10 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dnd {
@@ -78,6 +97,8 @@ struct ExperimentDataset {
   FlagMap synth = nlohmann::json::object();
   FlagMap ingest = nlohmann::json::object();
   std::filesystem::path split_path;  // kind split, absolute
+  // kind synth: sparse variants the data cell adds with `dnd sparsify` (name, flags).
+  std::vector<std::pair<std::string, FlagMap>> sparse_variants;
 };
 
 // One method (a table row) of an experiment.
@@ -93,6 +114,30 @@ struct ExperimentMethod {
   FlagMap eval = nlohmann::json::object();
   std::string pred;  // external: folder pattern, absolute after reading
   std::string compare_to;
+  // Set on the methods a sweep made: the method it came from, its point, the point's x (NaN:
+  // not on the curves) and sparse variant ("" for the split's own sparse input).
+  std::string sweep_base;
+  std::string sweep_base_label;
+  std::string sweep_point;
+  double sweep_x = std::numeric_limits<double>::quiet_NaN();
+  std::string sparse_variant;
+};
+
+// One point of a sweep.
+struct SweepPoint {
+  std::string name;
+  std::string label;
+  double x = std::numeric_limits<double>::quiet_NaN();
+  std::string sparse_variant;
+};
+
+// A sweep over sparse inputs (empty points: none).
+struct ExperimentSweep {
+  std::string name;
+  std::string x_label;
+  bool log_x = false;
+  std::string paper_parameter;
+  std::vector<SweepPoint> points;
 };
 
 // A whole experiment file.
@@ -106,6 +151,9 @@ struct ExperimentSpec {
   std::vector<ExperimentDataset> datasets;
   std::vector<ExperimentMethod> methods;
   std::vector<std::string> metrics;
+  ExperimentSweep sweep;
+  // Crowd density share splitting the report's crowd tables; NaN: none.
+  double crowd_split = std::numeric_limits<double>::quiet_NaN();
 
   // Returns the method named `name`, or nullptr.
   const ExperimentMethod* FindMethod(const std::string& name) const;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "benchmark/experiment_plan.h"
 #include "util/error.h"
 
@@ -99,6 +101,107 @@ TEST(ExperimentSpec, BadFieldsAreOneLineErrors) {
   EXPECT_NE(ErrorOf(j).find("preset"), std::string::npos);
   EXPECT_EQ(ErrorOf(Minimal()), "");
   EXPECT_THROW(ResolveExperimentFile("no_such_experiment"), Error);
+}
+
+nlohmann::json Swept() {
+  nlohmann::json j = Minimal();
+  j["datasets"][0]["seeds"] = {1};
+  j["datasets"][0]["sparse_variants"] = nlohmann::json::parse(
+      R"([{"name": "u25", "sparsify": {"from": "sparse", "uniform": 25, "seed": 4}},
+          {"name": "rot5", "sparsify": {"from-model": true, "rotate-deg": 5}}])");
+  j["sweep"] = nlohmann::json::parse(R"({"name": "points", "x_label": "points", "points": [
+      {"name": "p25", "label": "25 points", "x": 25, "sparse_variant": "u25"},
+      {"name": "r5", "x": 5, "sparse_variant": "rot5"},
+      {"name": "own", "label": "own sparse"}]})");
+  j["methods"][0]["compare_to"] = "nn";
+  j["methods"][0]["name"] = "nn0";
+  j["methods"].push_back(nlohmann::json::parse(
+      R"({"name": "nn", "kind": "baseline", "baseline": {"method": "nearest"}})"));
+  return j;
+}
+
+std::string Line(const std::vector<std::string>& command) {
+  std::string text;
+  for (const std::string& arg : command) text += arg + " ";
+  return text;
+}
+
+TEST(ExperimentSpec, SweepExpandsMethodsSharesTrainingAndAddsVariants) {
+  const ExperimentSpec spec = ParseExperimentSpec(Swept(), "t.json", "/tmp");
+  ASSERT_EQ(spec.methods.size(), 9u);
+  const ExperimentMethod* nn = spec.FindMethod("nn0-p25");
+  ASSERT_NE(nn, nullptr);
+  EXPECT_EQ(nn->label, "nn0, 25 points");
+  EXPECT_EQ(nn->baseline.at("sparse-variant"), "u25");
+  EXPECT_EQ(nn->compare_to, "nn-p25");
+  EXPECT_EQ(nn->sweep_x, 25);
+  EXPECT_EQ(nn->sweep_base, "nn0");
+  EXPECT_FALSE(spec.FindMethod("nn0-own")->baseline.contains("sparse-variant"));
+  EXPECT_TRUE(std::isnan(spec.FindMethod("nn0-own")->sweep_x));
+
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  // The data cell adds the variants after the ingest.
+  const PlannedCell* data = plan.Find("data.metro.s1");
+  ASSERT_EQ(data->commands.size(), 4u);
+  EXPECT_EQ(Line(data->commands[2]),
+            "{dnd} sparsify --split {out}/cells/data.metro.s1/split --sparse-variant u25 --from "
+            "sparse --seed 4 --uniform 25 ");
+  EXPECT_NE(Line(data->commands[3]).find("--from-model --rotate-deg 5"), std::string::npos);
+  // One training for the three points of dnd; each point packs its variant and predicts.
+  int trains = 0;
+  for (const PlannedCell& cell : plan.cells) trains += cell.kind == "train";
+  EXPECT_EQ(trains, 1);
+  const PlannedCell* train = plan.Find("train.metro.s1.dnd.t3");
+  ASSERT_NE(train, nullptr);
+  EXPECT_NE(Line(train->commands[0]).find("--out {out}/cells/train.metro.s1.dnd.t3/run "),
+            std::string::npos);
+  const PlannedCell* point = plan.Find("metro.s1.dnd-r5.t3");
+  ASSERT_NE(point, nullptr);
+  EXPECT_EQ(point->dependencies,
+            (std::vector<std::string>{"data.metro.s1", "pack.metro.s1", "train.metro.s1.dnd.t3"}));
+  EXPECT_NE(Line(point->commands[0])
+                .find("--partition test --out "
+                      "{out}/cells/metro.s1.dnd-r5.t3/test_pack --quiet "
+                      "--sparse-variant rot5"),
+            std::string::npos)
+      << Line(point->commands[0]);
+  EXPECT_NE(Line(point->commands[1])
+                .find("--model {out}/cells/train.metro.s1.dnd.t3/run --pack "
+                      "{out}/cells/metro.s1.dnd-r5.t3/test_pack "),
+            std::string::npos)
+      << Line(point->commands[1]);
+  // The split's own sparse: the shared pack's test partition.
+  EXPECT_NE(Line(plan.Find("metro.s1.dnd-own.t3")->commands[0])
+                .find("--pack {out}/cells/pack.metro.s1/test "),
+            std::string::npos);
+  // Training comes before every point that reads it.
+  size_t train_at = 0, first_point = plan.cells.size();
+  for (size_t i = 0; i < plan.cells.size(); ++i) {
+    if (plan.cells[i].name == train->name) train_at = i;
+    if (plan.cells[i].method.rfind("dnd-", 0) == 0) first_point = std::min(first_point, i);
+  }
+  EXPECT_LT(train_at, first_point);
+
+  nlohmann::json j = Swept();
+  j["sweep"]["points"][0]["sparse_variant"] = "u50";
+  EXPECT_NE(ErrorOf(j).find("does not declare"), std::string::npos) << ErrorOf(j);
+  j = Swept();
+  j["datasets"][0]["sparse_variants"][0]["sparsify"]["split"] = "x";
+  EXPECT_NE(ErrorOf(j).find("set by the runner"), std::string::npos) << ErrorOf(j);
+  j = Swept();
+  j["methods"][0]["baseline"]["sparse-variant"] = "u25";
+  EXPECT_NE(ErrorOf(j).find("the sweep sets --sparse-variant"), std::string::npos);
+  j = Swept();
+  j["sweep"]["log_x"] = true;
+  j["sweep"]["points"][1]["x"] = 0;
+  EXPECT_NE(ErrorOf(j).find("> 0 with log_x"), std::string::npos);
+  j = Minimal();
+  j["datasets"][0] = nlohmann::json::parse(
+      R"({"name": "s", "kind": "split", "path": "x", "sparse_variants": []})");
+  EXPECT_NE(ErrorOf(j).find("never rewritten"), std::string::npos) << ErrorOf(j);
+  j = Minimal();
+  j["crowd_split"] = 12;
+  EXPECT_NE(ErrorOf(j).find("crowd_split"), std::string::npos);
 }
 
 TEST(ExperimentSpec, FlagsToArgs) {

@@ -206,9 +206,11 @@ std::vector<PaperTableRow> PaperRowsOfExperiment(const std::filesystem::path& pa
       PaperTableRow row;
       row.dataset = table.dataset;
       row.method = paper.Label();
+      row.parameters = paper.parameters;
       for (const auto& [region, metrics] : paper.values) {
         for (const auto& [metric, value] : metrics) {
           (region == "F" ? row.f : row.fb)[metric] = value.text;
+          if (value.printed()) row.numbers[region == "F" ? "F" : "F+B"][metric] = value.value;
         }
       }
       rows.push_back(row);

@@ -31,6 +31,10 @@ struct PaperTableRow {
   std::string method;
   std::map<std::string, std::string> fb;
   std::map<std::string, std::string> f;
+  // The row's numeric parameters ("orientation_error_deg": 2), and the values as numbers
+  // (region "F+B" or "F" -> metric -> value; "-" left out).
+  std::map<std::string, double> parameters;
+  std::map<std::string, std::map<std::string, double>> numbers;
 };
 
 // Returns the rows of every paper_values table of `experiment` in `paper_values_dir`
