@@ -111,6 +111,14 @@ if(DND_BUILD_TESTS AND TARGET dnd_ingest AND TARGET dnd_synth)
   set_tests_properties(slurm_ingest_kapture PROPERTIES LABELS "slow;slurm" SKIP_RETURN_CODE 77
     TIMEOUT 1200 RESOURCE_LOCK slurm)
 endif()
+# A 2-task `srun dnd train --distributed` job (train.sbatch) on the same throw-away Slurm.
+if(DND_BUILD_TESTS AND TARGET dnd_ingest AND TARGET dnd_synth AND TARGET dnd_model)
+  add_test(NAME slurm_train_distributed
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/slurm/slurm_train_slow_test.sh $<TARGET_FILE:dnd>
+            ${CMAKE_BINARY_DIR}/test_tmp/slurm_train_distributed)
+  set_tests_properties(slurm_train_distributed PROPERTIES LABELS "slow;slurm" SKIP_RETURN_CODE 77
+    TIMEOUT 900 RESOURCE_LOCK slurm)
+endif()
 if(TARGET cli_bad_input_catalogue_slow_test)
   add_dependencies(cli_bad_input_catalogue_slow_test dnd)
 endif()
