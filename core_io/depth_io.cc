@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core_io/image_io.h"
@@ -74,6 +75,13 @@ DepthMap DepthFromNpy(const NpyArray& array, const fs::path& path, double scale)
   if (array.shape.size() != 2) {
     Fail(path.string(), ": depth .npy must have shape (H, W), got ", array.shape.size(),
          " dimensions");
+  }
+  // An empty map (a 0 in the shape) holds no depth, and a side must fit an int.
+  if (array.shape[0] <= 0 || array.shape[1] <= 0 ||
+      array.shape[0] > std::numeric_limits<int>::max() ||
+      array.shape[1] > std::numeric_limits<int>::max()) {
+    Fail(path.string(), ": depth .npy has shape (", array.shape[0], ", ", array.shape[1],
+         "); a depth map needs 1 to 2^31-1 rows and columns");
   }
   DepthMap depth(static_cast<int>(array.shape[1]), static_cast<int>(array.shape[0]), 1, 0.0f);
   const size_t n = depth.NumPixels();
@@ -214,6 +222,10 @@ std::vector<DepthMap> ReadDepthStack(const fs::path& path, double scale) {
          " dimensions");
   }
   const int64_t n = array.shape[0], h = array.shape[1], w = array.shape[2];
+  if (n > 0 && (h <= 0 || w <= 0)) {
+    Fail(path.string(), ": depth stack has shape (", n, ", ", h, ", ", w,
+         "); its maps need at least one row and column");
+  }
   std::vector<DepthMap> out;
   out.reserve(static_cast<size_t>(n));
   const size_t element = NpyDtypeSize(array.dtype);

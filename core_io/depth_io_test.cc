@@ -111,6 +111,20 @@ TEST_F(DepthIoTest, NpyHalfAndUint16WithScale) {
   ExpectErrorNaming(dir_ / "u16.npy", DepthEncoding{"npy", 0});  // uint16 needs a scale
 }
 
+TEST_F(DepthIoTest, EmptyNpyArraysAreRefusedNamingTheFile) {
+  // Shape (0, 4) once reached memcpy with a null pointer (UBSan; fuzz finding).
+  for (const std::vector<int64_t>& shape : {std::vector<int64_t>{0, 4}, {4, 0}, {0, 0}}) {
+    for (const NpyDtype dtype : {NpyDtype::kFloat32, NpyDtype::kFloat16}) {
+      WriteNpy(dir_ / "empty.npy", MakeNpyArray(dtype, shape));
+      ExpectErrorNaming(dir_ / "empty.npy", DepthEncoding{"npy", 0});
+    }
+  }
+  WriteNpy(dir_ / "empty_maps.npy", MakeNpyArray(NpyDtype::kFloat32, {3, 0, 4}));
+  EXPECT_THROW(ReadDepthStack(dir_ / "empty_maps.npy"), Error);
+  WriteNpy(dir_ / "no_maps.npy", MakeNpyArray(NpyDtype::kFloat32, {0, 2, 4}));
+  EXPECT_TRUE(ReadDepthStack(dir_ / "no_maps.npy").empty());
+}
+
 TEST_F(DepthIoTest, StacksRoundTrip) {
   std::vector<DepthMap> stack = {depth_, depth_, depth_};
   stack[1].at(3, 4) = 42.0f;

@@ -1,9 +1,9 @@
 // LiDAR (and depth-sensor) ground truth for one image: accumulation of sweeps in a time window,
 // per-point de-skew by firing time, z-buffered projection with an occlusion test, confidence.
 //
-// PCD files are read through PCL (any PCD encoding: ascii, binary, binary_compressed), except
-// the common layout (DATA binary, x y z 4-byte floats, optional scalar t), which is read directly
-// with the same values (about 2x faster than PCL on the synthetic sweeps). Fields
+// PCD files (any encoding: ascii, binary, binary_compressed) are read by ingest/kapture/
+// pcd_reader.cc, which checks every header line and never hands the file to PCL's parser (it
+// crashed on malformed headers under fuzzing); PCL only decompresses LZF. Fields
 // x, y, z (metres, in the LiDAR frame) are required. An optional per-point firing time field
 // `t` gives the time after the record's timestamp: a floating-point `t` is in seconds, an
 // integer `t` in nanoseconds (the Ouster convention). Without `t` every point of a sweep is taken
@@ -48,7 +48,8 @@ struct LidarSweep {
 // laser_id, ring_id) fills LidarSweep::ring.
 LidarSweep ReadPcdSweep(const std::filesystem::path& path);
 
-// As ReadPcdSweep() but always through PCL (the reference of the direct reader).
+// As ReadPcdSweep() but through pcl::PCDReader (the reference of the direct reader in tests;
+// trusted files only: PCL crashes on some malformed headers).
 LidarSweep ReadPcdSweepWithPcl(const std::filesystem::path& path);
 
 // Transforms a sweep to world coordinates with per-point de-skew. `world_from_lidar_at(t_ns)`

@@ -13,7 +13,8 @@ if(DND_FUZZ)
   # metrics/: with coverage, ASan and UBSan the whole of them took most of an hour on 2 cores.
   list(APPEND reader_sources
        ingest/kapture/kapture_reader.cc ingest/kapture/kapture_csv.cc
-       ingest/kapture/lidar_ground_truth.cc ingest/kapture/person_ground_truth.cc
+       ingest/kapture/lidar_ground_truth.cc ingest/kapture/pcd_reader.cc
+       ingest/kapture/person_ground_truth.cc
        ingest/colmap/colmap_model.cc ingest/tum/tum_reader.cc ingest/nyu/nyu_raw.cc
        ingest/pack/flo_io.cc metrics/prediction.cc)
   list(TRANSFORM reader_sources PREPEND ${PROJECT_SOURCE_DIR}/)

@@ -24,7 +24,7 @@ const std::vector<FuzzTarget>& FuzzTargets() {
        "ReadColmapModelBinary + CheckConsistency: cameras.bin | images.bin | points3D.bin"},
       {"tum_list", FuzzTumList, "ReadTumFileList: rgb.txt / depth.txt"},
       {"tum_groundtruth", FuzzTumGroundtruth, "ReadTumGroundtruth: groundtruth.txt"},
-      {"pcd", FuzzPcd, "ReadPcdSweep: a .pcd (binary fast path, PCL otherwise)"},
+      {"pcd", FuzzPcd, "ReadPcdSweep: a .pcd (ascii, binary, binary_compressed; never through PCL)"},
       {"npy", FuzzNpy, "ParseNpy, ReadDepth npy, ReadDepthStack: a .npy"},
       {"kapture_depth", FuzzKaptureDepth,
        "ReadDepth kapture_depth: uint16 width, uint16 height, then the .depth bytes"},
