@@ -90,6 +90,9 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddInt("max-steps", &o.max_steps, "Stop after this many steps in total (-1: none).");
   parser.AddDouble("max-minutes", &o.max_minutes, "Stop after this many minutes (-1: none).");
   parser.AddFlag("resume", &o.resume, "Continue from RUN's last checkpoint.");
+  parser.AddFlag("freeze-batchnorm", &o.freeze_batchnorm,
+                 "BatchNorm uses its running statistics (not the batch's) and does not update "
+                 "them; scale and shift still train.");
   parser.AddFlag("distributed", &o.distributed,
                  "Train as one rank of a c10d group: rendezvous from RANK/WORLD_SIZE/MASTER_ADDR/"
                  "MASTER_PORT (torchrun) or SLURM_PROCID/SLURM_NTASKS (srun); --batch is per "

@@ -16,6 +16,7 @@
 #include <map>
 #include <thread>
 
+#include "model/network.h"
 #include "model/process_group.h"
 #include "model/testing/test_helpers.h"
 #include "model/testing/tiny_pack.h"
@@ -32,6 +33,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The equivalence runs' settings: no random choices (no FSC coin, no NSC sampling), BatchNorm
+// frozen, and only loss terms whose counts are the same for every sample of the tiny pack (40
+// sparse points each; smoothness over every pixel; not the auto-masked photometric term), so
+// that the mean over a global batch is the mean of its halves' means; 5 steps.
+void UseEquivalenceSettings(TrainOptions* o) {
+  o->variant = "no-fsc-nsc";
+  o->weights.photometric = 0;
+  o->freeze_batchnorm = true;
+  o->max_steps = 5;
+}
+
 // One rank: trains the pack DND_DIST_PACK into DND_DIST_RUN for DND_DIST_EPOCHS epochs
 // (resuming with DND_DIST_RESUME=1); exits 3 with the error's line on stderr when it fails.
 TEST(DistributedTrainChild, DISABLED_Rank) {
@@ -47,7 +59,8 @@ TEST(DistributedTrainChild, DISABLED_Rank) {
   o.distributed = true;
   o.resnet_layers = 18;
   o.base_channels = 8;
-  o.batch = 2;
+  o.batch = std::getenv("DND_DIST_BATCH") != nullptr ? std::atoi(std::getenv("DND_DIST_BATCH")) : 2;
+  if (std::getenv("DND_DIST_EQUIV") != nullptr) UseEquivalenceSettings(&o);
   o.threads = 1;
   o.workers = 1;
   o.prefetch = 1;
@@ -158,6 +171,61 @@ TEST_F(DistributedTrainTest, TwoProcessesTrainCheckpointAndResume) {
   EXPECT_NE(ReadText(dir_ / "resume1.err").find("after epoch 1 (step 2)"), std::string::npos);
   EXPECT_EQ(CountLines(run / "log.csv"), 1 + 4);
   EXPECT_EQ(ReadText(run / "checkpoint_state.json"), "{\"epoch\":2,\"step\":4}\n");
+}
+
+// Loads RUN/model.pt into a network of the tiny runs' shape.
+DndNet LoadTinyNet(const fs::path& run) {
+  NetworkOptions n;
+  n.resnet_layers = 18;
+  n.base_channels = 8;
+  DndNet net(n);
+  torch::load(net, (run / "model.pt").string());
+  return net;
+}
+
+double MaxDifference(DndNet& a, DndNet& b) {
+  double worst = 0;
+  const std::vector<torch::Tensor> pa = a->parameters();
+  const std::vector<torch::Tensor> pb = b->parameters();
+  EXPECT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size() && i < pb.size(); ++i) {
+    worst = std::max(worst, (pa[i] - pb[i]).abs().max().item<double>());
+  }
+  return worst;
+}
+
+// 2 processes with batch 2 each end 5 steps with the weights of 1 process on their two batches
+// concatenated (batch 4), to 1e-5; 1 process on rank 0's half alone does not.
+TEST_F(DistributedTrainTest, TwoProcessesMatchOneProcessOnTheConcatenatedBatches) {
+  const std::map<std::string, std::string> equivalence = {
+      {"DND_DIST_EQUIV", "1"}, {"DND_DIST_EPOCHS", "3"}, {"DND_DIST_RUN", (dir_ / "two").string()}};
+  const pid_t rank1 = Start(1, 2, "rank1", equivalence);
+  const pid_t rank0 = Start(0, 2, "rank0", equivalence);
+  ASSERT_EQ(Wait(rank0, 300), 0) << ReadText(dir_ / "rank0.err");
+  ASSERT_EQ(Wait(rank1, 60), 0) << ReadText(dir_ / "rank1.err");
+  Progress::SetQuiet(true);
+  TrainOptions o;
+  o.pack_dir = (dir_ / "pack").string();
+  o.resnet_layers = 18;
+  o.base_channels = 8;
+  o.epochs = 3;
+  o.threads = 1;
+  o.workers = 1;
+  o.prefetch = 1;
+  o.max_depth_m = 10;
+  UseEquivalenceSettings(&o);
+  for (const auto& [name, batch] : {std::pair<std::string, int>{"one", 4}, {"half", 2}}) {
+    o.run_dir = (dir_ / name).string();
+    o.batch = batch;
+    RunTraining(o);
+  }
+  DndNet two = LoadTinyNet(dir_ / "two");
+  DndNet one = LoadTinyNet(dir_ / "one");
+  DndNet half = LoadTinyNet(dir_ / "half");
+  const double difference = MaxDifference(two, one);
+  std::printf("max |weight(2 x batch 2) - weight(1 x batch 4)| = %.3g\n", difference);
+  EXPECT_LT(difference, 1e-5);
+  EXPECT_GT(MaxDifference(half, one), 1e-5);
 }
 
 // A rank killed mid-training: the other exits with one line naming itself within the timeout.

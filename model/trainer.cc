@@ -115,6 +115,7 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   str("preset", o.preset);
   str("depth_loss", o.depth_loss);
   str("nsc_ground", o.nsc_ground);
+  json["freeze_batchnorm"] = o.freeze_batchnorm;
   json["weights"] = {{"depth", r.weights.depth},
                      {"photometric", r.weights.photometric},
                      {"smoothness", r.weights.smoothness},
@@ -471,6 +472,11 @@ TrainSummary RunTraining(const TrainOptions& given) {
   int64_t images = 0;
   bool stop = total_steps == 0;
   net->train();
+  if (options.freeze_batchnorm) {
+    for (const std::shared_ptr<torch::nn::Module>& module : net->modules(/*include_self=*/false)) {
+      if (module->as<torch::nn::BatchNorm2d>() != nullptr) module->eval();
+    }
+  }
   for (int epoch = start_epoch; epoch < options.epochs && !stop; ++epoch) {
     const double lr = epoch >= std::max(1, options.epochs / 2) ? options.learning_rate / 2
                                                                : options.learning_rate;

@@ -107,6 +107,10 @@ struct TrainOptions {
   double max_minutes = -1;
   // Continue from RUN's checkpoint.
   bool resume = false;
+  // BatchNorm layers normalise with their running statistics (left at their start) instead of
+  // the batch's, and do not update them; their scale and shift still train. For small batches
+  // per rank, and for comparing a split batch with the whole one.
+  bool freeze_batchnorm = false;
   // Train as one rank of a group (model/process_group.h), the rendezvous read from the
   // environment (model/distributed_env.h): rank 0's weights are broadcast, each rank takes a
   // disjoint shard of every epoch (--batch is per rank), gradients are averaged, and only
