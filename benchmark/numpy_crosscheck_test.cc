@@ -67,8 +67,13 @@ TEST(NumpyCrossCheck, EvaluateAgreesWithNumpy) {
   options.protocol.min_person_pixels = 1;
   options.bootstrap.samples = 0;
   const EvaluationResult result = Evaluate(dir / "split", dir / "pred", options);
-  const NumpyMetricsRun numpy = RunNumpyMetrics(python, DefaultNumpyScript(), dir / "numpy", gts,
-                                                preds, masks, 0.5, 100.0, true, 1);
+  // The work folder's name would split, lose its quotes and run $() through a shell (issue 17:
+  // subprocesses get an argument vector).
+  const fs::path work = dir / "-n numpy 'q' \"dq\" $(touch pwned) ; touch pwned";
+  const NumpyMetricsRun numpy =
+      RunNumpyMetrics(python, DefaultNumpyScript(), work, gts, preds, masks, 0.5, 100.0, true, 1);
+  EXPECT_FALSE(fs::exists(dir / "pwned"));
+  EXPECT_FALSE(fs::exists(fs::current_path() / "pwned"));
   const std::vector<MetricField>& fields = MetricFields();
   int compared = 0;
   for (size_t i = 0; i < result.images.size(); ++i) {

@@ -2,42 +2,27 @@
 
 #include <nlohmann/json.hpp>
 
-#include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 
+#include "benchmark/child_process.h"
 #include "core_io/depth_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
+#include "util/string_util.h"
 
 namespace dnd {
 
 namespace fs = std::filesystem;
-
-namespace {
-
-std::string Quote(const std::string& text) {
-  std::string out = "'";
-  for (char c : text) {
-    if (c == '\'') {
-      out += "'\\''";
-    } else {
-      out += c;
-    }
-  }
-  return out + "'";
-}
-
-}  // namespace
 
 fs::path DefaultNumpyScript() {
   return fs::path(DND_SOURCE_DIR) / "benchmark" / "numpy_metrics.py";
 }
 
 bool HasNumpy(const std::string& python) {
-  const std::string command = Quote(python) + " -c 'import numpy' > /dev/null 2>&1";
-  return std::system(command.c_str()) == 0;
+  return RunChildProcess({python, "-c", "import numpy"}, "/dev/null").exit_code == 0;
 }
 
 NumpyMetricsRun RunNumpyMetrics(const std::string& python, const fs::path& script,
@@ -60,15 +45,28 @@ NumpyMetricsRun RunNumpyMetrics(const std::string& python, const fs::path& scrip
   WriteNpy(work_dir / "mask.npy", masks);
   const fs::path out = work_dir / "numpy.json";
   fs::remove(out);
-  char range[128];
-  std::snprintf(range, sizeof(range), " --min %.17g --max %.17g", min_m, max_m);
-  const std::string command =
-      Quote(python) + " " + Quote(script.string()) + " --gt " +
-      Quote((work_dir / "gt.npy").string()) + " --pred " + Quote((work_dir / "pred.npy").string()) +
-      " --mask " + Quote((work_dir / "mask.npy").string()) + range + (clip ? " --clip" : "") +
-      " --repeat " + std::to_string(repeat) + " --out " + Quote(out.string());
-  const int status = std::system(command.c_str());
-  if (status != 0) Fail("numpy side-by-side failed (status ", status, "): ", command);
+  auto number = [](double value) {
+    char text[64];
+    std::snprintf(text, sizeof(text), "%.17g", value);
+    return std::string(text);
+  };
+  std::vector<std::string> argv = {python, script.string(), "--gt", (work_dir / "gt.npy").string(),
+                                   "--pred", (work_dir / "pred.npy").string(), "--mask",
+                                   (work_dir / "mask.npy").string(), "--min", number(min_m),
+                                   "--max", number(max_m)};
+  if (clip) argv.push_back("--clip");
+  for (const std::string& a : {std::string("--repeat"), std::to_string(repeat), std::string("--out"),
+                               out.string()}) {
+    argv.push_back(a);
+  }
+  const fs::path log = work_dir / "numpy.log";
+  WriteFileAtomic(log, "$ " + Join(argv, " ") + "\n");
+  // An argument vector, never a shell: paths with spaces, quotes or $() reach Python intact.
+  const int status = RunChildProcess(argv, log).exit_code;
+  if (status != 0) {
+    Fail("numpy side-by-side failed (exit status ", status, "; command and output: ",
+         log.string(), ")");
+  }
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(ReadFileToString(out));

@@ -23,7 +23,8 @@ struct NumpyMetricsRun {
 // Returns the script's path in the source tree.
 std::filesystem::path DefaultNumpyScript();
 
-// Returns true when `python` can import numpy.
+// Returns true when `python` (a path: it is run with an argument vector, never through a shell)
+// can import numpy.
 bool HasNumpy(const std::string& python);
 
 // Writes the images as (N, H, W) stacks into `work_dir`, runs `python script` on them

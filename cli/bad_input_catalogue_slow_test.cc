@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/dnd_process_testing.h"
 #include "core/image.h"
 #include "core/split.h"
 #include "core_io/depth_io.h"
@@ -35,53 +36,8 @@ namespace dnd {
 namespace {
 namespace fs = std::filesystem;
 
-struct RunResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs build/bin/dnd with an argument vector (no shell) in `cwd`; `file_size_limit` > 0 runs it
-// with RLIMIT_FSIZE and SIGXFSZ ignored, so that writes past the limit fail with EFBIG (stdout
-// then goes to /dev/null; stderr always comes through a pipe, which the limit does not cover).
-RunResult RunDnd(const std::vector<std::string>& args, const fs::path& cwd,
-                 rlim_t file_size_limit = 0) {
-  const fs::path out_path = cwd / ".dnd_stdout";
-  int err_pipe[2];
-  if (::pipe(err_pipe) != 0) return {};
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    ::close(err_pipe[0]);
-    if (::chdir(cwd.c_str()) != 0) ::_exit(126);
-    const int out = file_size_limit > 0 ? ::open("/dev/null", O_WRONLY)
-                                        : ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (out < 0 || ::dup2(out, 1) < 0 || ::dup2(err_pipe[1], 2) < 0) ::_exit(126);
-    if (file_size_limit > 0) {
-      ::signal(SIGXFSZ, SIG_IGN);
-      const struct rlimit limit = {file_size_limit, file_size_limit};
-      if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(126);
-    }
-    const std::string binary = std::string(DND_BINARY_DIR) + "/bin/dnd";
-    std::vector<char*> argv = {const_cast<char*>(binary.c_str())};
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    ::execv(binary.c_str(), argv.data());
-    ::_exit(127);
-  }
-  ::close(err_pipe[1]);
-  RunResult result;
-  char buffer[4096];
-  for (ssize_t n; (n = ::read(err_pipe[0], buffer, sizeof(buffer))) > 0;) result.err.append(buffer, n);
-  ::close(err_pipe[0]);
-  int status = 0;
-  ::waitpid(pid, &status, 0);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  if (fs::exists(out_path)) {
-    result.out = ReadFileToString(out_path);
-    fs::remove(out_path);
-  }
-  return result;
-}
+using testing_dnd::RunDnd;
+using testing_dnd::RunResult;
 
 // Content hashes of every file under `dir` except under `skip` (symlinks by their target text).
 std::map<std::string, std::string> Snapshot(const fs::path& dir, const fs::path& skip) {

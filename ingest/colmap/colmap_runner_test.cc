@@ -57,5 +57,35 @@ TEST(ColmapRunner, FailedStepIsOneLinePointingToItsLog) {
   EXPECT_EQ(commands[0].rfind("colmap point_triangulator", 0), 0u);
 }
 
+TEST(ColmapRunner, PathsWithSpacesQuotesDollarParensAndALeadingDashReachColmapIntact) {
+  try {
+    ProbeColmap("colmap");
+  } catch (const Error& error) {
+    GTEST_SKIP() << "no COLMAP on this machine: " << error.what();
+  }
+  // Through a shell this folder name would split at the spaces, lose its quotes and run the
+  // $() and backquotes (creating `pwned`); COLMAP gets it as one argument.
+  const fs::path base = fs::path(DND_BINARY_DIR) / "test_tmp" / "colmap_runner_paths";
+  fs::remove_all(base);
+  const fs::path dir = base / "-n a b 'q' \"dq\" $(touch pwned) `touch pwned` ; touch pwned";
+  fs::create_directories(dir);
+  const fs::path cwd = fs::current_path();
+  fs::current_path(base);
+  std::vector<std::string> commands;
+  RunColmapStep("colmap", {"database_creator", "--database_path", (dir / "database.db").string()},
+                dir / "logs" / "database_creator.log", false, &commands);
+  fs::current_path(cwd);
+  EXPECT_GT(fs::file_size(dir / "database.db"), 0u);
+  EXPECT_FALSE(fs::exists(base / "pwned"));
+  std::vector<std::string> made;
+  for (const fs::directory_entry& entry : fs::directory_iterator(base)) {
+    made.push_back(entry.path().filename().string());
+  }
+  EXPECT_EQ(made, std::vector<std::string>{dir.filename().string()});
+  ASSERT_EQ(commands.size(), 1u);
+  EXPECT_EQ(commands[0].rfind("colmap database_creator --database_path '", 0), 0u) << commands[0];
+  fs::remove_all(base);
+}
+
 }  // namespace
 }  // namespace dnd

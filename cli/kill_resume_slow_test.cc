@@ -1,0 +1,292 @@
+// Kill and resume (issue 17): `dnd` commands are sent SIGKILL at seeded points in time while
+// they run. After each kill `dnd validate` must refuse whatever was left at the output path
+// (unless the run had already finished it), every temporary folder left beside it must be
+// refused too, and the rerun of the same command must finish with outputs byte-identical to an
+// uninterrupted run, provenance and timings aside (--sparse none pins what COLMAP would not).
+//   ingest kapture --stage all      4 kill points
+//   ingest kapture --stage model    4 kill points (then frames and merge)
+//   ingest kapture --stage frames --shard 0/2   4 kill points (then shard 1/2 and merge)
+//   ingest kapture --stage merge    4 kill points
+//   pack                            4 kill points
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli/dnd_process_testing.h"
+#include "util/file_util.h"
+#include "util/sha256.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_dnd::RunDnd;
+using testing_dnd::RunResult;
+
+// Drops what differs between two equal runs: provenance records, timings and reuse counters.
+void DropVolatile(nlohmann::json& j) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end();) {
+      const std::string& key = it.key();
+      if (key == "provenance" || key.find("seconds") != std::string::npos ||
+          key == "frames_reused" || key == "created_utc" || key == "wall_s" || key == "argv" ||
+          key == "command") {
+        it = j.erase(it);
+      } else {
+        DropVolatile(*it);
+        ++it;
+      }
+    }
+  } else if (j.is_array()) {
+    for (nlohmann::json& v : j) DropVolatile(v);
+  }
+}
+
+// Relative path -> content of every file under `dir`: SHA-256 for data files; JSON and JSON
+// lines parsed with DropVolatile applied (provenance.json itself is left out).
+std::map<std::string, std::string> Contents(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    const std::string rel = fs::relative(e.path(), dir).string();
+    const std::string ext = e.path().extension().string();
+    if (e.path().filename() == "provenance.json") continue;
+    if (ext == ".json" || ext == ".jsonl") {
+      std::string text;
+      for (const std::string& line : ReadLines(e.path())) {
+        if (line.empty()) continue;
+        nlohmann::json j = nlohmann::json::parse(line, nullptr, false);
+        if (j.is_discarded()) {
+          // A pretty-printed file: parse it whole.
+          j = nlohmann::json::parse(ReadFileToString(e.path()));
+          DropVolatile(j);
+          text = j.dump();
+          break;
+        }
+        DropVolatile(j);
+        text += j.dump() + "\n";
+      }
+      files[rel] = text;
+    } else {
+      files[rel] = Sha256File(e.path());
+    }
+  }
+  return files;
+}
+
+// Lists the files whose contents differ between two Contents() maps.
+std::string Differences(const std::map<std::string, std::string>& a,
+                        const std::map<std::string, std::string>& b) {
+  std::string out;
+  for (const auto& [path, content] : a) {
+    auto it = b.find(path);
+    if (it == b.end()) {
+      out += "  only in the reference: " + path + "\n";
+    } else if (it->second != content) {
+      out += "  differs: " + path + "\n";
+    }
+  }
+  for (const auto& [path, content] : b) {
+    if (a.count(path) == 0) out += "  only in the resumed run: " + path + "\n";
+  }
+  return out;
+}
+
+// Replaces "{out}" in each argument.
+std::vector<std::string> WithOut(const std::vector<std::string>& args, const fs::path& out) {
+  std::vector<std::string> expanded;
+  for (std::string a : args) {
+    if (a == "{out}") a = out.string();
+    expanded.push_back(a);
+  }
+  return expanded;
+}
+
+class KillResume : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = fs::temp_directory_path() / "kill_resume";
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    // A synthetic capture (seed 7; seeds 20-49 are reserved) with LiDAR ground truth: cam0's
+    // frames are the test partition, cam1's the training partition.
+    const RunResult synth = RunDnd({"synth", "--preset", "store", "--out", "syn", "--format",
+                                    "kapture", "--frames", "10", "--cameras", "2", "--width", "128",
+                                    "--height", "96", "--seed", "7", "--no-ply", "--quiet"},
+                                   root_);
+    ASSERT_EQ(synth.exit_code, 0) << synth.err;
+  }
+
+  static void TearDownTestSuite() {
+    if (!::testing::Test::HasFailure()) fs::remove_all(root_);
+  }
+
+  // `dnd` with the output folder "{out}".
+  struct Command {
+    std::string name;
+    std::vector<std::string> args;
+  };
+
+  // Runs `command` uninterrupted into root/ref_<name> (after `prepare` filled it); returns the
+  // wall seconds it took.
+  static double RunReference(const Command& command,
+                             const std::function<void(const fs::path&)>& prepare) {
+    const fs::path out = root_ / ("ref_" + command.name);
+    fs::remove_all(out);
+    prepare(out);
+    const auto start = std::chrono::steady_clock::now();
+    const RunResult run = RunDnd(WithOut(command.args, out), root_);
+    EXPECT_EQ(run.exit_code, 0) << run.err;
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  // Kills `command` `kills` times at seeded points of its reference duration, checks what was
+  // left, reruns it and then `finish` (the stages after it), and compares with the reference
+  // (finished the same way). Returns how many runs were killed before they finished.
+  static int KillAndResume(const Command& command, int kills,
+                           const std::function<void(const fs::path&)>& prepare,
+                           const std::function<void(const fs::path&)>& finish, std::mt19937* rng) {
+    const double reference_s = RunReference(command, prepare);
+    const fs::path ref = root_ / ("ref_" + command.name);
+    finish(ref);
+    const std::map<std::string, std::string> expected = Contents(ref);
+    EXPECT_FALSE(expected.empty());
+    std::printf("%s: uninterrupted %.2f s\n", command.name.c_str(), reference_s);
+    int killed = 0;
+    // Kill points between 10% and 90% of the reference duration (process start included).
+    std::uniform_real_distribution<double> when(0.1, 0.9);
+    for (int k = 0; k < kills; ++k) {
+      const double delay_s = when(*rng) * reference_s;
+      SCOPED_TRACE(command.name + " kill " + std::to_string(k) + " at " + std::to_string(delay_s) +
+                   " s of " + std::to_string(reference_s) + " s");
+      const fs::path parent = root_ / (command.name + "_" + std::to_string(k));
+      fs::remove_all(parent);
+      fs::create_directories(parent);
+      const fs::path out = parent / "out";
+      prepare(out);
+      const pid_t pid =
+          testing_dnd::StartDnd(WithOut(command.args, out), root_, parent / "log.txt");
+      std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+      ::kill(pid, SIGKILL);
+      int status = 0;
+      ::waitpid(pid, &status, 0);
+      const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+      if (was_killed) ++killed;
+      std::printf("  kill %d at %.2f s: %s\n", k, delay_s, was_killed ? "killed" : "had finished");
+      // What the killed run left is refused, unless it is the finished output.
+      if (was_killed && fs::exists(out)) {
+        const RunResult validate = RunDnd({"validate", out.string()}, root_);
+        if (validate.exit_code == 0) {
+          finish(out);
+          EXPECT_EQ(Differences(expected, Contents(out)), "")
+              << "a killed run left an output that validates but differs";
+          continue;
+        }
+      }
+      for (const fs::directory_entry& e : fs::directory_iterator(parent)) {
+        if (e.path().filename().string().find(".tmp-") == std::string::npos) continue;
+        const RunResult validate = RunDnd({"validate", e.path().string()}, root_);
+        EXPECT_NE(validate.exit_code, 0) << e.path() << " (a temporary folder) validates";
+      }
+      const RunResult rerun = RunDnd(WithOut(command.args, out), root_);
+      EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
+      if (rerun.exit_code != 0) continue;
+      finish(out);
+      EXPECT_EQ(Differences(expected, Contents(out)), "") << "the resumed run differs";
+    }
+    return killed;
+  }
+
+  static std::vector<std::string> Ingest(const std::vector<std::string>& stage) {
+    std::vector<std::string> args = {"ingest",
+                                     "kapture",
+                                     "--input",
+                                     (root_ / "syn/kapture").string(),
+                                     "--out",
+                                     "{out}",
+                                     "--sparse",
+                                     "none",
+                                     "--test-sequences",
+                                     "cam0",
+                                     "--threads",
+                                     "1",
+                                     "--quiet"};
+    args.insert(args.end(), stage.begin(), stage.end());
+    return args;
+  }
+
+  // Runs `dnd ingest kapture` with `stage` into `out`.
+  static void RunIngestStage(const std::vector<std::string>& stage, const fs::path& out) {
+    const RunResult run = RunDnd(WithOut(Ingest(stage), out), root_);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+
+  static fs::path root_;
+};
+
+fs::path KillResume::root_;
+
+const auto kNothing = [](const fs::path&) {};
+
+TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
+  std::mt19937 rng(17);
+  int killed = 0, points = 0;
+  // --stage all.
+  killed += KillAndResume({"ingest_all", Ingest({})}, 4, kNothing, kNothing, &rng);
+  points += 4;
+  // --stage model, then the frames of both shards and the merge.
+  const auto frames_and_merge = [](const fs::path& out) {
+    RunIngestStage({"--stage", "frames", "--shard", "0/2"}, out);
+    RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
+    RunIngestStage({"--stage", "merge"}, out);
+  };
+  killed += KillAndResume({"ingest_model", Ingest({"--stage", "model"})}, 4, kNothing,
+                          frames_and_merge, &rng);
+  points += 4;
+  // --stage frames --shard 0/2 after the model stage, then shard 1/2 and the merge.
+  const auto model = [](const fs::path& out) { RunIngestStage({"--stage", "model"}, out); };
+  const auto shard1_and_merge = [](const fs::path& out) {
+    RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
+    RunIngestStage({"--stage", "merge"}, out);
+  };
+  killed += KillAndResume({"ingest_shard", Ingest({"--stage", "frames", "--shard", "0/2"})}, 4,
+                          model, shard1_and_merge, &rng);
+  points += 4;
+  // --stage merge after every shard.
+  const auto model_and_frames = [](const fs::path& out) {
+    RunIngestStage({"--stage", "model"}, out);
+    RunIngestStage({"--stage", "frames", "--shard", "0/2"}, out);
+    RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
+  };
+  killed += KillAndResume({"ingest_merge", Ingest({"--stage", "merge"})}, 4, model_and_frames,
+                          kNothing, &rng);
+  points += 4;
+  // dnd pack of the reference split's training frames (with DIS flow: the slow part).
+  const std::string split = (root_ / "ref_ingest_all").string();
+  killed += KillAndResume({"pack",
+                           {"pack", "--split", split, "--out", "{out}", "--size", "96x64",
+                            "--partition", "train", "--quiet"}},
+                          4, kNothing, kNothing, &rng);
+  points += 4;
+  std::printf("kill points: %d, killed before finishing: %d\n", points, killed);
+  EXPECT_EQ(points, 20);
+  // A kill that comes after the run finished tests nothing: most must land mid-run.
+  EXPECT_GE(killed, 16);
+}
+
+}  // namespace
+}  // namespace dnd
