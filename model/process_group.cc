@@ -35,6 +35,7 @@ std::string FirstLine(const std::exception& e) {
 // of whichever class the LibTorch and backend provide.
 struct DistributedGroup::Impl {
   int rank = 0;
+  int local_rank = 0;
   int world_size = 1;
   std::string backend;
   int64_t bucket_bytes = 0;
@@ -128,6 +129,7 @@ std::unique_ptr<DistributedGroup> DistributedGroup::Connect(
                                   : " (configure with libgloo-dev installed)");
   auto impl = std::make_unique<Impl>();
   impl->rank = env.rank;
+  impl->local_rank = env.local_rank;
   impl->world_size = env.world_size;
   impl->backend = options.backend;
   impl->bucket_bytes = options.bucket_bytes;
@@ -175,6 +177,7 @@ DistributedGroup::~DistributedGroup() = default;
 
 int DistributedGroup::rank() const { return impl_->rank; }
 int DistributedGroup::world_size() const { return impl_->world_size; }
+int DistributedGroup::local_rank() const { return impl_->local_rank; }
 std::string DistributedGroup::Describe() const { return impl_->Describe(); }
 
 namespace {

@@ -51,6 +51,8 @@ class DistributedGroup {
   // This process's rank and the number of ranks.
   int rank() const;
   int world_size() const;
+  // This process's rank on its node (LOCAL_RANK, SLURM_LOCALID): which GPU it drives.
+  int local_rank() const;
   // "gloo, rank R of N": for messages.
   std::string Describe() const;
 

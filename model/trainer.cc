@@ -407,9 +407,13 @@ void TrainOptions::Check() const {
 TrainSummary RunTraining(const TrainOptions& given) {
   given.Check();
   const TrainOptions options = ApplyPreset(given);
-  const torch::Device device = ParseDevice(options.device);
+  torch::Device device = ParseDevice(options.device);
   SetThreads(options.threads);
   const std::unique_ptr<DistributedGroup> group = ConnectIfDistributed(options);
+  // With --distributed, --device cuda (no index) is the GPU of this rank's local rank.
+  if (group && device.is_cuda() && !device.has_index()) {
+    device = torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(group->local_rank()));
+  }
   const int rank = group ? group->rank() : 0;
   const int world_size = group ? group->world_size() : 1;
   if (rank != 0) Progress::SetQuiet(true);

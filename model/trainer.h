@@ -116,7 +116,8 @@ struct TrainOptions {
   // disjoint shard of every epoch (--batch is per rank), gradients are averaged, and only
   // rank 0 writes RUN. RUN must be on a filesystem every rank reads (for --resume).
   bool distributed = false;
-  // gloo (CPU) | nccl (CUDA, where the LibTorch has it).
+  // gloo (CPU) | nccl (CUDA, where the LibTorch has it). With --device cuda (no index) each
+  // rank uses the GPU of its local rank.
   std::string backend = "gloo";
   // Seconds the rendezvous and each collective wait for the other ranks.
   double dist_timeout_s = 120;
