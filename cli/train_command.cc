@@ -80,6 +80,9 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddChoice("nsc-ground", &o.nsc_ground, {"normals", "patch"},
                    "NSC contact candidates: normals (pixels of B on predicted ground, paper) or "
                    "patch (every non-person pixel of B).");
+  parser.AddChoice("nsc-cut", &o.nsc_cut, {"skip", "bound"},
+                   "NSC for people cut by the bottom edge: skip (paper) or bound (no deeper than "
+                   "the floor in the bottom rows beside them).");
   parser.AddChoice("nsc-mode", &o.nsc_mode, {"paper", "gravity"},
                    "NSC up direction: paper (-y of the camera, 15 deg) or gravity (world_up, 8 "
                    "deg).");

@@ -295,6 +295,12 @@ bool NormalScaleRequiresGround(const std::string& name) {
   Fail("--nsc-ground must be normals or patch, got '", name, "'");
 }
 
+bool NormalScaleBoundsCutPeople(const std::string& name) {
+  if (name == "bound") return true;
+  if (name == "skip") return false;
+  Fail("--nsc-cut must be skip or bound, got '", name, "'");
+}
+
 int NormalScalePatchSize(int64_t width) {
   return std::max(kMinNormalScalePatchSize,
                   static_cast<int>(std::lround(20.0 * static_cast<double>(width) / 1024.0)));
@@ -315,7 +321,9 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
   std::mt19937_64 rng(options.seed);
   std::vector<int64_t> indices;
   std::vector<float> medians;
+  std::vector<float> is_bound;  // 1: hinge (cut person), 0: |D - m| (contact point in view)
   const int s = options.patch_size;
+  auto candidate = [&](int64_t p) { return inst[p] == 0 && (g[p] || !options.require_ground); };
   for (int64_t bi = 0; bi < b; ++bi) {
     const int64_t base = bi * h * w;
     std::vector<std::vector<int64_t>> pixels(256);
@@ -328,27 +336,38 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       if (stats != nullptr) ++stats->people;
       int64_t bottom = 0;
       for (int64_t p : own) bottom = std::max(bottom, p / w);
-      if (bottom >= h - 1) continue;  // touches the bottom edge
+      const bool cut = bottom >= h - 1;  // touches the bottom edge
+      if (cut && !options.bound_cut_people) continue;
       double col_sum = 0;
-      int64_t col_count = 0;
+      int64_t col_count = 0, col_min = w, col_max = -1;
       for (int64_t p : own) {
         if (p / w == bottom) {
           col_sum += static_cast<double>(p % w);
           ++col_count;
+          col_min = std::min(col_min, p % w);
+          col_max = std::max(col_max, p % w);
         }
       }
-      const int64_t centre = std::lround(col_sum / static_cast<double>(col_count));
-      const int64_t x0 = centre - s / 2;
       std::vector<float> patch;
-      const int64_t y0 = bottom - s / 2;
-      for (int64_t y = std::max<int64_t>(0, y0); y < std::min(h, y0 + s); ++y) {
-        for (int64_t x = std::max<int64_t>(0, x0); x < std::min(w, x0 + s); ++x) {
-          const int64_t p = base + y * w + x;
-          if (inst[p] == 0 && (g[p] || !options.require_ground)) patch.push_back(d[p]);
+      if (cut) {
+        for (int64_t y = std::max<int64_t>(0, h - s); y < h; ++y) {
+          for (int64_t x = std::max<int64_t>(0, col_min - 2 * s);
+               x <= std::min<int64_t>(w - 1, col_max + 2 * s); ++x) {
+            if (candidate(base + y * w + x)) patch.push_back(d[base + y * w + x]);
+          }
+        }
+      } else {
+        const int64_t centre = std::lround(col_sum / static_cast<double>(col_count));
+        const int64_t x0 = centre - s / 2;
+        const int64_t y0 = bottom - s / 2;
+        for (int64_t y = std::max<int64_t>(0, y0); y < std::min(h, y0 + s); ++y) {
+          for (int64_t x = std::max<int64_t>(0, x0); x < std::min(w, x0 + s); ++x) {
+            if (candidate(base + y * w + x)) patch.push_back(d[base + y * w + x]);
+          }
         }
       }
       if (patch.empty()) continue;
-      if (stats != nullptr) ++stats->active_people;
+      if (stats != nullptr) ++(cut ? stats->bounded_people : stats->active_people);
       std::nth_element(patch.begin(), patch.begin() + patch.size() / 2, patch.end());
       const float median = patch[patch.size() / 2];
       const size_t want =
@@ -360,6 +379,7 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       for (int64_t p : sampled) {
         indices.push_back(base + p);
         medians.push_back(median);
+        is_bound.push_back(cut ? 1.0f : 0.0f);
       }
     }
   }
@@ -372,8 +392,14 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
       torch::from_blob(medians.data(), {static_cast<int64_t>(medians.size())}, torch::kFloat)
           .clone()
           .to(depth.device(), depth.scalar_type());
+  const torch::Tensor bound =
+      torch::from_blob(is_bound.data(), {static_cast<int64_t>(is_bound.size())}, torch::kFloat)
+          .clone()
+          .to(depth.device(), depth.scalar_type());
   const torch::Tensor values = depth.reshape({-1}).index_select(0, index);
-  return {(torch::abs(values - target) / values).sum(),
+  const torch::Tensor two_sided = torch::abs(values - target);
+  const torch::Tensor hinge = torch::relu(values - target);
+  return {((bound * hinge + (1 - bound) * two_sided) / values).sum(),
           torch::full({}, static_cast<double>(indices.size()), depth.options())};
 }
 

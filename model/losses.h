@@ -132,7 +132,17 @@ struct NormalScaleOptions {
   // every non-person pixel of B is (the patch is centred on the feet, so it is mostly floor),
   // which gives a target even while the predicted normals are still too noisy to find ground.
   bool require_ground = true;
+  // People cut by the image's bottom edge (their contact point is out of view): false (the
+  // paper) skips them; true bounds them from above. Their feet are below the bottom row, where
+  // the floor is nearer than anywhere in view in that row band, so depth on the person beyond
+  // the median depth m_cut of the bottom rows' non-person (and, with require_ground, ground)
+  // pixels next to the person is pulled in by max(0, D - m_cut) / D (the --nsc-cut bound of
+  // `dnd train`).
+  bool bound_cut_people = false;
 };
+
+// Parses the --nsc-cut name: "skip" (the paper) or "bound"; throws dnd::Error otherwise.
+bool NormalScaleBoundsCutPeople(const std::string& name);
 
 // Parses the --nsc-ground name: "normals" (require_ground) or "patch"; throws dnd::Error
 // otherwise.
@@ -149,6 +159,8 @@ inline constexpr int kMinNormalScalePatchSize = 5;
 struct NormalScaleStats {
   int64_t people = 0;
   int64_t active_people = 0;
+  // Instances cut by the bottom edge that got an upper bound (bound_cut_people).
+  int64_t bounded_people = 0;
 };
 
 // L_n, the normal-guided scale constraint: for each person instance k of `instances` (uint8
@@ -156,8 +168,12 @@ struct NormalScaleStats {
 // instance's lowest row (rows lowest - s/2 .. lowest - s/2 + s - 1) and on that row's mean
 // column, as the paper places it ("centered at the bottom of the pixel in the human
 // instances"), minus person pixels; instances touching the bottom edge or with B and `ground`
-// disjoint (with require_ground; without it, B holding no non-person pixel) are skipped; a `sample_fraction` of the instance's pixels are pulled towards
-// m = median(depth on B and ground), detached, by |D - m| / D. Returns the sum and count over
+// disjoint (with require_ground; without it, B holding no non-person pixel) are skipped; a
+// `sample_fraction` of the instance's pixels are pulled towards m = median(depth on B and
+// ground), detached, by |D - m| / D. With bound_cut_people, an instance touching the bottom
+// edge instead takes the band of the last patch_size rows, columns from its bottom row's
+// leftmost - 2 patch_size to rightmost + 2 patch_size, and its sampled pixels get
+// max(0, D - m_cut) / D with m_cut the detached median there. Returns the sum and count over
 // the sampled pixels, and adds to `stats` when given.
 LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground,
                          const torch::Tensor& instances, const NormalScaleOptions& options,

@@ -315,6 +315,43 @@ TEST(LossesTest, NormalScalePatchModeNeedsNoGround) {
   EXPECT_THROW(NormalScaleRequiresGround("floor"), Error);
 }
 
+// A person cut by the bottom edge has no contact point in view. With bound_cut_people, the
+// floor in the bottom 5 rows beside it (columns 10 - 10 .. 15 + 10, here at 4 m) bounds it from
+// above: at 6 m it is pulled in by (6 - 4) / 6; at 3 m (nearer than the bound) it costs
+// nothing. Without the option (the paper) it is skipped.
+TEST(LossesTest, NormalScaleBoundsPeopleCutByTheBottomEdge) {
+  const int64_t h = 32, w = 32;
+  torch::Tensor depth = torch::full({1, 1, h, w}, 9.0);
+  depth.index_put_({0, 0, Slice(27, 32), Slice()}, 4.0);    // the floor in the bottom rows
+  depth.index_put_({0, 0, Slice(27, 32), Slice(27, 32)}, 20.0);  // beyond the column window
+  torch::Tensor instances = torch::zeros({1, 1, h, w}, torch::kUInt8);
+  instances.index_put_({0, 0, Slice(10, 32), Slice(10, 16)}, 1);
+  depth.index_put_({0, 0, Slice(10, 32), Slice(10, 16)}, 6.0);
+  const torch::Tensor ground = torch::ones({1, 1, h, w}, torch::kBool);
+  NormalScaleOptions options;
+  options.patch_size = 5;
+  NormalScaleStats stats;
+  EXPECT_EQ(NormalScaleLoss(depth, ground, instances, options, &stats).count.item<double>(), 0);
+  EXPECT_EQ(stats.people, 1);
+  EXPECT_EQ(stats.bounded_people, 0);
+  options.bound_cut_people = true;
+  const LossTerm far = NormalScaleLoss(depth, ground, instances, options, &stats);
+  EXPECT_GT(far.count.item<double>(), 0);
+  EXPECT_NEAR(far.Mean().item<double>(), 2.0 / 6.0, 1e-6);
+  EXPECT_EQ(stats.bounded_people, 1);
+  EXPECT_EQ(stats.active_people, 0);
+  // The gradient only pulls in: d/dD of (D - 4) / D = 4 / D^2 > 0 at every sampled pixel.
+  torch::Tensor param = depth.clone().requires_grad_(true);
+  NormalScaleLoss(param, ground, instances, options).sum.backward();
+  EXPECT_GT(param.grad().sum().item<double>(), 0);
+  EXPECT_GE(param.grad().min().item<double>(), 0);
+  depth.index_put_({0, 0, Slice(10, 32), Slice(10, 16)}, 3.0);
+  EXPECT_NEAR(NormalScaleLoss(depth, ground, instances, options).sum.item<double>(), 0, 1e-9);
+  EXPECT_TRUE(NormalScaleBoundsCutPeople("bound"));
+  EXPECT_FALSE(NormalScaleBoundsCutPeople("skip"));
+  EXPECT_THROW(NormalScaleBoundsCutPeople("clip"), Error);
+}
+
 TEST(LossesTest, PatchSizeScalesWithTheWidthWithAFloorOf5) {
   EXPECT_EQ(NormalScalePatchSize(1024), 20);
   EXPECT_EQ(NormalScalePatchSize(512), 10);

@@ -39,6 +39,7 @@ struct Resolved {
   LossReduction reduction = LossReduction::kMean;
   DepthLossKind depth_loss = DepthLossKind::kL1;
   bool require_ground = true;
+  bool bound_cut_people = false;
   bool gravity = false;
   double threshold_deg = 15.0;
 };
@@ -57,6 +58,7 @@ TrainOptions ApplyPreset(const TrainOptions& given) {
   set("sparse-input", &o.sparse_input, "range");
   set("nsc-mode", &o.nsc_mode, "paper");
   set("nsc-ground", &o.nsc_ground, "normals");
+  set("nsc-cut", &o.nsc_cut, "skip");
   if (!o.paper_weights) std::printf("--preset paper: --paper-weights\n");
   o.paper_weights = true;
   return o;
@@ -67,6 +69,7 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   r.network.sparse_input = options.sparse_input;
   r.depth_loss = DepthLossKindFromName(options.depth_loss);
   r.require_ground = NormalScaleRequiresGround(options.nsc_ground);
+  r.bound_cut_people = NormalScaleBoundsCutPeople(options.nsc_cut);
   r.network.resnet_layers = options.resnet_layers;
   r.network.base_channels = options.base_channels;
   r.network.min_depth_m = range.min_depth_m;
@@ -116,6 +119,7 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   str("depth_loss", o.depth_loss);
   str("nsc_ground", o.nsc_ground);
   json["freeze_batchnorm"] = o.freeze_batchnorm;
+  str("nsc_cut", o.nsc_cut);
   json["weights"] = {{"depth", r.weights.depth},
                      {"photometric", r.weights.photometric},
                      {"smoothness", r.weights.smoothness},
@@ -219,6 +223,7 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     nsc.patch_size = NormalScalePatchSize(w);
     nsc.seed = seed;
     nsc.require_ground = r.require_ground;
+    nsc.bound_cut_people = r.bound_cut_people;
     add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc, &out.nsc),
         &out.normal_scale);
   }
@@ -332,7 +337,8 @@ void OpenLog(const fs::path& run, bool append, std::ofstream* log) {
   Check(static_cast<bool>(*log), (run / "log.csv").string(), ": cannot open for writing");
   if (!append) {
     *log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
-            "s,nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share\n";
+            "s,nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share,"
+            "nsc_bounded_people\n";
   }
 }
 
@@ -342,7 +348,8 @@ void MeanOverRanks(DistributedGroup& group, StepLosses* losses, double* total, b
   const std::vector<double> sums = group.SumAcrossRanks(
       {*total, losses->depth, losses->photometric, losses->smoothness, losses->flow_shape,
        losses->normal_scale, static_cast<double>(losses->nsc.people),
-       static_cast<double>(losses->nsc.active_people), *out_of_time ? 1.0 : 0.0});
+       static_cast<double>(losses->nsc.active_people), *out_of_time ? 1.0 : 0.0,
+       static_cast<double>(losses->nsc.bounded_people)});
   const double n = group.world_size();
   *total = sums[0] / n;
   losses->depth = sums[1] / n;
@@ -353,6 +360,7 @@ void MeanOverRanks(DistributedGroup& group, StepLosses* losses, double* total, b
   losses->nsc.people = static_cast<int64_t>(sums[6]);
   losses->nsc.active_people = static_cast<int64_t>(sums[7]);
   *out_of_time = sums[8] > 0;
+  losses->nsc.bounded_people = static_cast<int64_t>(sums[9]);
 }
 
 // Prints how far this rank's parameters are from rank 0's (0: the same weights) and fails when
@@ -373,6 +381,7 @@ void TrainOptions::Check() const {
              "'");
   DepthLossKindFromName(depth_loss);
   NormalScaleRequiresGround(nsc_ground);
+  NormalScaleBoundsCutPeople(nsc_cut);
   dnd::Check(!run_dir.empty(), "--out is required");
   dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
                  variant == "no-fsc-nsc" || variant == "ph-only",
@@ -521,7 +530,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
       epoch_active_steps += losses.nsc.active_people > 0 ? 1 : 0;
       char line[512];
       std::snprintf(line, sizeof(line),
-                    "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%lld,%lld,%.4f,%.4f\n",
+                    "%lld,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.3f,%lld,%lld,%.4f,%.4f,%lld\n",
                     static_cast<long long>(step), epoch, lr, summary.last_total_loss, losses.depth,
                     losses.photometric, losses.smoothness, losses.flow_shape, losses.normal_scale,
                     seconds > 0 ? images / seconds : 0.0, static_cast<long long>(losses.nsc.people),
@@ -529,7 +538,8 @@ TrainSummary RunTraining(const TrainOptions& given) {
                     epoch_nsc.people > 0
                         ? static_cast<double>(epoch_nsc.active_people) / epoch_nsc.people
                         : 0.0,
-                    static_cast<double>(epoch_active_steps) / static_cast<double>(epoch_steps));
+                    static_cast<double>(epoch_active_steps) / static_cast<double>(epoch_steps),
+                    static_cast<long long>(losses.nsc.bounded_people));
       if (rank == 0) {
         log << line;
         log.flush();

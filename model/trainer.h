@@ -15,8 +15,9 @@
 //                        nsc_active_people (person instances in the batch, and those whose patch B
 //                        met the ground: NSC had a target), nsc_epoch_people_share and
 //                        nsc_epoch_step_share (over the epoch so far: active / people, and steps
-//                        with an active person; an epoch's last line holds the epoch's shares); 0
-//                        without NSC
+//                        with an active person; an epoch's last line holds the epoch's shares),
+//                        nsc_bounded_people (instances cut by the bottom edge that got --nsc-cut
+//                        bound's upper bound); 0 without NSC
 //   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
 //                        "step": steps done}): written at the end of every epoch, state last;
 //                        --resume continues from them
@@ -83,7 +84,7 @@ struct TrainOptions {
   LossWeights weights;
   // "none" (every setting as given) | "paper": the paper's settings, overriding the flags below
   // that differ from it: --loss-reduction paper, --paper-weights, --depth-loss l1,
-  // --sparse-input range, --nsc-mode paper, --nsc-ground normals.
+  // --sparse-input range, --nsc-mode paper, --nsc-ground normals, --nsc-cut skip.
   std::string preset = "none";
   // L_d: l1 (metres, the paper) | log (|ln D - ln D*|, model/losses.h DepthLossKind).
   std::string depth_loss = "l1";
@@ -93,7 +94,10 @@ struct TrainOptions {
   std::string nsc_mode = "paper";
   // NSC contact candidates: normals (pixels of B the predicted normals call ground, the paper)
   // | patch (every non-person pixel of B; model/losses.h NormalScaleOptions::require_ground).
-  std::string nsc_ground = "normals";
+  std::string nsc_ground = "patch";
+  // People cut by the image's bottom edge: skip (the paper: no contact point in view) | bound
+  // (an upper bound from the floor in the bottom rows; model/losses.h bound_cut_people).
+  std::string nsc_cut = "bound";
   // Ground threshold in degrees; < 0 picks the mode's default.
   double nsc_threshold_deg = -1;
   // Data loader worker threads and batches prefetched.

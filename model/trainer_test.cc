@@ -131,14 +131,16 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   std::string header, row;
   std::getline(log, header);
   std::getline(log, row);
-  EXPECT_EQ(header,
-            "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s,"
-            "nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share");
+  EXPECT_EQ(
+      header,
+      "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s,"
+      "nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share,"
+      "nsc_bounded_people");
   // Each of the batch's 2 centres shows one person (the box of WriteTinyPack).
   std::vector<std::string> fields;
   std::stringstream split_row(row);
   for (std::string field; std::getline(split_row, field, ',');) fields.push_back(field);
-  ASSERT_EQ(fields.size(), 14u) << row;
+  ASSERT_EQ(fields.size(), 15u) << row;
   EXPECT_EQ(fields[10], "2");
   // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3.
   o.epochs = 3;
@@ -323,6 +325,7 @@ TEST_F(TrainerTest, PaperPresetRecordsThePapersSettings) {
   o.depth_loss = "log";
   o.sparse_input = "log";
   o.nsc_ground = "patch";
+  o.nsc_cut = "bound";
   o.max_steps = 1;
   EXPECT_EQ(RunTraining(o).steps, 1);
   const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
@@ -330,6 +333,7 @@ TEST_F(TrainerTest, PaperPresetRecordsThePapersSettings) {
   EXPECT_EQ(config["loss_reduction"].get<std::string>(), "paper");
   EXPECT_EQ(config["depth_loss"].get<std::string>(), "l1");
   EXPECT_EQ(config["nsc_ground"].get<std::string>(), "normals");
+  EXPECT_EQ(config["nsc_cut"].get<std::string>(), "skip");
   EXPECT_EQ(config["network"]["sparse_input"].get<std::string>(), "range");
   EXPECT_DOUBLE_EQ(config["weights"]["depth"].get<double>(), 0.001);
   EXPECT_DOUBLE_EQ(config["weights"]["smoothness"].get<double>(), 0.3);
