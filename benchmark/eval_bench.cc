@@ -82,10 +82,10 @@ double TimeKernel(const std::vector<DepthMap>& gt, const std::vector<DepthMap>& 
 }
 
 // Writes a split and TIFF predictions of the images into `work` and returns the best of up
-// to three wall times of Evaluate() on them (seconds).
+// to three wall times of Evaluate() on them (seconds); `times` gets that run's phases.
 double TimeEndToEnd(const fs::path& work, const std::vector<DepthMap>& gt,
                     const std::vector<DepthMap>& pred, const std::vector<InstanceMask>& mask,
-                    const EvaluateOptions& eval_options, int repeat) {
+                    EvaluateOptions eval_options, int repeat, EvalPhaseTimes* times) {
   std::vector<SyntheticSplitFrame> frames;
   CreateDirectories(work / "pred");
   for (size_t i = 0; i < gt.size(); ++i) {
@@ -104,9 +104,15 @@ double TimeEndToEnd(const fs::path& work, const std::vector<DepthMap>& gt,
   Progress::SetQuiet(true);
   double best_e2e = 1e30;
   for (int r = 0; r < std::min(3, repeat); ++r) {
+    EvalPhaseTimes run_times;
+    eval_options.phase_times = &run_times;
     const auto start = std::chrono::steady_clock::now();
     Evaluate(work / "split", work / "pred", eval_options);
-    best_e2e = std::min(best_e2e, Seconds(start));
+    const double seconds = Seconds(start);
+    if (seconds < best_e2e) {
+      best_e2e = seconds;
+      *times = run_times;
+    }
   }
   Progress::SetQuiet(false);
   return best_e2e;
@@ -198,13 +204,19 @@ int RunEvalBench(const std::vector<std::string>& args) {
   // End to end: a split on disk, Evaluate() with the default protocol and bootstrap.
   EvaluateOptions eval_options;
   eval_options.threads = options.threads;
-  const double best_e2e = TimeEndToEnd(work, gt, pred, mask, eval_options, options.repeat);
+  EvalPhaseTimes times;
+  const double best_e2e = TimeEndToEnd(work, gt, pred, mask, eval_options, options.repeat, &times);
   const double images_per_s = options.images / best_e2e;
+  const double e2e_mpixel_per_s = images_per_s * options.width * options.height / 1e6;
+  const double e2e_mpixel_per_cpu_s = pixels / 1e6 / times.TotalCpuSeconds();
   std::printf(
       "dnd eval end to end (read split, TIFF prediction + ground truth, PNG mask, kernel, "
-      "%d-sample bootstrap), %d threads: %.1f images/s (%.1f Mpixel/s)\n",
-      eval_options.bootstrap.samples, options.threads, images_per_s,
-      images_per_s * options.width * options.height / 1e6);
+      "depth bins, %d-sample bootstrap), %d threads: %.1f images/s (%.1f Mpixel/s, %.2f of "
+      "the kernel's %d-thread Mpixel/s; per CPU-second %.1f Mpixel, %.2f of the kernel's)\n",
+      eval_options.bootstrap.samples, options.threads, images_per_s, e2e_mpixel_per_s,
+      e2e_mpixel_per_s / kernel_n, options.threads, e2e_mpixel_per_cpu_s,
+      e2e_mpixel_per_cpu_s / (pixels / cpun / 1e6));
+  std::printf("%s", times.ToText().c_str());
 
   nlohmann::json j;
   j["machine_threads"] = std::thread::hardware_concurrency();
@@ -219,6 +231,14 @@ int RunEvalBench(const std::vector<std::string>& args) {
   j["kernel_mpixel_per_cpu_s_1_thread"] = pixels / cpu1 / 1e6;
   j["kernel_mpixel_per_cpu_s"] = pixels / cpun / 1e6;
   j["end_to_end_images_per_s"] = images_per_s;
+  j["end_to_end_over_kernel"] = e2e_mpixel_per_s / kernel_n;
+  j["end_to_end_mpixel_per_cpu_s"] = e2e_mpixel_per_cpu_s;
+  j["end_to_end_over_kernel_per_cpu_s"] = e2e_mpixel_per_cpu_s / (pixels / cpun / 1e6);
+  j["end_to_end_phase_cpu_s"] = {
+      {"open", times.open_s},           {"read_gt", times.read_gt_s},
+      {"read_mask", times.read_mask_s}, {"read_pred", times.read_pred_s},
+      {"kernel", times.kernel_s},       {"depth_bins", times.depth_bins_s},
+      {"summarize", times.summarize_s}, {"provenance", times.provenance_s}};
 
   int status = 0;
   if (!options.no_numpy) {

@@ -37,6 +37,7 @@ struct EvalCommandOptions {
   std::string alignment;
   int64_t min_person_pixels = -1;
   std::string depth_bins = "0,5,10,20";
+  bool timings = false;
 
   void Check() const {
     dnd::Check(!split.empty() && !pred.empty() && !out.empty(),
@@ -129,13 +130,23 @@ int RunEvalCommand(const CommandArgs& args) {
   parser.AddString("depth-bins", &o.depth_bins,
                    "Lower edges of the ground-truth depth bins in metres (last bin open) for the "
                    "per-bin metrics in RESULT.json; empty: none.");
+  parser.AddFlag("timings", &o.timings,
+                 "Print the CPU seconds of each phase (reading, kernel, bootstrap, JSON writing).");
   if (!parser.Parse(args)) return 0;
   o.Check();
-  const EvaluateOptions options = o.ToEvaluateOptions();
+  EvaluateOptions options = o.ToEvaluateOptions();
+  EvalPhaseTimes times;
+  if (o.timings) options.phase_times = &times;
   const EvaluationResult result = Evaluate(o.split, o.pred, options);
+  const double write_start = ThreadCpuSeconds();
   WriteResult(o.out, result);
   if (!o.per_image.empty()) WritePerImageCsv(o.per_image, result);
+  const double write_s = ThreadCpuSeconds() - write_start;
   std::printf("%s", FormatTable({result}).c_str());
+  if (o.timings) {
+    std::printf("%s  %-26s %8.4f s\n", times.ToText().c_str(), "write RESULT.json (+ CSV)",
+                write_s);
+  }
   std::printf("wrote %s%s%s\n", o.out.c_str(), o.per_image.empty() ? "" : " and ",
               o.per_image.c_str());
   return 0;

@@ -33,7 +33,7 @@ std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
     const std::vector<double>& edges_m, SqRelVariant variant, RmseLogVariant rmse_log) {
   Check(pred.width == gt.width && pred.height == gt.height, "depth bins: prediction is ",
         pred.width, "x", pred.height, " but ground truth is ", gt.width, "x", gt.height);
-  std::vector<std::array<DepthMetrics, kNumRegions>> bins(edges_m.size());
+  std::vector<ImageSums> bin_sums;
   // Ground truth outside the bin becomes NaN, which no validity range admits; everything else
   // (range, crop, invalid predictions, clipping) is the kernel's, as for the whole image.
   std::vector<float> binned(gt.data.size());
@@ -46,13 +46,21 @@ std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
       const float g = gt.data[i];
       binned[i] = g >= lo && g < hi ? g : nan;
     }
-    const ImageSums sums =
-        AccumulateImage(pred.data.data(), binned.data(), mask, gt.width, gt.height, kernel);
-    MetricSums fb = sums.f;
-    fb.Add(sums.b);
+    bin_sums.push_back(
+        AccumulateImage(pred.data.data(), binned.data(), mask, gt.width, gt.height, kernel));
+  }
+  return DepthBinMetricsFromSums(bin_sums, variant, rmse_log);
+}
+
+std::vector<std::array<DepthMetrics, kNumRegions>> DepthBinMetricsFromSums(
+    const std::vector<ImageSums>& bin_sums, SqRelVariant variant, RmseLogVariant rmse_log) {
+  std::vector<std::array<DepthMetrics, kNumRegions>> bins(bin_sums.size());
+  for (size_t k = 0; k < bin_sums.size(); ++k) {
+    MetricSums fb = bin_sums[k].f;
+    fb.Add(bin_sums[k].b);
     bins[k][kRegionFB] = FinalizeMetrics(fb, variant, rmse_log);
-    bins[k][kRegionF] = FinalizeMetrics(sums.f, variant, rmse_log);
-    bins[k][kRegionB] = FinalizeMetrics(sums.b, variant, rmse_log);
+    bins[k][kRegionF] = FinalizeMetrics(bin_sums[k].f, variant, rmse_log);
+    bins[k][kRegionB] = FinalizeMetrics(bin_sums[k].b, variant, rmse_log);
   }
   return bins;
 }

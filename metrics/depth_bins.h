@@ -32,10 +32,16 @@ void CheckDepthBinEdges(const std::vector<double>& edges_m);
 std::string DepthBinLabel(const std::vector<double>& edges_m, size_t k);
 
 // Metrics of every bin and region of one image: `pred` (aligned) against `gt`, `mask` may be
-// null (every pixel is background). Sizes must agree.
+// null (every pixel is background). Sizes must agree. One pass over the image per bin: the
+// reference of AccumulateImageWithBins, which evaluation uses.
 std::vector<std::array<DepthMetrics, kNumRegions>> ComputeDepthBinMetrics(
     const DepthMap& pred, const DepthMap& gt, const uint16_t* mask, const KernelOptions& kernel,
     const std::vector<double>& edges_m, SqRelVariant variant,
+    RmseLogVariant rmse_log = RmseLogVariant::kLn);
+
+// Metrics of every bin and region from the bins' sums (AccumulateImageWithBins).
+std::vector<std::array<DepthMetrics, kNumRegions>> DepthBinMetricsFromSums(
+    const std::vector<ImageSums>& bin_sums, SqRelVariant variant,
     RmseLogVariant rmse_log = RmseLogVariant::kLn);
 
 // The mean of one bin and region over the images that have enough pixels there.

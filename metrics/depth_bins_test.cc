@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "core_io/depth_io.h"
@@ -11,6 +12,7 @@
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/progress.h"
+#include "util/string_util.h"
 
 namespace dnd {
 namespace {
@@ -131,6 +133,92 @@ TEST(DepthBins, EvaluateWritesBinsThatAddUpAndRoundTrip) {
   const EvaluationResult plain = Evaluate(dir / "split", dir / "pred", options);
   EXPECT_FALSE(ResultToJson(plain).contains("depth_bins"));
   EXPECT_TRUE(ResultFromJson(ResultToJson(plain), "x").images[0].depth_bins.empty());
+}
+
+}  // namespace
+}  // namespace dnd
+
+namespace dnd {
+namespace {
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(a)) == 0; }
+
+void ExpectSameSums(const MetricSums& a, const MetricSums& b, const std::string& where) {
+  EXPECT_EQ(a.n, b.n) << where;
+  EXPECT_EQ(a.delta1, b.delta1) << where;
+  EXPECT_EQ(a.delta2, b.delta2) << where;
+  EXPECT_EQ(a.delta3, b.delta3) << where;
+  const double fa[] = {a.abs_rel, a.sq_rel_gt, a.sq_rel_gt2, a.sq_err,  a.log_sq,
+                       a.log_sum, a.log_abs,   a.abs_err,    a.inv_abs, a.inv_sq};
+  const double fb[] = {b.abs_rel, b.sq_rel_gt, b.sq_rel_gt2, b.sq_err,  b.log_sq,
+                       b.log_sum, b.log_abs,   b.abs_err,    b.inv_abs, b.inv_sq};
+  for (int k = 0; k < 10; ++k) EXPECT_TRUE(SameBits(fa[k], fb[k])) << where << " term " << k;
+}
+
+// The fused pass gives each bin the sums of a separate pass on ground truth that is NaN outside
+// the bin, bit for bit: on both kernels, with and without mask, crop, clipping and invalid
+// predictions under both policies, on a width that leaves a row tail.
+TEST(DepthBins, FusedPassEqualsOnePassPerBinBitForBit) {
+  const int w = 203, h = 37;
+  SyntheticEvalImage image = MakeSyntheticEvalImage(w, h, 3, 0.1, 7);
+  DepthMap pred = MakeNoisyPrediction(image.gt, 0.2, 8);
+  for (int i = 0; i < w * h; i += 97) pred.data[i] = std::nanf("");
+  for (int i = 5; i < w * h; i += 89) pred.data[i] = -1.0f;
+  for (int i = 9; i < w * h; i += 101) pred.data[i] = INFINITY;
+  for (int i = 3; i < w * h; i += 53) image.gt.data[i] = 25.0f + static_cast<float>(i % 7);
+  const std::vector<std::vector<double>> edge_sets = {
+      {0, 5, 10, 20}, {2.5}, {0, 1, 2, 3, 4, 6, 8, 12}};
+  for (bool baseline : {false, true}) {
+    ForceBaselineKernel(baseline);
+    for (bool with_mask : {true, false}) {
+      for (bool exclude : {false, true}) {
+        for (bool crop : {false, true}) {
+          KernelOptions options;
+          options.invalid =
+              exclude ? InvalidPredictionPolicy::kExclude : InvalidPredictionPolicy::kClamp;
+          if (crop) options.crop = PixelRect{3, 2, w - 5, h - 1};
+          const uint16_t* mask = with_mask ? image.mask.data.data() : nullptr;
+          for (const std::vector<double>& edges : edge_sets) {
+            std::vector<ImageSums> fused;
+            const ImageSums whole = AccumulateImageWithBins(pred.data.data(), image.gt.data.data(),
+                                                            mask, w, h, options, edges, &fused);
+            const ImageSums plain =
+                AccumulateImage(pred.data.data(), image.gt.data.data(), mask, w, h, options);
+            const std::string where =
+                StrCat(baseline ? "baseline" : "simd", " mask ", with_mask, " exclude ", exclude,
+                       " crop ", crop, " bins ", edges.size());
+            ExpectSameSums(whole.f, plain.f, where + " whole F");
+            ExpectSameSums(whole.b, plain.b, where + " whole B");
+            EXPECT_EQ(whole.pred_nan, plain.pred_nan) << where;
+            ASSERT_EQ(fused.size(), edges.size()) << where;
+            int64_t n = 0;
+            for (size_t k = 0; k < edges.size(); ++k) {
+              std::vector<float> binned(image.gt.data.size());
+              const float lo = static_cast<float>(edges[k]);
+              const float hi = k + 1 < edges.size() ? static_cast<float>(edges[k + 1]) : INFINITY;
+              for (size_t i = 0; i < binned.size(); ++i) {
+                const float g = image.gt.data[i];
+                binned[i] = g >= lo && g < hi ? g : std::nanf("");
+              }
+              const ImageSums one =
+                  AccumulateImage(pred.data.data(), binned.data(), mask, w, h, options);
+              ExpectSameSums(fused[k].f, one.f, where + StrCat(" bin ", k, " F"));
+              ExpectSameSums(fused[k].b, one.b, where + StrCat(" bin ", k, " B"));
+              n += fused[k].f.n + fused[k].b.n;
+            }
+            if (edges.front() == 0) {
+              EXPECT_EQ(n, whole.f.n + whole.b.n) << where;
+            }
+          }
+        }
+      }
+    }
+  }
+  ForceBaselineKernel(false);
+  std::vector<ImageSums> fused;
+  EXPECT_THROW(AccumulateImageWithBins(pred.data.data(), image.gt.data.data(), nullptr, w, h,
+                                       KernelOptions(), std::vector<double>(9, 1.0), &fused),
+               Error);
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <limits>
 
+#include "util/error.h"
+
 // GCC notes that 32-byte vector arguments change the ABI; they never cross a non-inlined
 // call here (the AVX2 helpers are always inlined into target-specific functions).
 #if defined(__GNUC__) && !defined(__clang__)
@@ -204,6 +206,15 @@ struct RowParams {
 // Float lane partial sums of at most kBlock vectors are added to the double sums.
 constexpr int kBlock = 16;
 
+// The ground-truth depth bins accumulated in the same pass: bin b holds lo[b] <= g < hi[b].
+struct RowBins {
+  int num = 0;
+  float lo[kMaxFusedDepthBins];
+  float hi[kMaxFusedDepthBins];
+  double (*sums)[2][kTerms] = nullptr;  // [num][region][term]
+  int64_t (*counts)[2] = nullptr;       // [num][region]
+};
+
 template <int N>
 DND_INLINE void Flush(typename Vec<N>::F (&part)[2][kTerms], double (&sums)[2][kTerms]) {
   for (int r = 0; r < 2; ++r) {
@@ -219,10 +230,14 @@ DND_INLINE void Flush(typename Vec<N>::F (&part)[2][kTerms], double (&sums)[2][k
 // One fused pass over pixels [x0, x1) of a row (x1 - x0 a multiple of N): ground-truth
 // validity, invalid-prediction handling, clipping, region split (mask > 0: region 0 = F,
 // else region 1 = B) and all sums. Invalid pixels are processed as d = g = 1 and masked out.
-template <int N>
+//
+// With bins (kBins), each bin's sums are those this pass gives on ground truth that is NaN
+// outside the bin, bit for bit: the same terms in the same lanes and blocks; vectors and blocks
+// without a pixel of the bin are skipped, which only leaves out additions of +0.
+template <int N, bool kBins>
 DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t* mrow, int x0,
                             int x1, const RowParams& p, double (&sums)[2][kTerms],
-                            int64_t (&counts)[2], int64_t (&invalid)[3]) {
+                            int64_t (&counts)[2], int64_t (&invalid)[3], const RowBins& bins) {
   typedef typename Vec<N>::F F;
   typedef typename Vec<N>::I I;
   typedef typename Vec<N>::U U;
@@ -234,11 +249,24 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
   const I one_bits = (I)one;
   const I zero_i = SplatNi<N>(0);
   I count_f = zero_i, count_b = zero_i;
+  // Per bin: lane partial sums, counts, and whether the block touched it.
+  F bpart[kBins ? kMaxFusedDepthBins : 1][2][kTerms];
+  I bcount[kBins ? kMaxFusedDepthBins : 1][2];
+  bool btouched[kBins ? kMaxFusedDepthBins : 1] = {};
+  if constexpr (kBins) {
+    for (int b = 0; b < bins.num; ++b) {
+      for (int r = 0; r < 2; ++r) {
+        for (int k = 0; k < kTerms; ++k) bpart[b][r][k] = SplatN<N>(0.0f);
+        bcount[b][r] = zero_i;
+      }
+    }
+  }
   int in_block = 0;
   for (int x = x0; x < x1; x += N) {
     F g, d;
     std::memcpy(&g, grow + x, sizeof(F));
     std::memcpy(&d, prow + x, sizeof(F));
+    const F g_read = g;
     I valid = p.inclusive ? ((g >= SplatN<N>(p.gmin)) & (g <= SplatN<N>(p.gmax)))
                           : ((g > SplatN<N>(p.gmin)) & (g < SplatN<N>(p.gmax)));
     const I bad = valid & ~((d > SplatN<N>(0.0f)) & (d <= SplatN<N>(FLT_MAX)));
@@ -314,8 +342,39 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
     part[1][11] += (F)(c2 & bm);
     part[0][12] += (F)(c3 & fm);
     part[1][12] += (F)(c3 & bm);
+    if constexpr (kBins) {
+      for (int b = 0; b < bins.num; ++b) {
+        const I in_bin =
+            valid & (g_read >= SplatN<N>(bins.lo[b])) & (g_read < SplatN<N>(bins.hi[b]));
+        int64_t bin_words[N / 2];
+        std::memcpy(bin_words, &in_bin, sizeof(in_bin));
+        int64_t any_in_bin = 0;
+        for (int w = 0; w < N / 2; ++w) any_in_bin |= bin_words[w];
+        if (any_in_bin == 0) continue;
+        btouched[b] = true;
+        const I bf = fm & in_bin, bb = bm & in_bin;
+        bcount[b][0] -= bf;
+        bcount[b][1] -= bb;
+        for (int k = 0; k < kTerms - 3; ++k) {
+          bpart[b][0][k] += (F)((I)terms[k] & bf);
+          bpart[b][1][k] += (F)((I)terms[k] & bb);
+        }
+        bpart[b][0][10] += (F)(c1 & bf);
+        bpart[b][1][10] += (F)(c1 & bb);
+        bpart[b][0][11] += (F)(c2 & bf);
+        bpart[b][1][11] += (F)(c2 & bb);
+        bpart[b][0][12] += (F)(c3 & bf);
+        bpart[b][1][12] += (F)(c3 & bb);
+      }
+    }
     if (++in_block == kBlock) {
       Flush<N>(part, sums);
+      if constexpr (kBins) {
+        for (int b = 0; b < bins.num; ++b) {
+          if (btouched[b]) Flush<N>(bpart[b], bins.sums[b]);
+          btouched[b] = false;
+        }
+      }
       in_block = 0;
     }
   }
@@ -324,32 +383,40 @@ DND_INLINE void ProcessRowN(const float* grow, const float* prow, const uint16_t
     counts[0] += count_f[l];
     counts[1] += count_b[l];
   }
+  if constexpr (kBins) {
+    for (int b = 0; b < bins.num; ++b) {
+      if (btouched[b]) Flush<N>(bpart[b], bins.sums[b]);
+      for (int l = 0; l < N; ++l) {
+        bins.counts[b][0] += bcount[b][0][l];
+        bins.counts[b][1] += bcount[b][1][l];
+      }
+    }
+  }
 }
 
-void ProcessRowDefault(const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1,
-                       const RowParams& p, double (&sums)[2][kTerms], int64_t (&counts)[2],
-                       int64_t (&invalid)[3]) {
-  ProcessRowN<4>(grow, prow, mrow, x0, x1, p, sums, counts, invalid);
-}
+// One row function per instruction set; `bins` null: no bins.
+#define DND_ROW_FUNCTION(NAME, N)                                                           \
+  void NAME(const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1,     \
+            const RowParams& p, double(&sums)[2][kTerms], int64_t(&counts)[2],              \
+            int64_t(&invalid)[3], const RowBins* bins) {                                    \
+    if (bins == nullptr) {                                                                  \
+      ProcessRowN<N, false>(grow, prow, mrow, x0, x1, p, sums, counts, invalid, RowBins()); \
+    } else {                                                                                \
+      ProcessRowN<N, true>(grow, prow, mrow, x0, x1, p, sums, counts, invalid, *bins);      \
+    }                                                                                       \
+  }
+
+DND_ROW_FUNCTION(ProcessRowDefault, 4)
 
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define DND_HAVE_AVX2_KERNEL 1
-__attribute__((target("arch=x86-64-v3"))) void ProcessRowAvx2(
-    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1, const RowParams& p,
-    double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
-  ProcessRowN<8>(grow, prow, mrow, x0, x1, p, sums, counts, invalid);
-}
-
-__attribute__((target("arch=x86-64-v4"))) void ProcessRowAvx512(
-    const float* grow, const float* prow, const uint16_t* mrow, int x0, int x1, const RowParams& p,
-    double (&sums)[2][kTerms], int64_t (&counts)[2], int64_t (&invalid)[3]) {
-  ProcessRowN<8>(grow, prow, mrow, x0, x1, p, sums, counts, invalid);
-}
+__attribute__((target("arch=x86-64-v3"))) DND_ROW_FUNCTION(ProcessRowAvx2, 8)
+    __attribute__((target("arch=x86-64-v4"))) DND_ROW_FUNCTION(ProcessRowAvx512, 8)
 #endif
 
-using RowFunction = void (*)(const float*, const float*, const uint16_t*, int, int,
-                             const RowParams&, double (&)[2][kTerms], int64_t (&)[2],
-                             int64_t (&)[3]);
+        using RowFunction = void(*)(const float*, const float*, const uint16_t*, int, int,
+                                    const RowParams&, double (&)[2][kTerms], int64_t (&)[2],
+                                    int64_t (&)[3], const RowBins*);
 
 struct RowKernel {
   RowFunction function;
@@ -402,8 +469,13 @@ const char* KernelInstructionSet() { return ActiveRowKernel().name; }
 
 void ForceBaselineKernel(bool force) { force_baseline_kernel.store(force); }
 
-ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* mask, int width,
-                          int height, const KernelOptions& options) {
+namespace {
+
+// AccumulateImage, and with `bins` (edges, size <= kMaxFusedDepthBins) their sums in `*bin_sums`.
+ImageSums AccumulateImageAndBins(const float* pred, const float* gt, const uint16_t* mask,
+                                 int width, int height, const KernelOptions& options,
+                                 const std::vector<double>* bin_edges_m,
+                                 std::vector<ImageSums>* bin_sums) {
   ImageSums out;
   PixelRect crop = options.crop;
   if (crop.x1 == 0) crop = PixelRect{0, 0, width, height};
@@ -425,6 +497,23 @@ ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* ma
   double sums[2][kTerms] = {};
   int64_t counts[2] = {0, 0};
   int64_t invalid[3] = {0, 0, 0};
+  RowBins bins;
+  double bsums[kMaxFusedDepthBins][2][kTerms] = {};
+  int64_t bcounts[kMaxFusedDepthBins][2] = {};
+  if (bin_edges_m != nullptr) {
+    const std::vector<double>& edges = *bin_edges_m;
+    Check(edges.size() <= static_cast<size_t>(kMaxFusedDepthBins), "depth bins: at most ",
+          kMaxFusedDepthBins, " bins in the fused pass, got ", edges.size());
+    bins.num = static_cast<int>(edges.size());
+    for (size_t k = 0; k < edges.size(); ++k) {
+      bins.lo[k] = static_cast<float>(edges[k]);
+      bins.hi[k] = k + 1 < edges.size() ? static_cast<float>(edges[k + 1])
+                                        : std::numeric_limits<float>::infinity();
+    }
+    bins.sums = bsums;
+    bins.counts = bcounts;
+  }
+  const RowBins* row_bins = bin_edges_m != nullptr ? &bins : nullptr;
   const int cols = crop.x1 - crop.x0;
   const int body = cols - cols % kernel.width;
   // The row tail is copied into 8-pixel buffers padded with "no ground truth".
@@ -434,8 +523,8 @@ ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* ma
     const size_t row = static_cast<size_t>(y) * width;
     const uint16_t* mrow = mask != nullptr ? mask + row : nullptr;
     if (body > 0) {
-      kernel.function(gt + row, pred + row, mrow, crop.x0, crop.x0 + body, p, sums, counts,
-                      invalid);
+      kernel.function(gt + row, pred + row, mrow, crop.x0, crop.x0 + body, p, sums, counts, invalid,
+                      row_bins);
     }
     if (body < cols) {
       for (int l = 0; l < 8; ++l) {
@@ -446,7 +535,7 @@ ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* ma
         mtail[l] = in && mrow != nullptr ? mrow[x] : 0;
       }
       kernel.function(gtail, ptail, mrow != nullptr ? mtail : nullptr, 0, kernel.width, p, sums,
-                      counts, invalid);
+                      counts, invalid, row_bins);
     }
   }
   AddTerms(sums[0], counts[0], &out.f);
@@ -454,7 +543,28 @@ ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* ma
   out.pred_nan = invalid[0];
   out.pred_inf = invalid[1];
   out.pred_nonpositive = invalid[2];
+  if (bin_sums != nullptr) {
+    bin_sums->assign(static_cast<size_t>(bins.num), ImageSums());
+    for (int b = 0; b < bins.num; ++b) {
+      AddTerms(bsums[b][0], bcounts[b][0], &(*bin_sums)[b].f);
+      AddTerms(bsums[b][1], bcounts[b][1], &(*bin_sums)[b].b);
+    }
+  }
   return out;
+}
+
+}  // namespace
+
+ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* mask, int width,
+                          int height, const KernelOptions& options) {
+  return AccumulateImageAndBins(pred, gt, mask, width, height, options, nullptr, nullptr);
+}
+
+ImageSums AccumulateImageWithBins(const float* pred, const float* gt, const uint16_t* mask,
+                                  int width, int height, const KernelOptions& options,
+                                  const std::vector<double>& bin_edges_m,
+                                  std::vector<ImageSums>* bin_sums) {
+  return AccumulateImageAndBins(pred, gt, mask, width, height, options, &bin_edges_m, bin_sums);
 }
 
 void FastLog4(const float* in, float* out) {

@@ -150,6 +150,19 @@ struct ImageSums {
 ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* mask, int width,
                           int height, const KernelOptions& options);
 
+// The most ground-truth depth bins AccumulateImageWithBins takes.
+inline constexpr int kMaxFusedDepthBins = 8;
+
+// AccumulateImage, and in the same pass the sums of each ground-truth depth bin k
+// [bin_edges_m[k], bin_edges_m[k + 1]) (the last bin open) into `bin_sums`: bit for bit what
+// AccumulateImage returns on ground truth set to NaN outside the bin (invalid-prediction
+// counts are those of the whole image only). Throws dnd::Error for more than
+// kMaxFusedDepthBins bins.
+ImageSums AccumulateImageWithBins(const float* pred, const float* gt, const uint16_t* mask,
+                                  int width, int height, const KernelOptions& options,
+                                  const std::vector<double>& bin_edges_m,
+                                  std::vector<ImageSums>* bin_sums);
+
 // Returns which kernel AccumulateImage uses on this CPU ("avx2 (8 lanes)", ...).
 const char* KernelInstructionSet();
 

@@ -1,6 +1,7 @@
 #include "metrics/evaluate.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
@@ -33,8 +34,15 @@ DepthMap ResizeDepth(DepthMap& depth, int width, int height, const std::string& 
 ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
                           const PredictionSource& pred, const ResolvedProtocol& protocol,
                           AlignmentMode mode, const std::vector<double>& bin_edges_m,
-                          bool allow_scale, bool* resized) {
+                          bool allow_scale, bool* resized, EvalPhaseTimes* times) {
   ImageResult image;
+  double clock = ThreadCpuSeconds();
+  // Adds the CPU seconds since the last call to `*phase`.
+  auto lap = [&clock](double* phase) {
+    const double now = ThreadCpuSeconds();
+    *phase += now - clock;
+    clock = now;
+  };
   image.frame_id = frame.id;
   DepthEncoding gt_encoding;
   gt_encoding.format = "auto";
@@ -42,6 +50,7 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   if (it != split.info.encodings.end()) gt_encoding = it->second;
   const DepthMap gt =
       ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height);
+  lap(&times->read_gt_s);
   InstanceMask mask;
   if (!frame.mask.empty()) {
     mask = ReadInstanceMask(split.Resolve(frame.mask));
@@ -51,6 +60,7 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
     }
     image.has_mask = true;
   }
+  lap(&times->read_mask_s);
   DepthMap depth = pred.Load(frame.id, gt.width, gt.height);
   *resized = false;
   if (depth.width != gt.width || depth.height != gt.height) {
@@ -67,11 +77,19 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
       !allow_scale) {
     CheckMetricPredictionUnits(depth, gt, frame.id);
   }
+  lap(&times->read_pred_s);
   const KernelOptions kernel = MakeKernelOptions(protocol, gt.width, gt.height);
   image.alignment = AlignPrediction(&depth, gt, pred.info().kind, mode, kernel);
+  // The depth bins in the same pass when the fused kernel holds them (bit for bit the same).
+  const bool fused_bins =
+      !bin_edges_m.empty() && bin_edges_m.size() <= static_cast<size_t>(kMaxFusedDepthBins);
+  std::vector<ImageSums> bin_sums;
+  const uint16_t* mask_data = image.has_mask ? mask.data.data() : nullptr;
   const ImageSums sums =
-      AccumulateImage(depth.data.data(), gt.data.data(),
-                      image.has_mask ? mask.data.data() : nullptr, gt.width, gt.height, kernel);
+      fused_bins ? AccumulateImageWithBins(depth.data.data(), gt.data.data(), mask_data, gt.width,
+                                           gt.height, kernel, bin_edges_m, &bin_sums)
+                 : AccumulateImage(depth.data.data(), gt.data.data(), mask_data, gt.width,
+                                   gt.height, kernel);
   image.pred_nan = sums.pred_nan;
   image.pred_inf = sums.pred_inf;
   image.pred_nonpositive = sums.pred_nonpositive;
@@ -91,11 +109,16 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   for (int r = 0; r < kNumRegions; ++r) {
     image.metrics[r] = FinalizeMetrics(image.sums[r], variant, rmse_log);
   }
-  if (!bin_edges_m.empty()) {
+  lap(&times->kernel_s);
+  if (fused_bins) {
+    image.depth_bins = DepthBinMetricsFromSums(bin_sums, variant, rmse_log);
+  } else if (!bin_edges_m.empty()) {
     image.depth_bins =
-        ComputeDepthBinMetrics(depth, gt, image.has_mask ? mask.data.data() : nullptr, kernel,
-                               bin_edges_m, variant, rmse_log);
+        ComputeDepthBinMetrics(depth, gt, mask_data, kernel, bin_edges_m, variant, rmse_log);
   }
+  lap(&times->depth_bins_s);
+  ++times->images;
+  times->pixels += static_cast<int64_t>(gt.width) * gt.height;
   const EvalProtocol& p = protocol.protocol;
   image.in_average[kRegionFB] = image.sums[kRegionFB].n >= p.min_valid_pixels;
   image.in_average[kRegionF] = image.has_mask && image.sums[kRegionF].n >= p.min_person_pixels;
@@ -123,6 +146,8 @@ void EvaluateOptions::Check() const {
 
 EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
                           const EvaluateOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const double setup_clock = ThreadCpuSeconds();
   options.Check();
   EvaluationResult result;
   result.split_path = split.dir.string();
@@ -175,19 +200,23 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
         result.counts.test_frames, " test frames, ", result.counts.no_ground_truth,
         " without ground truth, ", result.counts.missing_predictions, " without prediction)");
 
+  const double setup_s = ThreadCpuSeconds() - setup_clock;
   // Threads over images.
   result.images.resize(todo.size());
   std::vector<char> resized(todo.size(), 0);
+  std::vector<EvalPhaseTimes> image_times(todo.size());
   Progress progress("eval " + result.method, static_cast<int64_t>(todo.size()));
   ParallelFor(todo.size(), options.threads, [&](size_t k) {
     bool was_resized = false;
     result.images[k] = EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode,
                                      options.depth_bin_edges_m, options.allow_scale,
-                                     &was_resized);
+                                     &was_resized, &image_times[k]);
     resized[k] = was_resized ? 1 : 0;
     progress.Advance();
   });
   progress.Finish();
+  EvalPhaseTimes times;
+  for (const EvalPhaseTimes& image : image_times) times.AddImagePhases(image);
 
   for (size_t k = 0; k < result.images.size(); ++k) {
     const ImageResult& image = result.images[k];
@@ -199,23 +228,41 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
     result.counts.pred_nonpositive += image.pred_nonpositive;
     result.counts.resized += resized[k];
   }
+  double clock = ThreadCpuSeconds();
   SummarizeRegions(&result);
+  times.summarize_s = ThreadCpuSeconds() - clock;
+  clock = ThreadCpuSeconds();
 
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.AddInputHash("split", split.dir.string(), result.split_hash);
   provenance.options["protocol"] = result.protocol.protocol.name;
   provenance.options["alignment"] = result.alignment;
   result.provenance = nlohmann::json::parse(provenance.ToJson());
+  times.provenance_s = ThreadCpuSeconds() - clock;
+  if (options.phase_times != nullptr) {
+    times.open_s = setup_s;
+    times.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    *options.phase_times = times;
+  }
   return result;
 }
 
 EvaluationResult Evaluate(const fs::path& split_dir, const fs::path& pred_path,
                           const EvaluateOptions& options) {
   options.Check();
+  const auto start = std::chrono::steady_clock::now();
+  const double clock = ThreadCpuSeconds();
   const Split split = ReadSplit(split_dir);
   CheckUniqueFrameIds(split);
   const PredictionSource pred = PredictionSource::Open(pred_path);
-  return Evaluate(split, pred, options);
+  const double open_s = ThreadCpuSeconds() - clock;
+  EvaluationResult result = Evaluate(split, pred, options);
+  if (options.phase_times != nullptr) {
+    options.phase_times->open_s += open_s;
+    options.phase_times->wall_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  return result;
 }
 
 void SummarizeRegions(EvaluationResult* result) {

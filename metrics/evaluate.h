@@ -15,6 +15,7 @@
 #include "core/split.h"
 #include "metrics/bootstrap.h"
 #include "metrics/eval_result.h"
+#include "metrics/eval_timing.h"
 #include "metrics/eval_table.h"
 #include "metrics/prediction.h"
 #include "metrics/protocol.h"
@@ -36,6 +37,9 @@ struct EvaluateOptions {
   BootstrapOptions bootstrap;
   // Lower edges of the depth bins for per-bin metrics (metrics/depth_bins.h); empty: none.
   std::vector<double> depth_bin_edges_m = {0, 5, 10, 20};
+  // Where Evaluate() writes the CPU seconds of its phases; null: nowhere. Results never
+  // depend on it.
+  EvalPhaseTimes* phase_times = nullptr;
 
   // Throws dnd::Error naming the first bad option.
   void Check() const;
