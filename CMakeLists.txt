@@ -102,6 +102,7 @@ else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d video)
   find_package(OpenImageIO CONFIG REQUIRED)
+  find_package(TIFF REQUIRED)
 endif()
 
 if(DND_BUILD_TESTS)

@@ -7,6 +7,7 @@
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
+#include "core_io/float_tiff.h"
 #include "core_io/image_io.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -141,7 +142,10 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
                                  : encoding.format;
   CheckReadable(path);
   DepthMap depth;
-  if (format == "tiff" || format == "exr") {
+  if (format == "tiff") {
+    // Float32 TIFF straight through libtiff; other layouts through OpenImageIO.
+    if (!ReadFloatTiff(path, &depth)) depth = ReadFloatImage(path);
+  } else if (format == "exr") {
     depth = ReadFloatImage(path);
   } else if (format == "png16") {
     if (encoding.scale <= 0) Fail(path.string(), ": png16 depth needs a scale (values per metre)");
