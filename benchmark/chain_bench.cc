@@ -310,7 +310,7 @@ void RunEvalStages(ChainRunner* runner, ChainContext* ctx) {
     runner->Command(
         &eval, "eval",
         {"--split", ctx->split.string(), "--pred", pred.string(), "--out", result.string(),
-         "--name", name, "--threads", std::to_string(ctx->options.threads)});
+         "--name", name, "--threads", std::to_string(ctx->options.threads), "--timings"});
     results.push_back(result.string());
     preds.push_back(pred.string());
   }
@@ -319,6 +319,23 @@ void RunEvalStages(ChainRunner* runner, ChainContext* ctx) {
   eval.per_s = eval.work / eval.wall_s;
   eval.note = StrCat(images, " images (", ctx->methods.size(),
                      " methods) / process wall, end to end (reading, kernel, bootstrap, JSON)");
+  // Its own kernel in the same run: the metric pass's CPU seconds that --timings printed.
+  const double kernel_s = SumEvalKernelSeconds(ReadFileToString(runner->LogOf(eval)));
+  ChainPeer own_kernel;
+  own_kernel.name = "own_kernel";
+  if (kernel_s > 0 && eval.cpu_s && *eval.cpu_s > 0) {
+    // Compared per CPU-second (ratio = kernel_s / cpu_s): per_s is the kernel's rate scaled by
+    // the stage's wall / CPU, so that stage per_s / peer per_s is that ratio.
+    own_kernel.per_s = eval.per_s * *eval.cpu_s / kernel_s;
+    own_kernel.note = StrCat(
+        "the metric pass alone (with depth bins) inside the same dnd eval runs: ",
+        eval.work / kernel_s, " Mpixel per kernel CPU-second against ", eval.work / *eval.cpu_s,
+        " Mpixel per CPU-second of the whole processes (start-up included); ratio = end "
+        "to end / kernel per CPU-second");
+  } else {
+    own_kernel.skipped = "dnd eval --timings printed no kernel seconds";
+  }
+  eval.peers.push_back(own_kernel);
   if (!ctx->options.no_peers) {
     eval.peers.push_back(RunNumpyEvalPeer(ctx->options.python, ctx->split,
                                           ctx->methods.front().second,

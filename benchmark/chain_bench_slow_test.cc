@@ -59,6 +59,12 @@ TEST(ChainBenchSlowTest, EveryStageRanOrSaysWhyNot) {
                             "pack", "train", "predict", "eval", "report"}) {
     EXPECT_EQ(names.count(stage), 1u) << stage;
   }
+  for (const nlohmann::json& stage : j["stages"]) {
+    if (stage["name"] != "eval") continue;
+    ASSERT_FALSE(stage["peers"].empty());
+    EXPECT_EQ(stage["peers"][0]["name"], "own_kernel");
+    EXPECT_TRUE(stage["peers"][0]["ran"].get<bool>()) << stage["peers"][0].dump();
+  }
   EXPECT_TRUE(fs::exists(dir / "chain" / "chain.md"));
   fs::remove_all(dir);
 }

@@ -55,6 +55,16 @@ IngestTimings ParseIngestTimings(const std::string& log, const std::string& sour
   return timings;
 }
 
+double SumEvalKernelSeconds(const std::string& log) {
+  static const std::regex kernel_line(R"(\n  metric kernel +([0-9.]+) s)");
+  double total = 0;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), kernel_line);
+       it != std::sregex_iterator(); ++it) {
+    total += std::stod((*it)[1]);
+  }
+  return total;
+}
+
 double PeerRatio(const ChainStage& stage, const ChainPeer& peer) {
   if (!stage.ran() || !peer.skipped.empty() || stage.per_s <= 0 || peer.per_s <= 0) {
     return std::numeric_limits<double>::quiet_NaN();

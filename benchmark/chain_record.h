@@ -77,6 +77,10 @@ struct IngestTimings {
 // dnd::Error naming `source` when the seconds line is missing.
 IngestTimings ParseIngestTimings(const std::string& log, const std::string& source);
 
+// Returns the sum of the "metric kernel N s" lines that `dnd eval --timings` printed into `log`
+// (0 when there are none).
+double SumEvalKernelSeconds(const std::string& log);
+
 // Returns stage.per_s / peer.per_s, or NaN when either is not positive or the peer did not run.
 double PeerRatio(const ChainStage& stage, const ChainPeer& peer);
 

@@ -43,6 +43,16 @@ TEST(ChainRecordTest, IngestLogWithoutSecondsNamesTheLog) {
   EXPECT_FALSE(t.has_lidar);
 }
 
+TEST(ChainRecordTest, SumsTheKernelSecondsOfEveryEvalRun) {
+  const std::string one =
+      "eval phases (CPU seconds over all threads; 2 images, 0.6 Mpixel, 0.1 s wall):\n"
+      "  read masks                   0.0100 s   10.0 %\n"
+      "  metric kernel                0.0250 s   25.0 %\n"
+      "  total                        0.1000 s  (6.1 Mpixel/CPU-s end to end, kernel alone 24.6)\n";
+  EXPECT_DOUBLE_EQ(SumEvalKernelSeconds(one + one), 0.05);
+  EXPECT_DOUBLE_EQ(SumEvalKernelSeconds("wrote x.json\n"), 0.0);
+}
+
 TEST(ChainRecordTest, JsonAndTableCarryStagesPeersAndSkips) {
   ChainStage eval;
   eval.name = "eval";
