@@ -48,7 +48,8 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddInt("epochs", &o.epochs, "Epochs (the paper: 20; lr halved at half).");
   parser.AddInt("batch", &o.batch, "Batch size.");
   parser.AddString("device", &o.device, "cpu | cuda | cuda:N.");
-  parser.AddInt("seed", &o.seed, "Seed of initialisation, shuffling and NSC sampling.");
+  parser.AddInt("seed", &o.seed, "Seed of initialisation, shuffling, the FSC coin and NSC sampling (per sample: "
+                "seed, step, frame).");
   parser.AddDouble("lr", &o.learning_rate, "Initial learning rate.");
   parser.AddInt("resnet", &o.resnet_layers, "RGB encoder: 34 (paper) or 18 (CPU runs).");
   parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage.");
@@ -71,7 +72,7 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddDouble("w-normal-scale", &o.weights.normal_scale, "lambda_n (NSC).");
   parser.AddChoice("preset", &o.preset, {"none", "paper"},
                    "paper: the paper's settings (loss reduction, weights, depth loss, sparse "
-                   "input, NSC), overriding those flags; none: the flags as given.");
+                   "input, NSC, FSC), overriding those flags; none: the flags as given.");
   parser.AddChoice("depth-loss", &o.depth_loss, {"l1", "log"},
                    "L_d: l1 in metres (paper) or log (|ln D - ln D*|, relative).");
   parser.AddChoice("sparse-input", &o.sparse_input, {"range", "log"},
@@ -83,6 +84,14 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddChoice("nsc-cut", &o.nsc_cut, {"skip", "bound"},
                    "NSC for people cut by the bottom edge: skip (paper) or bound (no deeper than "
                    "the floor in the bottom rows beside them).");
+  parser.AddChoice("fsc-neighbours", &o.fsc_neighbours, {"one", "both"},
+                   "FSC pairs: one (a seeded coin per sample picks t-1 or t+1) or both (every "
+                   "valid neighbour, the paper; one more forward image per sample).");
+  parser.AddChoice("fsc-gradient", &o.fsc_gradient, {"after-warp", "before-warp"},
+                   "L_f's neighbour gradient: of the flow-warped map (after-warp, the paper) or "
+                   "taken in t' and then warped (before-warp).");
+  parser.AddFlag("channels-last", &o.channels_last,
+                 "Run the network in channels-last memory format (weights and inputs).");
   parser.AddChoice("nsc-mode", &o.nsc_mode, {"paper", "gravity"},
                    "NSC up direction: paper (-y of the camera, 15 deg) or gravity (world_up, 8 "
                    "deg).");
@@ -125,6 +134,7 @@ int RunTrainCommand(const CommandArgs& args) {
     s.resnet_layers = o.resnet_layers;
     s.device = o.device;
     s.threads = o.threads;
+    s.channels_last = o.channels_last;
     RunSpeedTest(s);
     return 0;
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "model/losses.h"
 #include "util/error.h"
 
 namespace dnd {
@@ -179,6 +180,34 @@ bool BatchLoader::Next(Batch* batch) {
   lock.unlock();
   changed_.notify_all();
   return true;
+}
+
+std::array<std::vector<int64_t>, 2> FlowShapePairs(const Batch& batch, bool both,
+                                                   uint64_t run_seed, int64_t step) {
+  const torch::Tensor valid0 = batch.nb_valid[0].to(torch::kCPU).to(torch::kBool).contiguous();
+  const torch::Tensor valid1 = batch.nb_valid[1].to(torch::kCPU).to(torch::kBool).contiguous();
+  Check(valid0.numel() == static_cast<int64_t>(batch.frames.size()) &&
+            valid1.numel() == valid0.numel(),
+        "FlowShapePairs: ", batch.frames.size(), " frames but ", valid0.numel(), " and ",
+        valid1.numel(), " neighbour flags");
+  const bool* v0 = valid0.data_ptr<bool>();
+  const bool* v1 = valid1.data_ptr<bool>();
+  std::array<std::vector<int64_t>, 2> rows;
+  for (int64_t i = 0; i < valid0.numel(); ++i) {
+    if (both) {
+      if (v0[i]) rows[0].push_back(i);
+      if (v1[i]) rows[1].push_back(i);
+      continue;
+    }
+    const bool coin =
+        (SampleSeed(run_seed, step, batch.frames[i], kFlowShapeCoinStream) >> 63) != 0;
+    if (v1[i] && (!v0[i] || coin)) {
+      rows[1].push_back(i);
+    } else if (v0[i]) {
+      rows[0].push_back(i);
+    }
+  }
+  return rows;
 }
 
 }  // namespace dnd

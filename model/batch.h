@@ -37,6 +37,17 @@ struct Batch {
 // Assembles the batch of the given pack frames (as centres).
 Batch MakeBatch(const PackData& pack, const std::vector<int64_t>& frames);
 
+// The (centre, neighbour) pairs of the flow-guided shape constraint in one step: for each
+// neighbour k (0: t-1, 1: t+1), the rows of `batch` compared with it. With `both`, every valid
+// neighbour; otherwise one per sample that has one, t+1 over t-1 when a coin says so, the coin
+// drawn from SampleSeed(run_seed, step, frame) (model/losses.h), so a sample gets the same
+// whatever batch or process it is in.
+std::array<std::vector<int64_t>, 2> FlowShapePairs(const Batch& batch, bool both,
+                                                   uint64_t run_seed, int64_t step);
+
+// The SampleSeed stream of the flow-guided shape constraint's coin.
+inline constexpr uint64_t kFlowShapeCoinStream = 1;
+
 // Produces the batches of a list in order on `workers` threads, at most `prefetch` ahead.
 class BatchLoader {
  public:

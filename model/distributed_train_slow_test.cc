@@ -33,12 +33,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The equivalence runs' settings: no random choices (no FSC coin, no NSC sampling), BatchNorm
-// frozen, and only loss terms whose counts are the same for every sample of the tiny pack (40
-// sparse points each; smoothness over every pixel; not the auto-masked photometric term), so
-// that the mean over a global batch is the mean of its halves' means; 5 steps.
+// The equivalence runs' settings: the full variant, whose random choices (FSC's coin, NSC's
+// sampling) are seeded per sample (model/losses.h SampleSeed), so both runs draw the same;
+// BatchNorm frozen (batch statistics differ by rank); and only loss terms whose counts are the
+// same for every sample of the tiny pack (40 sparse points each; smoothness over the same
+// pixels; one FSC pair per sample over the same person box; 30 % of the same box for NSC; not
+// the auto-masked photometric term, nor --fsc-neighbours both, which gives the end frames one
+// pair and the others two), so that the mean over a global batch is the mean of its halves'
+// means; 5 steps.
 void UseEquivalenceSettings(TrainOptions* o) {
-  o->variant = "no-fsc-nsc";
+  o->variant = "full";
+  o->fsc_neighbours = "one";
   o->weights.photometric = 0;
   o->freeze_batchnorm = true;
   o->max_steps = 5;

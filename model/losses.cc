@@ -230,15 +230,41 @@ torch::Tensor ScaleInvariantGradient(const torch::Tensor& inv_depth) {
   return torch::cat({gx, gy}, 1);
 }
 
+FlowGradient FlowGradientFromName(const std::string& name) {
+  if (name == "after-warp") return FlowGradient::kAfterWarp;
+  if (name == "before-warp") return FlowGradient::kBeforeWarp;
+  Fail("--fsc-gradient must be after-warp or before-warp, got '", name, "'");
+}
+
+uint64_t SampleSeed(uint64_t run_seed, int64_t step, int64_t frame, uint64_t stream) {
+  auto mix = [](uint64_t z) {
+    z += 0x9e3779b97f4a7c15ull;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  uint64_t h = mix(run_seed);
+  for (uint64_t v : {static_cast<uint64_t>(step), static_cast<uint64_t>(frame), stream}) {
+    h = mix(h ^ v);
+  }
+  return h;
+}
+
 LossTerm FlowShapeLoss(const torch::Tensor& inv_depth_t, const torch::Tensor& inv_depth_tp,
                        const torch::Tensor& flow, const torch::Tensor& person_t,
-                       const torch::Tensor& person_tp, const torch::Tensor& valid) {
+                       const torch::Tensor& person_tp, const torch::Tensor& valid,
+                       FlowGradient gradient) {
   const int64_t b = inv_depth_t.size(0);
   const int64_t h = inv_depth_t.size(2);
   const int64_t w = inv_depth_t.size(3);
   const torch::Tensor grid = FlowGrid(flow.to(inv_depth_t.scalar_type()));
   const torch::Tensor g_t = ScaleInvariantGradient(inv_depth_t);
-  const torch::Tensor g_tp = SampleBilinear(ScaleInvariantGradient(inv_depth_tp), grid);
+  // The scale-invariant gradient does not change with a map's scale, so warping d_t' or
+  // d*_t' = d_t' / mean(d_t') gives the same g_tp.
+  const torch::Tensor g_tp =
+      gradient == FlowGradient::kAfterWarp
+          ? ScaleInvariantGradient(SampleBilinear(inv_depth_tp, grid))
+          : SampleBilinear(ScaleInvariantGradient(inv_depth_tp), grid);
   const torch::Tensor person_tp_sampled =
       F::grid_sample(person_tp.to(inv_depth_t.scalar_type()), grid,
                      F::GridSampleFuncOptions()
@@ -318,6 +344,9 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
   const float* d = depth_cpu.data_ptr<float>();
   const bool* g = ground_cpu.data_ptr<bool>();
   const uint8_t* inst = inst_cpu.data_ptr<uint8_t>();
+  Check(options.sample_seeds.empty() || static_cast<int64_t>(options.sample_seeds.size()) == b,
+        "NormalScaleLoss: need one sample seed per sample, got ", options.sample_seeds.size(),
+        " for ", b);
   std::mt19937_64 rng(options.seed);
   std::vector<int64_t> indices;
   std::vector<float> medians;
@@ -326,6 +355,7 @@ LossTerm NormalScaleLoss(const torch::Tensor& depth, const torch::Tensor& ground
   auto candidate = [&](int64_t p) { return inst[p] == 0 && (g[p] || !options.require_ground); };
   for (int64_t bi = 0; bi < b; ++bi) {
     const int64_t base = bi * h * w;
+    if (!options.sample_seeds.empty()) rng.seed(options.sample_seeds[bi]);
     std::vector<std::vector<int64_t>> pixels(256);
     for (int64_t p = 0; p < h * w; ++p) {
       if (inst[base + p] != 0) pixels[inst[base + p]].push_back(p);

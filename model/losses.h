@@ -102,13 +102,30 @@ LossTerm SmoothnessLoss(const std::vector<torch::Tensor>& inv_depths, const torc
 // column (g_x) and row (g_y).
 torch::Tensor ScaleInvariantGradient(const torch::Tensor& inv_depth);
 
+// Where L_f takes the neighbour's scale-invariant gradient relative to the flow warp.
+enum class FlowGradient {
+  kAfterWarp,   // the gradient of the warped map, grad(F(d*_t')) (the paper's equation)
+  kBeforeWarp,  // the gradient taken in t', then sampled at p + flow
+};
+
+// Parses the --fsc-gradient name: "after-warp" (the paper) or "before-warp"; throws
+// dnd::Error otherwise.
+FlowGradient FlowGradientFromName(const std::string& name);
+
 // L_f, the flow-guided shape constraint: on M = person_t and person_tp sampled at p + flow
-// (nearest) and in view, compares the scale-invariant gradient at t with that of t' sampled at
-// p + flow (bilinear): mean |g_t - g_t'| over M and the two components. `valid` (B) marks
-// samples with a neighbour.
+// (nearest) and in view, compares the scale-invariant gradient at t with that of t' warped to
+// t through the flow (bilinear sampling at p + flow; `gradient` says whether the gradient is
+// taken before or after that warp): |g_t - g_t'| summed over M and the two components, counted
+// for the mean over M. `valid` (B) marks samples with a neighbour.
 LossTerm FlowShapeLoss(const torch::Tensor& inv_depth_t, const torch::Tensor& inv_depth_tp,
                        const torch::Tensor& flow, const torch::Tensor& person_t,
-                       const torch::Tensor& person_tp, const torch::Tensor& valid);
+                       const torch::Tensor& person_tp, const torch::Tensor& valid,
+                       FlowGradient gradient = FlowGradient::kAfterWarp);
+
+// Returns the seed of one sample's random choices in a training step: a hash (splitmix64) of
+// the run's seed, the step, the sample's pack frame index and `stream` (one per kind of
+// choice), so that any split of a global batch over processes draws the same for a sample.
+uint64_t SampleSeed(uint64_t run_seed, int64_t step, int64_t frame, uint64_t stream);
 
 // Returns unit surface normals (B, 3, H, W) of the back-projected depth, from the 8 neighbours
 // in 4 perpendicular pairs (E,N), (W,S), (NE,NW), (SW,SE) with one winding, summed, normalised
@@ -126,8 +143,11 @@ struct NormalScaleOptions {
   int patch_size = 5;
   // Fraction of each person's pixels sampled uniformly.
   double sample_fraction = 0.3;
-  // Seed of the sampling.
+  // Seed of the sampling (one generator for the batch, in sample order) ...
   uint64_t seed = 0;
+  // ... or, when not empty, one seed per sample (B values): sample b draws from its own
+  // generator (SampleSeed), whatever else is in the batch.
+  std::vector<uint64_t> sample_seeds;
   // True (the paper): only the pixels of B that `ground` marks are contact candidates. False:
   // every non-person pixel of B is (the patch is centred on the feet, so it is mostly floor),
   // which gives a target even while the predicted normals are still too noisy to find ground.

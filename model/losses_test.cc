@@ -188,6 +188,82 @@ TEST(LossesTest, FlowShapeLossIsZeroOnIdenticalMapsAndPositiveOtherwise) {
             0);
 }
 
+// A 32 x 32 scene at 3 m with person 1 at 5 m on rows 5..20, columns 10..15 (its patch below,
+// rows 21..25, is floor at 3 m): depth and instances, (1, 1, 32, 32).
+std::pair<torch::Tensor, torch::Tensor> StandingPerson() {
+  torch::Tensor depth = torch::full({1, 1, 32, 32}, 3.0);
+  torch::Tensor instances = torch::zeros({1, 1, 32, 32}, torch::kUInt8);
+  instances.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 1);
+  depth.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 5.0);
+  return {depth, instances};
+}
+
+// One row of t' with inverse depths 1, 2, 4, 8 seen through a flow of half a pixel; t is flat
+// (zero gradient), so L_f is the mean of |g_t'| over columns 0..2 (column 3 has no right
+// neighbour). Warping first samples 1.5, 3, 6, 8, whose scale-invariant gradients are 1.5 / 4.5,
+// 3 / 9, 2 / 14: mean 17 / 63. Taking the gradient first gives 1/3, 1/3, 1/3, 0, sampled
+// halfway: 1/3, 1/3, 1/6: mean 5 / 18.
+TEST(LossesTest, FlowShapeLossTakesTheGradientAfterOrBeforeTheWarp) {
+  const torch::Tensor inv_t = torch::ones({1, 1, 1, 4});
+  const torch::Tensor inv_tp = torch::tensor({1.0f, 2.0f, 4.0f, 8.0f}).view({1, 1, 1, 4});
+  torch::Tensor flow = torch::zeros({1, 2, 1, 4});
+  flow.index_put_({0, 0}, 0.5);
+  const torch::Tensor person = torch::ones({1, 1, 1, 4}, torch::kBool);
+  const torch::Tensor valid = torch::ones({1}, torch::kBool);
+  const LossTerm after =
+      FlowShapeLoss(inv_t, inv_tp, flow, person, person, valid, FlowGradient::kAfterWarp);
+  const LossTerm before =
+      FlowShapeLoss(inv_t, inv_tp, flow, person, person, valid, FlowGradient::kBeforeWarp);
+  EXPECT_DOUBLE_EQ(after.count.item<double>(), 3);
+  EXPECT_NEAR(after.Mean().item<double>(), 17.0 / 63.0, 1e-6);
+  EXPECT_NEAR(before.Mean().item<double>(), 5.0 / 18.0, 1e-6);
+  EXPECT_EQ(FlowGradientFromName("after-warp"), FlowGradient::kAfterWarp);
+  EXPECT_EQ(FlowGradientFromName("before-warp"), FlowGradient::kBeforeWarp);
+  EXPECT_THROW(FlowGradientFromName("warp"), Error);
+}
+
+// SampleSeed differs with each of its inputs and is a pure function of them.
+TEST(LossesTest, SampleSeedDependsOnSeedStepFrameAndStream) {
+  const uint64_t base = SampleSeed(7, 3, 11, 1);
+  EXPECT_EQ(SampleSeed(7, 3, 11, 1), base);
+  EXPECT_NE(SampleSeed(8, 3, 11, 1), base);
+  EXPECT_NE(SampleSeed(7, 4, 11, 1), base);
+  EXPECT_NE(SampleSeed(7, 3, 12, 1), base);
+  EXPECT_NE(SampleSeed(7, 3, 11, 2), base);
+  // Swapping step and frame gives another seed.
+  EXPECT_NE(SampleSeed(7, 11, 3, 1), base);
+}
+
+// With per-sample seeds, a sample's NSC pixels are the same alone or behind another sample in
+// the batch; one generator for the batch (the old way) draws them differently there.
+TEST(LossesTest, NormalScaleSampleSeedsMakeEachSampleIndependentOfTheBatch) {
+  const auto [depth, instances] = StandingPerson();
+  const torch::Tensor ground = torch::ones({2, 1, 32, 32}, torch::kBool);
+  // Which person pixels of sample `row` of a batch got a gradient.
+  auto sampled = [&](const torch::Tensor& batch_depth, const torch::Tensor& batch_instances,
+                     const NormalScaleOptions& options, int64_t row) {
+    const torch::Tensor d = batch_depth.clone().set_requires_grad(true);
+    const int64_t b = d.size(0);
+    NormalScaleLoss(d, ground.narrow(0, 0, b), batch_instances, options).sum.backward();
+    return d.grad()[row] != 0;
+  };
+  const torch::Tensor pair_depth = torch::cat({depth, depth});
+  const torch::Tensor pair_instances = torch::cat({instances, instances});
+  NormalScaleOptions alone;
+  alone.sample_seeds = {SampleSeed(0, 5, 42, 2)};
+  NormalScaleOptions behind;
+  behind.sample_seeds = {SampleSeed(0, 5, 17, 2), SampleSeed(0, 5, 42, 2)};
+  const torch::Tensor a = sampled(depth, instances, alone, 0);
+  EXPECT_EQ(a.sum().item<int64_t>(), std::lround(0.3 * 16 * 6));
+  EXPECT_TRUE(torch::equal(a, sampled(pair_depth, pair_instances, behind, 1)));
+  NormalScaleOptions shared;
+  EXPECT_FALSE(torch::equal(sampled(depth, instances, shared, 0),
+                            sampled(pair_depth, pair_instances, shared, 1)));
+  NormalScaleOptions wrong;
+  wrong.sample_seeds = {1, 2, 3};
+  EXPECT_THROW(NormalScaleLoss(depth, ground.narrow(0, 0, 1), instances, wrong), Error);
+}
+
 TEST(LossesTest, NormalsOfATiltedPlanePointTowardsTheCamera) {
   const int64_t h = 32, w = 40;
   const double f = 30;
@@ -249,11 +325,7 @@ TEST(LossesTest, APitchedCameraLabelsTheFloorAsGroundAndTheWallNot) {
 
 TEST(LossesTest, NormalScaleLossPullsPersonsTowardTheDetachedPatchMedian) {
   const int64_t h = 32, w = 32;
-  torch::Tensor init = torch::full({1, 1, h, w}, 3.0);
-  torch::Tensor instances = torch::zeros({1, 1, h, w}, torch::kUInt8);
-  // Person 1: rows 5..20, columns 10..15 at 5 m; its patch below (rows 21..25) is floor at 3 m.
-  instances.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 1);
-  init.index_put_({0, 0, Slice(5, 21), Slice(10, 16)}, 5.0);
+  auto [init, instances] = StandingPerson();
   // Person 2 touches the bottom edge: skipped.
   instances.index_put_({0, 0, Slice(26, 32), Slice(20, 24)}, 2);
   init.index_put_({0, 0, Slice(26, 32), Slice(20, 24)}, 9.0);

@@ -42,7 +42,13 @@ struct Resolved {
   bool bound_cut_people = false;
   bool gravity = false;
   double threshold_deg = 15.0;
+  bool fsc_both = false;
+  FlowGradient fsc_gradient = FlowGradient::kAfterWarp;
+  bool channels_last = false;
 };
+
+// The SampleSeed stream of NSC's sampling (FSC's coin: kFlowShapeCoinStream).
+constexpr uint64_t kNscSamplingStream = 2;
 
 // Returns the options with --preset applied (printing each setting it changed).
 TrainOptions ApplyPreset(const TrainOptions& given) {
@@ -59,6 +65,8 @@ TrainOptions ApplyPreset(const TrainOptions& given) {
   set("nsc-mode", &o.nsc_mode, "paper");
   set("nsc-ground", &o.nsc_ground, "normals");
   set("nsc-cut", &o.nsc_cut, "skip");
+  set("fsc-neighbours", &o.fsc_neighbours, "both");
+  set("fsc-gradient", &o.fsc_gradient, "after-warp");
   if (!o.paper_weights) std::printf("--preset paper: --paper-weights\n");
   o.paper_weights = true;
   return o;
@@ -77,6 +85,9 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   r.weights = options.weights;
   if (options.paper_weights) r.weights = LossWeights{0.001, 1.0, 0.3, 0.1, 0.001};
   r.reduction = LossReductionFromName(options.loss_reduction);
+  r.fsc_both = options.fsc_neighbours == "both";
+  r.fsc_gradient = FlowGradientFromName(options.fsc_gradient);
+  r.channels_last = options.channels_last;
   const std::string& v = options.variant;
   if (v == "no-fsc" || v == "no-fsc-nsc" || v == "ph-only") r.weights.flow_shape = 0;
   if (v == "no-nsc" || v == "no-fsc-nsc" || v == "ph-only") r.weights.normal_scale = 0;
@@ -120,6 +131,9 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   str("nsc_ground", o.nsc_ground);
   json["freeze_batchnorm"] = o.freeze_batchnorm;
   str("nsc_cut", o.nsc_cut);
+  str("fsc_neighbours", o.fsc_neighbours);
+  str("fsc_gradient", o.fsc_gradient);
+  json["channels_last"] = o.channels_last;
   json["weights"] = {{"depth", r.weights.depth},
                      {"photometric", r.weights.photometric},
                      {"smoothness", r.weights.smoothness},
@@ -156,25 +170,34 @@ LossTerm Combine(const LossTerm& a, const LossTerm& b) {
   return {a.sum + b.sum, a.count + b.count.to(a.count.scalar_type())};
 }
 
-StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_t seed) {
+// The step's losses; every random choice (FSC's coin, NSC's sampling) comes from SampleSeed of
+// (run_seed, step, the sample's frame).
+StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_t run_seed,
+                         int64_t step) {
   const int64_t n = b.rgb.size(0);
   const int64_t h = b.rgb.size(2);
   const int64_t w = b.rgb.size(3);
   const bool fsc = r.weights.flow_shape > 0;
-  torch::Tensor rgb_in = b.rgb;
-  torch::Tensor sparse_in = b.sparse;
-  torch::Tensor side, fsc_valid;
-  auto select = [&](const torch::Tensor& a0, const torch::Tensor& a1) {
-    std::vector<int64_t> shape(a0.dim(), 1);
-    shape[0] = n;
-    return torch::where(side.view(shape), a1, a0);
-  };
+  std::vector<torch::Tensor> rgb_parts = {b.rgb}, sparse_parts = {b.sparse};
+  std::array<torch::Tensor, 2> fsc_rows;  // int64 rows of the batch, per neighbour
+  std::array<int64_t, 2> fsc_offset = {0, 0};
   if (fsc) {
-    const torch::Tensor coin = (torch::rand({n}) < 0.5).to(b.rgb.device());
-    side = b.nb_valid[1] & (~b.nb_valid[0] | coin);
-    fsc_valid = b.nb_valid[0] | b.nb_valid[1];
-    rgb_in = torch::cat({b.rgb, select(b.nb_rgb[0], b.nb_rgb[1])});
-    sparse_in = torch::cat({b.sparse, select(b.nb_sparse[0], b.nb_sparse[1])});
+    const std::array<std::vector<int64_t>, 2> rows = FlowShapePairs(b, r.fsc_both, run_seed, step);
+    int64_t offset = n;
+    for (int k = 0; k < 2; ++k) {
+      fsc_rows[k] = torch::tensor(rows[k], torch::kLong).to(b.rgb.device());
+      fsc_offset[k] = offset;
+      offset += static_cast<int64_t>(rows[k].size());
+      if (rows[k].empty()) continue;
+      rgb_parts.push_back(b.nb_rgb[k].index_select(0, fsc_rows[k]));
+      sparse_parts.push_back(b.nb_sparse[k].index_select(0, fsc_rows[k]));
+    }
+  }
+  torch::Tensor rgb_in = torch::cat(rgb_parts);
+  torch::Tensor sparse_in = torch::cat(sparse_parts);
+  if (r.channels_last) {
+    rgb_in = rgb_in.contiguous(at::MemoryFormat::ChannelsLast);
+    sparse_in = sparse_in.contiguous(at::MemoryFormat::ChannelsLast);
   }
   const std::vector<torch::Tensor> outputs = net->forward(rgb_in, sparse_in);
   std::vector<torch::Tensor> inv;
@@ -206,11 +229,21 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     add(r.weights.smoothness, SmoothnessLoss(inv, b.rgb, person), &out.smoothness);
   }
   if (fsc) {
-    const torch::Tensor inv_tp = outputs[0].narrow(0, n, n);
-    add(r.weights.flow_shape,
-        FlowShapeLoss(inv[0], inv_tp, select(b.flow[0], b.flow[1]), person,
-                      select(b.nb_instances[0], b.nb_instances[1]) > 0, fsc_valid),
-        &out.flow_shape, /*paper_mean=*/true);
+    // L_f pooled over every (centre, neighbour) pair: the mean over the union of their M.
+    LossTerm term{torch::zeros({}, b.rgb.options()), torch::zeros({}, b.rgb.options())};
+    for (int k = 0; k < 2; ++k) {
+      const int64_t pairs = fsc_rows[k].size(0);
+      if (pairs == 0) continue;
+      const torch::Tensor& rows = fsc_rows[k];
+      term = Combine(
+          term, FlowShapeLoss(inv[0].index_select(0, rows),
+                              outputs[0].narrow(0, fsc_offset[k], pairs),
+                              b.flow[k].index_select(0, rows), person.index_select(0, rows),
+                              b.nb_instances[k].index_select(0, rows) > 0,
+                              torch::ones({pairs}, torch::kBool).to(b.rgb.device()),
+                              r.fsc_gradient));
+    }
+    add(r.weights.flow_shape, term, &out.flow_shape, /*paper_mean=*/true);
   }
   if (r.weights.normal_scale > 0) {
     const torch::Tensor normals = SurfaceNormals(depth0, b.intrinsics);
@@ -221,7 +254,9 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     const torch::Tensor ground = GroundMask(normals, up, r.threshold_deg);
     NormalScaleOptions nsc;
     nsc.patch_size = NormalScalePatchSize(w);
-    nsc.seed = seed;
+    for (int64_t frame : b.frames) {
+      nsc.sample_seeds.push_back(SampleSeed(run_seed, step, frame, kNscSamplingStream));
+    }
     nsc.require_ground = r.require_ground;
     nsc.bound_cut_people = r.bound_cut_people;
     add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc, &out.nsc),
@@ -249,6 +284,14 @@ void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimi
                  [&](const std::string& p) { torch::save(optimizer, p); });
   WriteFileAtomic(run / "checkpoint_state.json",
                   StrCat("{\"epoch\":", epoch, ",\"step\":", step, "}\n"));
+}
+
+// Puts the network's 4-D weights (the convolutions') in channels-last memory format, in place.
+void ToChannelsLast(DndNet& net) {
+  torch::NoGradGuard no_grad;
+  for (torch::Tensor& p : net->parameters()) {
+    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
+  }
 }
 
 void SetThreads(int threads) {
@@ -382,6 +425,9 @@ void TrainOptions::Check() const {
   DepthLossKindFromName(depth_loss);
   NormalScaleRequiresGround(nsc_ground);
   NormalScaleBoundsCutPeople(nsc_cut);
+  dnd::Check(fsc_neighbours == "one" || fsc_neighbours == "both",
+             "--fsc-neighbours must be one or both, got '", fsc_neighbours, "'");
+  FlowGradientFromName(fsc_gradient);
   dnd::Check(!run_dir.empty(), "--out is required");
   dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
                  variant == "no-fsc-nsc" || variant == "ph-only",
@@ -464,8 +510,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   int64_t step = 0;
   if (options.resume) ResumeFromCheckpoint(run, device, net, optimizer, &start_epoch, &step);
   if (group) JoinGroup(*group, net, start_epoch, step);
-  // The FSC coin differs per rank (the initialisation above does not: rank 0's is broadcast).
-  torch::manual_seed(static_cast<uint64_t>(options.seed) + 7919u * static_cast<uint64_t>(rank));
+  if (options.channels_last) ToChannelsLast(net);
   if (rank == 0)
     WriteRunFiles(options, resolved, range, m, world_size, centres.size(), with_neighbour);
   std::ofstream log;
@@ -508,9 +553,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
     while (loader.Next(&cpu_batch)) {
       const Batch b = cpu_batch.To(device);
       optimizer.zero_grad();
-      StepLosses losses = ComputeLosses(
-          net, b, resolved,
-          static_cast<uint64_t>(options.seed) + static_cast<uint64_t>(step * world_size + rank));
+      StepLosses losses = ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed), step);
       losses.total.backward();
       if (group) group->AverageGradients(net->parameters());
       optimizer.step();
@@ -574,12 +617,17 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
   options.resnet_layers = o.resnet_layers;
   DndNet net(options);
   net->to(device);
+  const at::MemoryFormat format =
+      o.channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
+  if (o.channels_last) ToChannelsLast(net);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-4));
-  const torch::Tensor rgb = torch::rand({o.batch, 3, o.height, o.width}).to(device);
+  const torch::Tensor rgb =
+      torch::rand({o.batch, 3, o.height, o.width}).to(device).contiguous(format);
   const torch::Tensor sparse =
       (torch::rand({o.batch, 1, o.height, o.width}) * 10 *
        (torch::rand({o.batch, 1, o.height, o.width}) < 0.01).to(torch::kFloat))
-          .to(device);
+          .to(device)
+          .contiguous(format);
   using Clock = std::chrono::steady_clock;
   auto since = [](Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -627,8 +675,10 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
 
   net->eval();
   torch::NoGradGuard no_grad;
-  const torch::Tensor rgb1 = torch::rand({1, 3, o.infer_height, o.infer_width}).to(device);
-  const torch::Tensor sparse1 = torch::zeros({1, 1, o.infer_height, o.infer_width}).to(device);
+  const torch::Tensor rgb1 =
+      torch::rand({1, 3, o.infer_height, o.infer_width}).to(device).contiguous(format);
+  const torch::Tensor sparse1 =
+      torch::zeros({1, 1, o.infer_height, o.infer_width}).to(device).contiguous(format);
   net->forward(rgb1, sparse1);
   if (device.is_cuda()) torch::cuda::synchronize();
   std::vector<double> infer_seconds;
@@ -642,10 +692,11 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
   int64_t parameters = 0;
   for (const torch::Tensor& p : net->parameters()) parameters += p.numel();
   std::printf(
-      "speed (C++ LibTorch %s, %s, %d threads, %lld parameters): ResNet%d train %dx%d batch %d: "
-      "%.3f images/s (median of %d steps); inference %dx%d batch 1: %.1f ms/image (median of %d "
-      "runs)\n",
+      "speed (C++ LibTorch %s, %s, %d threads, %lld parameters, %s): ResNet%d train %dx%d batch "
+      "%d: %.3f images/s (median of %d steps); inference %dx%d batch 1: %.1f ms/image (median of "
+      "%d runs)\n",
       TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters),
+      o.channels_last ? "channels-last" : "contiguous",
       o.resnet_layers, o.width, o.height, o.batch, images_per_s, o.steps, o.infer_width,
       o.infer_height, infer_ms, o.infer_runs);
   std::printf("  median ms per train step: forward+loss %.1f, backward %.1f, adam %.1f\n",

@@ -84,7 +84,8 @@ struct TrainOptions {
   LossWeights weights;
   // "none" (every setting as given) | "paper": the paper's settings, overriding the flags below
   // that differ from it: --loss-reduction paper, --paper-weights, --depth-loss l1,
-  // --sparse-input range, --nsc-mode paper, --nsc-ground normals, --nsc-cut skip.
+  // --sparse-input range, --nsc-mode paper, --nsc-ground normals, --nsc-cut skip,
+  // --fsc-neighbours both, --fsc-gradient after-warp.
   std::string preset = "none";
   // L_d: l1 (metres, the paper) | log (|ln D - ln D*|, model/losses.h DepthLossKind).
   std::string depth_loss = "l1";
@@ -98,6 +99,15 @@ struct TrainOptions {
   // People cut by the image's bottom edge: skip (the paper: no contact point in view) | bound
   // (an upper bound from the floor in the bottom rows; model/losses.h bound_cut_people).
   std::string nsc_cut = "bound";
+  // FSC's neighbours: one (a per-sample coin picks t-1 or t+1, one extra forward image per
+  // sample) | both (every valid neighbour, L_f the mean over the union of the pairs' M; the
+  // paper).
+  std::string fsc_neighbours = "one";
+  // Where L_f takes the neighbour's gradient: after-warp (of the flow-warped map, the paper) |
+  // before-warp (in t', then sampled through the flow; model/losses.h FlowGradient).
+  std::string fsc_gradient = "after-warp";
+  // Run the network in channels-last memory format (weights and inputs).
+  bool channels_last = false;
   // Ground threshold in degrees; < 0 picks the mode's default.
   double nsc_threshold_deg = -1;
   // Data loader worker threads and batches prefetched.
@@ -191,6 +201,8 @@ struct SpeedTestOptions {
   int resnet_layers = 34;
   std::string device = "cpu";
   int threads = 0;
+  // Weights and inputs in channels-last memory format (`dnd train --channels-last`).
+  bool channels_last = false;
   // Inference timing resolution (batch 1).
   int infer_width = 1024;
   int infer_height = 768;

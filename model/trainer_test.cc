@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "model/depth_range.h"
@@ -263,6 +265,12 @@ TEST_F(TrainerTest, RejectsBadOptionsAndPacks) {
   o = TinyOptions(dir / "pack", dir / "run");
   o.nsc_ground = "floor";
   EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.fsc_neighbours = "three";
+  EXPECT_THROW(RunTraining(o), Error);
+  o = TinyOptions(dir / "pack", dir / "run");
+  o.fsc_gradient = "sideways";
+  EXPECT_THROW(RunTraining(o), Error);
   o = TinyOptions(dir / "missing", dir / "run");
   EXPECT_THROW(RunTraining(o), Error);
   // A truncated shard is named in the error.
@@ -326,6 +334,8 @@ TEST_F(TrainerTest, PaperPresetRecordsThePapersSettings) {
   o.sparse_input = "log";
   o.nsc_ground = "patch";
   o.nsc_cut = "bound";
+  o.fsc_neighbours = "one";
+  o.fsc_gradient = "before-warp";
   o.max_steps = 1;
   EXPECT_EQ(RunTraining(o).steps, 1);
   const nlohmann::json config = ReadJsonFile(dir / "run" / "config.json");
@@ -334,9 +344,70 @@ TEST_F(TrainerTest, PaperPresetRecordsThePapersSettings) {
   EXPECT_EQ(config["depth_loss"].get<std::string>(), "l1");
   EXPECT_EQ(config["nsc_ground"].get<std::string>(), "normals");
   EXPECT_EQ(config["nsc_cut"].get<std::string>(), "skip");
+  EXPECT_EQ(config["fsc_neighbours"].get<std::string>(), "both");
+  EXPECT_EQ(config["fsc_gradient"].get<std::string>(), "after-warp");
   EXPECT_EQ(config["network"]["sparse_input"].get<std::string>(), "range");
   EXPECT_DOUBLE_EQ(config["weights"]["depth"].get<double>(), 0.001);
   EXPECT_DOUBLE_EQ(config["weights"]["smoothness"].get<double>(), 0.3);
+}
+
+// The first step's losses of a run (log.csv's second line), by column name.
+std::map<std::string, double> FirstStepLosses(const fs::path& run) {
+  std::ifstream log(run / "log.csv");
+  std::string header, row;
+  std::getline(log, header);
+  std::getline(log, row);
+  std::stringstream names(header), values(row);
+  std::map<std::string, double> out;
+  for (std::string name, value; std::getline(names, name, ',') && std::getline(values, value, ',');)
+    out[name] = std::stod(value);
+  return out;
+}
+
+// With BatchNorm frozen the centres' predictions do not depend on which neighbours share the
+// forward pass, so the first step's L_d, L_ph, L_s and L_n are those of --fsc-neighbours one
+// with both and with --channels-last (which only changes the memory layout); L_f is there in
+// every run, and config.json records the settings.
+TEST_F(TrainerTest, FscNeighboursAndChannelsLastLeaveTheCentreLossesAlone) {
+  const fs::path dir = TestDir("fsc");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  std::map<std::string, std::map<std::string, double>> losses;
+  for (const char* name : {"one", "both", "channels_last"}) {
+    TrainOptions o = TinyOptions(dir / "pack", dir / name);
+    o.batch = 4;
+    o.max_steps = 1;
+    o.freeze_batchnorm = true;
+    o.fsc_neighbours = std::string(name) == "both" ? "both" : "one";
+    o.channels_last = std::string(name) == "channels_last";
+    EXPECT_EQ(RunTraining(o).steps, 1);
+    losses[name] = FirstStepLosses(dir / name);
+    const nlohmann::json config = ReadJsonFile(dir / name / "config.json");
+    EXPECT_EQ(config["fsc_neighbours"].get<std::string>(), o.fsc_neighbours);
+    EXPECT_EQ(config["fsc_gradient"].get<std::string>(), "after-warp");
+    EXPECT_EQ(config["channels_last"].get<bool>(), o.channels_last);
+  }
+  for (const char* other : {"both", "channels_last"}) {
+    for (const char* term : {"depth", "photometric", "smoothness", "normal_scale"}) {
+      const double a = losses["one"][term], b = losses[other][term];
+      EXPECT_GT(a, 0) << term;
+      EXPECT_NEAR(b, a, 1e-4 * a) << other << " " << term;
+    }
+    EXPECT_GT(losses[other]["flow_shape"], 0) << other;
+  }
+  // The same pairs in the same layout: the same L_f.
+  EXPECT_NEAR(losses["channels_last"]["flow_shape"], losses["one"]["flow_shape"],
+              1e-4 * losses["one"]["flow_shape"]);
+}
+
+// Not a test: writes WriteTinyPack's training pack of DND_BENCH_FRAMES frames of
+// DND_BENCH_WIDTH x DND_BENCH_HEIGHT into DND_BENCH_PACK, for model/bench/fsc_step_time.sh.
+TEST(TrainerBench, DISABLED_WriteTinyPack) {
+  const char* pack = std::getenv("DND_BENCH_PACK");
+  ASSERT_NE(pack, nullptr);
+  const int frames = std::atoi(std::getenv("DND_BENCH_FRAMES"));
+  const int w = std::atoi(std::getenv("DND_BENCH_WIDTH"));
+  const int h = std::atoi(std::getenv("DND_BENCH_HEIGHT"));
+  WriteTinyPack(pack, "train", frames, w, h, w, h, /*far_m=*/30);
 }
 
 }  // namespace
