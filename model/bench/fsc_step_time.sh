@@ -4,10 +4,11 @@
 # TrainerBench.DISABLED_WriteTinyPack), the four runs interleaved REPEATS times so that a busy
 # machine slows them alike. Prints, per run, the median seconds of steps 2..N (from log.csv's
 # cumulative images_per_s) and the mean L_f, then the median over the repeats per config.
-# Usage: model/bench/fsc_step_time.sh BIN_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]
+# Usage: model/bench/fsc_step_time.sh BUILD_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]
+# (BUILD_DIR holds bin/dnd and tests/model_trainer_test)
 set -euo pipefail
-bin=${1:?usage: fsc_step_time.sh BIN_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]}
-work=${2:?usage: fsc_step_time.sh BIN_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]}
+build=${1:?usage: fsc_step_time.sh BUILD_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]}
+work=${2:?usage: fsc_step_time.sh BUILD_DIR WORK [STEPS] [REPEATS] [WxH] [RESNET]}
 steps=${3:-12}
 repeats=${4:-2}
 size=${5:-128x96}
@@ -16,7 +17,7 @@ batch=4
 mkdir -p "$work"
 rm -rf "$work/pack"
 DND_BENCH_PACK="$work/pack" DND_BENCH_FRAMES=$((steps * batch)) DND_BENCH_WIDTH=${size%x*} \
-  DND_BENCH_HEIGHT=${size#*x} "$bin/model_trainer_test" --gtest_also_run_disabled_tests \
+  DND_BENCH_HEIGHT=${size#*x} "$build/tests/model_trainer_test" --gtest_also_run_disabled_tests \
   --gtest_filter=TrainerBench.DISABLED_WriteTinyPack > "$work/pack.log"
 declare -A flags=([one]="--fsc-neighbours one" [both]="--fsc-neighbours both"
                   [one-cl]="--fsc-neighbours one --channels-last"
@@ -26,7 +27,7 @@ for r in $(seq 1 "$repeats"); do
     run="$work/run_${config}_$r"
     rm -rf "$run"
     # shellcheck disable=SC2086
-    nice -n 19 "$bin/dnd" train --pack "$work/pack" --out "$run" --resnet "$resnet" \
+    nice -n 19 "$build/bin/dnd" train --pack "$work/pack" --out "$run" --resnet "$resnet" \
       --batch "$batch" --epochs 1 --max-steps "$steps" --threads 1 --workers 1 --quiet \
       ${flags[$config]} > "$run.log"
     /usr/bin/python3 - "$run/log.csv" "$config" "$r" "$batch" <<'PY'
