@@ -19,7 +19,7 @@ int RunSynthCommand(const CommandArgs& args) {
   OptionParser parser(
       "dnd synth --preset metro|store --out DIR [--format kapture|tum|both] [--frames N] "
       "[--cameras K] [--width W --height H] [--fps F] [--crowd SHARE] [--seed S] "
-      "[--depth-sensor [--depth-fps F]]",
+      "[--depth-sensor [--depth-fps F] [--depth-model kinect|exact]]",
       "Generate a synthetic crowded indoor capture: kapture (cameras + 2 LiDARs, as a NAVER "
       "LABS release) and/or TUM RGB-D sequences, with an oracle of exact depth and person masks.");
   parser.AddChoice("preset", &options.preset, {"metro", "store"},
@@ -44,6 +44,9 @@ int RunSynthCommand(const CommandArgs& args) {
                  "Also write a Kinect-like depth camera beside cam0 (kapture records_depth, "
                  "sensor depth0) and its exact depth into the oracle.");
   parser.AddDouble("depth-fps", &options.depth_fps, "Depth camera frames per second.");
+  parser.AddChoice("depth-model", &options.depth_model, {"kinect", "exact"},
+                   "What the depth camera writes: the Kinect model's measurement, or the exact "
+                   "z-depth (to score the registration apart from the sensor's noise).");
   parser.AddFlag("no-ply", &no_ply, "Do not write scene.ply.");
   parser.AddFlag("overwrite", &options.overwrite,
                  "Replace the outputs of an earlier run in --out.");

@@ -92,6 +92,7 @@ SynthCapturePlan PlanCapture(const SynthOptions& options) {
       SynthRig::Default(options.cameras, options.width, options.height, options.lidar_noise_m);
   if (options.depth_sensor) {
     plan.depth_sensors.push_back(MakeKinectDepthSensor(plan.rig.cameras[0], options.depth_fps));
+    plan.depth_sensors.back().writes_exact = options.depth_model == "exact";
     // Depth frames until 30 ms after the last image (the trajectory covers 40 ms after it).
     plan.depth_frame_us.push_back(
         DepthFrameTimesUs(plan.depth_sensors.back(), last_frame_us + 30000));

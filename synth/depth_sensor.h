@@ -7,7 +7,8 @@
 // (f = 580 px at 640 px width, scaled with the width). It runs at its own rate, unsynchronised
 // with the colour cameras: frame j at first_frame_us + round(j * 1e6 / fps) microseconds.
 // Each frame is the scene's exact z-depth at the frame's own time (people included), passed
-// through the Kinect model of synth/kinect.h with the depth camera's own focal length.
+// through the Kinect model of synth/kinect.h with the depth camera's own focal length (or
+// written as it is with writes_exact, `dnd synth --depth-model exact`).
 #pragma once
 
 #include <cstdint>
@@ -35,6 +36,8 @@ struct RigDepthSensor {
   int64_t first_frame_us = 5000;
   // The measurement model (focal_px is the depth camera's own focal length).
   KinectOptions kinect;
+  // Write the exact z-depth into records_depth instead of the Kinect measurement.
+  bool writes_exact = false;
 };
 
 // Returns the depth camera mounted beside `colour` (see the header comment), at `fps`.

@@ -78,7 +78,8 @@ void KaptureCaptureWriter::WriteDepthFrame(const RigDepthSensor& sensor, int64_t
   const std::string name = StrCat(sensor.id, "/", timestamp_us, ".depth");
   DepthEncoding kapture_depth;
   kapture_depth.format = "kapture_depth";
-  WriteDepth(records_dir_ / name, frame.measured, kapture_depth);
+  WriteDepth(records_dir_ / name, sensor.writes_exact ? frame.exact : frame.measured,
+             kapture_depth);
   WriteDepth(oracle_dir_ / "kapture" / "depth_sensor" / OracleDepthPath(name), frame.exact,
              DefaultDepthEncoding());
   records_depth_ += StrCat(timestamp_us, ", ", sensor.id, ", ", name, "\n");

@@ -135,6 +135,7 @@ nlohmann::json RigJson(const SynthCapturePlan& plan) {
                                          {"depth_from_rig", PoseToJson(sensor.depth_from_rig)},
                                          {"fps", sensor.fps},
                                          {"first_frame_us", sensor.first_frame_us},
+                                         {"model", sensor.writes_exact ? "exact" : "kinect"},
                                          {"kinect",
                                           {{"focal_px", model.focal_px},
                                            {"baseline_m", model.baseline_m},

@@ -181,7 +181,8 @@ Provenance MakeProvenance(const SynthOptions& options, const SynthCapturePlan& p
                         {"lidar", options.lidar ? "true" : "false"},
                         {"lidar_noise_m", num(options.lidar_noise_m)},
                         {"depth_sensor", options.depth_sensor ? "true" : "false"},
-                        {"depth_fps", num(options.depth_fps)}};
+                        {"depth_fps", num(options.depth_fps)},
+                        {"depth_model", options.depth_model}};
   provenance.versions["embree"] = "3";
   provenance.notes.push_back(StrCat("crowd calibrated on previews: ", plan.layout.people.size(),
                                     " of ", static_cast<size_t>(plan.num_candidates),
@@ -213,6 +214,8 @@ void SynthOptions::Check() const {
              "both, not tum");
   dnd::Check(std::isfinite(depth_fps) && depth_fps > 0 && depth_fps <= 1000,
              "--depth-fps: ", depth_fps, " (expected 0 < fps <= 1000)");
+  dnd::Check(depth_model == "kinect" || depth_model == "exact", "--depth-model: '", depth_model,
+             "' (expected kinect or exact)");
 }
 
 std::string OracleDepthPath(const std::string& image_path) {

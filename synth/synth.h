@@ -53,7 +53,7 @@
 //                    role}] for every person with at least one pixel
 //     scene.json     world_up, units, preset, seed, time origin, boxes, people, rig, crowd;
 //                    with --depth-sensor rig.depth_sensors [{id, camera, depth_from_rig, fps,
-//                    first_frame_us, kinect {focal_px, baseline_m, subpixel,
+//                    first_frame_us, model ("kinect" | "exact"), kinect {focal_px, baseline_m, subpixel,
 //                    disparity_noise_px, min_depth_m, max_depth_m}}]
 //   DIR/scene.ply    the static scene and the people at t = 0 (binary PLY with colours)
 //   provenance.json  in DIR, DIR/kapture, DIR/oracle and every TUM sequence
@@ -105,6 +105,9 @@ struct SynthOptions {
   bool depth_sensor = false;
   // Frames per second of the depth camera.
   double depth_fps = 30.0;
+  // What the depth camera writes into records_depth: "kinect" (the Kinect model) or "exact"
+  // (the exact z-depth, which isolates the registration's own error from the sensor's).
+  std::string depth_model = "kinect";
   // Write DIR/scene.ply.
   bool scene_ply = true;
   // Replace an existing output (its kapture/, tum/, oracle/ and scene files).

@@ -521,6 +521,9 @@ TEST(SynthDepthSensor, WritesKinectDepthBesideCam0AndItsExactDepthIntoTheOracle)
   bad = options;
   bad.depth_fps = 0;
   EXPECT_THROW(bad.Check(), Error);
+  bad = options;
+  bad.depth_model = "noisy";
+  EXPECT_THROW(bad.Check(), Error);
 }
 
 TEST(Kinect, QuantisationStepGrowsWithDepthSquared) {

@@ -465,10 +465,11 @@ nlohmann::json OracleAuditToJson(const OracleAudit& audit, const Split& split,
 }
 
 std::string AuditSummaryLine(const AuditBucket& bucket) {
-  char buffer[512];
+  char buffer[640];
   std::snprintf(buffer, sizeof(buffer),
                 "%s: coverage %.2f %% (%lld of %lld px), within 5 %% %.1f %%, within 10 %% %.1f "
-                "%%, far > 10 %% %.2f %%, near > 10 %% %.2f %%, median |rel| %.4f, p90 |rel| %.4f",
+                "%%, far > 10 %% %.2f %%, near > 10 %% %.2f %%, median |rel| %.4f, p90 |rel| "
+                "%.4f, median |error| %.2f mm, p90 |error| %.2f mm, median signed %+.2f mm",
                 bucket.region.c_str(), 100.0 * Share(bucket.covered, bucket.region_pixels),
                 static_cast<long long>(bucket.covered),
                 static_cast<long long>(bucket.region_pixels),
@@ -477,7 +478,11 @@ std::string AuditSummaryLine(const AuditBucket& bucket) {
                 100.0 * Share(bucket.far_10, bucket.covered),
                 100.0 * Share(bucket.near_10, bucket.covered),
                 HistQuantile(bucket.rel_abs_hist, 0.5, kRelStep, 0),
-                HistQuantile(bucket.rel_abs_hist, 0.9, kRelStep, 0));
+                HistQuantile(bucket.rel_abs_hist, 0.9, kRelStep, 0),
+                1e3 * HistQuantile(bucket.abs_hist, 0.5, kAbsStep_m, 0),
+                1e3 * HistQuantile(bucket.abs_hist, 0.9, kAbsStep_m, 0),
+                1e3 * HistQuantile(bucket.signed_hist, 0.5, kAbsStep_m,
+                                   -(kAbsBins + 1) * kAbsStep_m));
   return buffer;
 }
 

@@ -106,7 +106,8 @@ nlohmann::json OracleAuditToJson(const OracleAudit& audit, const Split& split,
                                  const OracleAuditOptions& options);
 
 // Returns the one-line summary of a region's "all" bucket, e.g.
-// "F: coverage 3.20 % (1234 of 38562 px), within 10 % 95.1 %, far > 10 % 0.8 %, ...".
+// "F: coverage 3.20 % (1234 of 38562 px), within 10 % 95.1 %, far > 10 % 0.8 %, ...",
+// ending with the median and 90th-percentile absolute and the median signed error in mm.
 std::string AuditSummaryLine(const AuditBucket& bucket);
 
 }  // namespace dnd

@@ -321,15 +321,18 @@ void PersonTests(Projection& p) {
   }
 }
 
-// Writes the nearest kept point per pixel (and the points, when kept).
-void WriteKeptPoints(Projection& p, bool keep_points) {
+// Writes the nearest kept point per pixel (and the points, when kept). Without `write_depth`
+// (dense surfaces) points are only counted: a point's depth is that of its own
+// sub-pixel position, not of the pixel centre, which on a slope the width of a pixel away is
+// centimetres off (the border of a depth camera's view, both sides of every break in its mesh).
+void WriteKeptPoints(Projection& p, bool keep_points, bool write_depth) {
   if (keep_points) p.out.points.reserve(p.hits.size());
   for (size_t i = 0; i < p.hits.size(); ++i) {
     const Hit& hit = p.hits[i];
     const bool kept = p.kept[i] != 0;
     if (!kept) ++p.out.num_occluded;
     if (keep_points) p.out.points.push_back({Eigen::Vector2d(hit.u, hit.v), hit.z, kept});
-    if (!kept) continue;
+    if (!kept || !write_depth) continue;
     p.out.reason.at(hit.x, hit.y) |= kGtReasonPoint;
     float& z = p.out.depth.at(hit.x, hit.y);
     if (z == 0.0f) ++p.out.num_written;
@@ -407,8 +410,9 @@ GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector
   TransientTest(p);
   const bool person_test = person_mask != nullptr && options.person.enabled;
   if (person_test) PersonTests(p);
-  WriteKeptPoints(p, keep_points);
-  if (options.dense_from_surface && p.surface_test) WriteDenseSurface(p);
+  const bool dense = options.dense_from_surface && p.surface_test;
+  WriteKeptPoints(p, keep_points, !dense);
+  if (dense) WriteDenseSurface(p);
   if (person_test && options.person.fill && !surfaces.empty() && !options.dense_from_surface) {
     FillPersons(p);
   }
