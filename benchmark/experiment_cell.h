@@ -1,4 +1,4 @@
-// One cell of an experiment run: its record (`cell.json`), config hash and lock.
+// One cell of an experiment run: its record (`cell.json`) and config hash.
 //
 // DIR/cells/<cell>/cell.json (schema "dnd.experiment_cell", version 1), written last and
 // atomically, so a cell folder without it is unfinished:
@@ -14,7 +14,8 @@
 //   wall_s        seconds the commands took
 //   created_utc, git_hash, version   when and by which build the cell was computed
 //                 (informative; not part of the hash)
-// DIR/cells/<cell>.lock holds "pid host" of the process computing the cell.
+// DIR/cells/<cell>.lock is the cell's UnitLock (util/unit_lock.h): "pid host" of the process
+// computing the cell.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -52,28 +53,5 @@ std::optional<CellRecord> ReadCellRecord(const std::filesystem::path& dir);
 
 // Returns a new random id (32 hex digits) for CellRecord::output_id.
 std::string NewOutputId();
-
-// An exclusive lock on one cell: a file created with O_EXCL holding "pid host". A lock left by
-// a process that no longer exists on this host is taken over; a live holder makes Acquire throw.
-class CellLock {
- public:
-  // Takes the lock at `lock_path`; throws dnd::Error naming the holder's pid and host, and the
-  // lock file, when another live process holds it.
-  explicit CellLock(std::filesystem::path lock_path);
-  // Removes the lock file.
-  ~CellLock();
-  CellLock(const CellLock&) = delete;
-  CellLock& operator=(const CellLock&) = delete;
-
-  // Returns true when the last construction took over a stale lock.
-  bool took_over_stale() const { return took_over_stale_; }
-
- private:
-  std::filesystem::path path_;
-  bool took_over_stale_ = false;
-};
-
-// Returns this machine's host name.
-std::string HostName();
 
 }  // namespace dnd

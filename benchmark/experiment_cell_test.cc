@@ -1,8 +1,6 @@
 #include "benchmark/experiment_cell.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <filesystem>
 
@@ -55,38 +53,6 @@ TEST(ExperimentCell, RecordRoundTripsAndBadRecordsAreIgnored) {
   WriteFileAtomic(dir / "cell.json", "{\"schema\": \"dnd.experiment_cell\", \"cell\": ");
   EXPECT_FALSE(ReadCellRecord(dir).has_value());
   EXPECT_FALSE(ReadCellRecord(dir / "missing").has_value());
-}
-
-TEST(ExperimentCell, LockRefusesALiveHolderAndTakesOverADeadOne) {
-  const fs::path dir = TestDir("lock");
-  const fs::path lock_path = dir / "a.lock";
-  {
-    CellLock lock(lock_path);
-    EXPECT_FALSE(lock.took_over_stale());
-    EXPECT_TRUE(fs::exists(lock_path));
-    try {
-      CellLock second(lock_path);
-      FAIL() << "a second lock on a held cell must throw";
-    } catch (const Error& error) {
-      const std::string message = error.what();
-      EXPECT_NE(message.find("pid " + std::to_string(getpid())), std::string::npos) << message;
-      EXPECT_NE(message.find("host " + HostName()), std::string::npos) << message;
-    }
-  }
-  EXPECT_FALSE(fs::exists(lock_path));
-  // A holder that exited: its pid is gone, the lock is stale.
-  const pid_t child = fork();
-  if (child == 0) _exit(0);
-  int status = 0;
-  waitpid(child, &status, 0);
-  WriteFileAtomic(lock_path, std::to_string(child) + " " + HostName() + "\n");
-  {
-    CellLock lock(lock_path);
-    EXPECT_TRUE(lock.took_over_stale());
-  }
-  // A holder on another host cannot be checked: refused.
-  WriteFileAtomic(lock_path, std::to_string(child) + " some-other-host\n");
-  EXPECT_THROW(CellLock lock(lock_path), Error);
 }
 
 }  // namespace

@@ -20,6 +20,7 @@
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/provenance.h"
+#include "util/unit_lock.h"
 #include "util/version.h"
 
 namespace dnd {
@@ -232,7 +233,7 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
       done.insert(cell.name);
       continue;
     }
-    CellLock lock(cells_dir / (cell.name + ".lock"));
+    UnitLock lock(cells_dir / (cell.name + ".lock"), "the cell");
     if (lock.took_over_stale()) {
       std::printf("%s: took over a stale lock (its process is gone)\n", cell.name.c_str());
     }

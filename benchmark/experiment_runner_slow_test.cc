@@ -13,6 +13,7 @@
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/string_util.h"
+#include "util/unit_lock.h"
 
 namespace dnd {
 namespace {

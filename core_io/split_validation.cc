@@ -10,6 +10,7 @@
 #include "util/file_util.h"
 #include "util/progress.h"
 #include "util/string_util.h"
+#include "util/unit_lock.h"
 
 namespace dnd {
 
@@ -116,6 +117,13 @@ class Checker {
 std::vector<ValidationProblem> ValidateSplit(const fs::path& dir,
                                              const ValidationOptions& options) {
   std::vector<ValidationProblem> problems;
+  fs::path normal = dir.lexically_normal();
+  if (normal.filename().empty()) normal = normal.parent_path();  // "dir/"
+  if (IsTemporaryName(normal.filename().string())) {
+    problems.push_back({"split", dir.string() + ": a temporary folder (*.tmp-PID-T-N) of a write "
+                                                "that may not have finished, never an output"});
+    return problems;
+  }
   Split split;
   try {
     split = ReadSplit(dir);

@@ -134,6 +134,23 @@ TEST_F(ValidationTest, InterruptedWriteIsNotAcceptedAsComplete) {
   EXPECT_TRUE(HasProblem(ValidateSplit(dir_, ValidationOptions()), "split", "frame_count 3"));
 }
 
+TEST_F(ValidationTest, ATemporaryFolderIsNeverAnOutputAndStrayTemporariesAreIgnored) {
+  WriteSplit(dir_, info_, frames_);
+  // Files a killed writer left inside a split are not read: the split stays valid.
+  WriteFileAtomic(dir_ / "frames.tmp-123-4-5.jsonl", "{");
+  WriteFileAtomic(dir_ / "rgb" / "cam0_0.tmp-123-4-6.png", "");
+  EXPECT_TRUE(ValidateSplit(dir_, ValidationOptions()).empty());
+  // The same complete split under a temporary's name (killed before its rename) is refused.
+  const fs::path temporary = dir_.string() + ".tmp-123-4-7";
+  fs::remove_all(temporary);
+  fs::rename(dir_, temporary);
+  for (const fs::path& path : {temporary, temporary / ""}) {
+    const auto problems = ValidateSplit(path, ValidationOptions());
+    EXPECT_TRUE(HasProblem(problems, "split", "a temporary folder")) << path;
+  }
+  fs::rename(temporary, dir_);
+}
+
 TEST(ImageIo, RgbAndMaskRoundTrip) {
   const fs::path dir = fs::temp_directory_path() / "dnd_image_io_test";
   fs::remove_all(dir);

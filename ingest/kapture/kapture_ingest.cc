@@ -4,16 +4,20 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include "ingest/kapture/kapture_frame_stage.h"
 #include "ingest/kapture/kapture_ingest_context.h"
+#include "ingest/kapture/kapture_shard_records.h"
 #include "ingest/kapture/kapture_shards.h"
 #include "ingest/kapture/kapture_sparse_stage.h"
 #include "ingest/kapture/kapture_split_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/string_util.h"
+#include "util/unit_lock.h"
 
 namespace dnd {
 
@@ -96,6 +100,23 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
 KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options, Provenance provenance) {
   options.Check();
   kapture::IngestContext ctx(options);
+  // The lock of this stage's unit of work, taken once the inputs were read.
+  const fs::path out(options.out);
+  fs::path lock_path = out / "ingest_all.lock";
+  std::string unit = "the ingest (--stage all)";
+  if (options.stage == "frames") {
+    const auto [shard, num_shards] = ParseShardSpec(options.shard);
+    lock_path = kapture::ShardsDir(out) / StrCat("shard_", shard, "_of_", num_shards, ".lock");
+    unit = StrCat("ingest shard ", shard, "/", num_shards);
+  } else if (options.stage != "all") {
+    lock_path = kapture::ShardsDir(out) / (options.stage + ".lock");
+    unit = StrCat("the ingest's --stage ", options.stage);
+  }
+  CreateDirectories(lock_path.parent_path());
+  const UnitLock lock(lock_path, unit);
+  if (lock.took_over_stale()) {
+    std::printf("%s: took over a stale lock (its process is gone)\n", lock_path.c_str());
+  }
   if (options.stage == "model") return kapture::IngestModelStage(ctx, std::move(provenance));
   if (options.stage == "frames") return kapture::IngestFramesStage(ctx, std::move(provenance));
   if (options.stage == "merge") return kapture::IngestMergeStage(ctx, std::move(provenance));

@@ -41,6 +41,9 @@
 //                         split.json last.
 // The options of all stages must be equal (except --stage, --shard, --threads); the plan
 // records them and frames/merge fail naming the options that differ.
+// Each stage run holds a UnitLock (util/unit_lock.h) on its unit of work, so the same stage or
+// shard started twice on one --out refuses while different shards run at once:
+// <out>/ingest_all.lock, shards/model.lock, shards/shard_I_of_N.lock, shards/merge.lock.
 //
 // File formats (JSON, written atomically):
 //   shards/plan.json      {"format": "dnd-kapture-plan-1", "plan_id": sha256 of options +

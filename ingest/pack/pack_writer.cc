@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <set>
@@ -22,6 +23,7 @@
 #include "util/npy.h"
 #include "util/progress.h"
 #include "util/provenance.h"
+#include "util/unit_lock.h"
 
 namespace dnd {
 namespace {
@@ -440,6 +442,13 @@ PackSummary WritePack(const PackOptions& options) {
           ": exists and is not a pack; refusing to overwrite");
   }
   if (out.has_parent_path()) CreateDirectories(out.parent_path());
+  // One `dnd pack` per output at a time; under its lock, what killed runs left is removed.
+  const UnitLock lock(out.string() + ".lock", "the pack " + out.string());
+  const int stale_temporaries = RemoveStaleTemporaries(out);
+  if (lock.took_over_stale() || stale_temporaries > 0) {
+    std::printf("%s: took over a stale lock, removed %d temporary folders of killed runs\n",
+                out.c_str(), stale_temporaries);
+  }
   const fs::path temporary = TemporarySiblingPath(out);
   CreateDirectories(temporary);
   cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);

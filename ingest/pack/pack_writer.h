@@ -77,7 +77,9 @@ struct PackSummary {
 std::string PackFloFileName(const std::string& centre_id, const std::string& neighbour_id);
 
 // Writes the pack into options.out_dir (via a temporary sibling folder renamed at the end, so
-// a failed run leaves no half-written pack). Never opens ground-truth files.
+// a failed run leaves no half-written pack). Holds the UnitLock
+// <out_dir>.lock while writing (a second `dnd pack` into the same folder refuses) and removes
+// the temporary folders of killed runs into it. Never opens ground-truth files.
 PackSummary WritePack(const PackOptions& options);
 
 }  // namespace dnd
