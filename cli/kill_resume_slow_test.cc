@@ -8,6 +8,10 @@
 //   ingest kapture --stage frames --shard 0/2   4 kill points (then shard 1/2 and merge)
 //   ingest kapture --stage merge    4 kill points
 //   pack                            4 kill points
+//   train --max-steps (mid-epoch)   4 kill points: the rerun with --resume continues from the
+//                                   last checkpoint to the same step count, and log.csv holds
+//                                   every step once (a build without Torch skips it)
+// (`dnd experiment run`: benchmark/experiment_kill_resume_slow_test.cc.)
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -141,6 +145,20 @@ class KillResume : public testing::Test {
     std::vector<std::string> args;
   };
 
+  // Starts `dnd args` (output in parent/log.txt), sends it SIGKILL after `delay_s` and returns
+  // true when it was killed before it finished.
+  static bool StartAndKill(const std::vector<std::string>& args, const fs::path& parent, int k,
+                           double delay_s) {
+    const pid_t pid = testing_dnd::StartDnd(args, root_, parent / "log.txt");
+    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    std::printf("  kill %d at %.2f s: %s\n", k, delay_s, was_killed ? "killed" : "had finished");
+    return was_killed;
+  }
+
   // Runs `command` uninterrupted into root/ref_<name> (after `prepare` filled it); returns the
   // wall seconds it took.
   static double RunReference(const Command& command,
@@ -178,15 +196,8 @@ class KillResume : public testing::Test {
       fs::create_directories(parent);
       const fs::path out = parent / "out";
       prepare(out);
-      const pid_t pid =
-          testing_dnd::StartDnd(WithOut(command.args, out), root_, parent / "log.txt");
-      std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
-      ::kill(pid, SIGKILL);
-      int status = 0;
-      ::waitpid(pid, &status, 0);
-      const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+      const bool was_killed = StartAndKill(WithOut(command.args, out), parent, k, delay_s);
       if (was_killed) ++killed;
-      std::printf("  kill %d at %.2f s: %s\n", k, delay_s, was_killed ? "killed" : "had finished");
       // What the killed run left is refused, unless it is the finished output.
       if (was_killed && fs::exists(out)) {
         const RunResult validate = RunDnd({"validate", out.string()}, root_);
@@ -205,6 +216,13 @@ class KillResume : public testing::Test {
       const RunResult rerun = RunDnd(WithOut(command.args, out), root_);
       EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
       if (rerun.exit_code != 0) continue;
+      // The rerun removed the temporary folders and the lock that the killed run left beside
+      // the output (dnd pack's), and the locks inside it (the ingest stages').
+      for (const fs::directory_entry& e : fs::recursive_directory_iterator(parent)) {
+        const std::string name = e.path().filename().string();
+        EXPECT_FALSE(name.rfind("out.tmp-", 0) == 0 || e.path().extension() == ".lock")
+            << e.path() << " is left after the rerun";
+      }
       finish(out);
       EXPECT_EQ(Differences(expected, Contents(out)), "") << "the resumed run differs";
     }
@@ -235,8 +253,62 @@ class KillResume : public testing::Test {
     ASSERT_EQ(run.exit_code, 0) << run.err;
   }
 
+  // A training pack of the synthetic capture (made once, for the tests below): root/train_pack.
+  static fs::path TrainingPack() {
+    const fs::path split = root_ / "train_split", pack = root_ / "train_pack";
+    if (!fs::exists(split / "split.json")) RunIngestStage({}, split);
+    if (!fs::exists(pack / "manifest.json")) {
+      const RunResult run = RunDnd({"pack", "--split", split.string(), "--out", pack.string(),
+                                    "--size", "96x64", "--partition", "train", "--quiet"},
+                                   root_);
+      EXPECT_EQ(run.exit_code, 0) << run.err;
+    }
+    return pack;
+  }
+
+  // Kills `args` ("{out}": root/<name>_k/out) `kills` times at seeded points of `reference_s`
+  // (10 % to 90 %), reruns it after each kill and calls `check` on the rerun's output. Returns
+  // how many runs were killed before they finished.
+  static int KillAndRerun(const std::string& name, const std::vector<std::string>& args,
+                          int kills, double reference_s,
+                          const std::function<void(const fs::path&)>& check, std::mt19937* rng) {
+    std::uniform_real_distribution<double> when(0.1, 0.9);
+    int killed = 0;
+    for (int k = 0; k < kills; ++k) {
+      const double delay_s = when(*rng) * reference_s;
+      SCOPED_TRACE(name + " kill " + std::to_string(k) + " at " + std::to_string(delay_s) + " s");
+      const fs::path parent = root_ / (name + "_" + std::to_string(k));
+      fs::remove_all(parent);
+      fs::create_directories(parent);
+      const fs::path out = parent / "out";
+      if (StartAndKill(WithOut(args, out), parent, k, delay_s)) ++killed;
+      if (fs::exists(out / "checkpoint_state.json")) {
+        std::printf("    left checkpoint %s", ReadFileToString(out / "checkpoint_state.json").c_str());
+      }
+      const RunResult rerun = RunDnd(WithOut(args, out), root_);
+      EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
+      if (rerun.exit_code == 0) check(out);
+    }
+    return killed;
+  }
+
   static fs::path root_;
 };
+
+// Returns the "step,epoch,lr" columns of each line of RUN/log.csv after its header.
+std::vector<std::string> LoggedSteps(const fs::path& run) {
+  std::vector<std::string> steps;
+  const std::vector<std::string> lines = ReadLines(run / "log.csv");
+  for (size_t i = 1; i < lines.size(); ++i) {
+    if (lines[i].empty()) continue;
+    size_t end = 0;
+    for (int comma = 0; comma < 3 && end != std::string::npos; ++comma) {
+      end = lines[i].find(',', end + (comma > 0 ? 1 : 0));
+    }
+    steps.push_back(lines[i].substr(0, end));
+  }
+  return steps;
+}
 
 fs::path KillResume::root_;
 
@@ -286,6 +358,42 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
   EXPECT_EQ(points, 20);
   // A kill that comes after the run finished tests nothing: most must land mid-run.
   EXPECT_GE(killed, 16);
+}
+
+TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
+  if (RunDnd({"train", "--help"}, root_).exit_code != 0) GTEST_SKIP() << "no dnd train here";
+  const fs::path pack = TrainingPack();
+  // Epochs of 5 steps (10 centres, batch 2), stopped by --max-steps in the middle of the second:
+  // kills land before the first checkpoint (written at each epoch's end; the rerun starts over)
+  // and after it (the rerun resumes from step 5).
+  const int64_t max_steps = 8;
+  const std::vector<std::string> train = {
+      "train", "--pack", pack.string(), "--out", "{out}", "--resume", "--epochs", "2", "--batch",
+      "2", "--max-steps", std::to_string(max_steps), "--resnet", "18", "--base-channels", "8",
+      "--max-depth", "10", "--threads", "1", "--workers", "1", "--quiet"};
+  const fs::path ref = root_ / "ref_train";
+  fs::remove_all(ref);
+  const auto start = std::chrono::steady_clock::now();
+  const RunResult reference = RunDnd(WithOut(train, ref), root_);
+  ASSERT_EQ(reference.exit_code, 0) << reference.err;
+  const double reference_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("train: uninterrupted %.2f s\n", reference_s);
+  const std::vector<std::string> expected = LoggedSteps(ref);
+  ASSERT_EQ(expected.size(), static_cast<size_t>(max_steps));
+  ASSERT_EQ(expected.back().substr(0, 4), "8,1,") << "the last step is not in the 2nd epoch";
+  const auto check = [&](const fs::path& out) {
+    // The same steps, epochs and learning rates, each once and in order.
+    EXPECT_EQ(LoggedSteps(out), expected);
+    EXPECT_EQ(ReadFileToString(out / "checkpoint_state.json"),
+              "{\"epoch\":1,\"step\":" + std::to_string(max_steps) + "}\n");
+    EXPECT_TRUE(fs::exists(out / "model.pt"));
+    EXPECT_FALSE(fs::exists(out / "rank_0.lock"));
+  };
+  std::mt19937 rng(1701);
+  const int killed = KillAndRerun("train", train, 4, reference_s, check, &rng);
+  std::printf("train kill points: 4, killed before finishing: %d\n", killed);
+  EXPECT_GE(killed, 3);
 }
 
 }  // namespace

@@ -10,8 +10,10 @@
 #include <fstream>
 #include <functional>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include "model/batch.h"
 #include "model/depth_range.h"
@@ -25,6 +27,8 @@
 #include "util/json_fields.h"
 #include "util/progress.h"
 #include "util/provenance.h"
+#include "util/string_util.h"
+#include "util/unit_lock.h"
 #include "util/version.h"
 
 namespace dnd {
@@ -258,14 +262,16 @@ void SetThreads(int threads) {
 }
 
 // With --resume: loads the weights, the optimizer and the epoch / step of the run's last
-// checkpoint, when there is one; throws dnd::Error when the run has a log but no checkpoint, or
-// the checkpoint cannot be read.
+// checkpoint, when there is one (a run killed before its first checkpoint starts over); throws
+// dnd::Error when the checkpoint cannot be read.
 void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndNet& net,
                           torch::optim::Adam& optimizer, int* start_epoch, int64_t* step) {
   const fs::path state_path = run / "checkpoint_state.json";
   if (!fs::exists(state_path)) {
-    Check(!fs::exists(run / "log.csv"), run.string(),
-          ": --resume given but there is no checkpoint_state.json");
+    if (fs::exists(run / "log.csv")) {
+      std::fprintf(stderr, "%s: --resume but no checkpoint yet: starting over\n",
+                   run.string().c_str());
+    }
     return;
   }
   const nlohmann::json state = ParseJsonText(ReadFileToString(state_path), state_path.string());
@@ -331,9 +337,33 @@ void WriteRunFiles(const TrainOptions& options, const Resolved& resolved, const 
   provenance.WriteToDirectory(run);
 }
 
-// Opens RUN/log.csv, appending when resuming after a finished epoch (rank 0 only).
-void OpenLog(const fs::path& run, bool append, std::ofstream* log) {
-  log->open(run / "log.csv", append ? std::ios::app : std::ios::trunc);
+// Opens RUN/log.csv (rank 0 only): new, or when resuming after step `resume_step` > 0, with
+// the lines of steps 1 .. resume_step kept and those a killed run logged after its last
+// checkpoint dropped (they are computed again), so that no step is missing or doubled.
+void OpenLog(const fs::path& run, int64_t resume_step, std::ofstream* log) {
+  const fs::path path = run / "log.csv";
+  const bool append = resume_step > 0 && fs::exists(path);
+  if (append) {
+    const std::vector<std::string> lines = ReadLines(path);
+    std::string kept;
+    int64_t expected = 1;
+    for (size_t i = 0; i < lines.size(); ++i) {
+      if (i == 0) {
+        kept += lines[i] + "\n";
+        continue;
+      }
+      const std::optional<int64_t> line_step = ParseInt64(lines[i].substr(0, lines[i].find(',')));
+      if (!line_step || *line_step > resume_step) break;  // after the checkpoint, or cut short
+      Check(*line_step == expected, path.string(), ":", i + 1, ": step ", *line_step,
+            " where step ", expected, " was expected");
+      kept += lines[i] + "\n";
+      ++expected;
+    }
+    Check(expected == resume_step + 1, path.string(), ": has steps 1 .. ", expected - 1,
+          " but the checkpoint is at step ", resume_step);
+    WriteFileAtomic(path, kept);
+  }
+  log->open(path, append ? std::ios::app : std::ios::trunc);
   Check(static_cast<bool>(*log), (run / "log.csv").string(), ": cannot open for writing");
   if (!append) {
     *log << "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_"
@@ -426,6 +456,13 @@ TrainSummary RunTraining(const TrainOptions& given) {
   const int rank = group ? group->rank() : 0;
   const int world_size = group ? group->world_size() : 1;
   if (rank != 0) Progress::SetQuiet(true);
+  // Each rank of a run is one unit of work: the same rank started twice on RUN refuses.
+  CreateDirectories(options.run_dir);
+  const UnitLock lock(fs::path(options.run_dir) / StrCat("rank_", rank, ".lock"),
+                      StrCat("rank ", rank, " of the training ", options.run_dir));
+  if (lock.took_over_stale()) {
+    std::printf("%s: took over a stale lock (its process is gone)\n", lock.path().c_str());
+  }
   PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
   const DepthRange range = ChooseDepthRange(options.min_depth_m, options.max_depth_m, m);
@@ -451,7 +488,6 @@ TrainSummary RunTraining(const TrainOptions& given) {
   }
 
   const fs::path run(options.run_dir);
-  if (rank == 0) CreateDirectories(run);
   torch::manual_seed(static_cast<uint64_t>(options.seed));
   DndNet net(resolved.network);
   if (!options.init_weights.empty()) LoadEncoderWeights(net->rgb_encoder, options.init_weights);
@@ -469,7 +505,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   if (rank == 0)
     WriteRunFiles(options, resolved, range, m, world_size, centres.size(), with_neighbour);
   std::ofstream log;
-  if (rank == 0) OpenLog(run, options.resume && start_epoch > 0, &log);
+  if (rank == 0) OpenLog(run, options.resume ? step : 0, &log);
 
   const int64_t batch =
       std::min<int64_t>(options.batch, static_cast<int64_t>(centres.size()) / world_size);

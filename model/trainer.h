@@ -20,7 +20,10 @@
 //                        bound's upper bound); 0 without NSC
 //   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
 //                        "step": steps done}): written at the end of every epoch, state last;
-//                        --resume continues from them
+//                        --resume continues from them (log.csv's lines after the checkpoint's
+//                        step, from a killed run, are dropped and computed again)
+//   rank_<r>.lock        while rank r (0 without --distributed) runs: its UnitLock
+//                        (util/unit_lock.h), so that the same rank started twice refuses
 //   model.pt             the final weights (torch::save of the network), read by `dnd predict`
 //
 // A prediction folder PRED holds a stack for `dnd eval --pred PRED/depth.npy` (the stack form

@@ -142,12 +142,28 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   for (std::string field; std::getline(split_row, field, ',');) fields.push_back(field);
   ASSERT_EQ(fields.size(), 15u) << row;
   EXPECT_EQ(fields[10], "2");
-  // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3.
+  // Resume for a third epoch: three more steps appended, lr halved from epoch 1 of 3. The log
+  // first gets the lines of a run killed in that epoch after its checkpoint (steps 7 and 8):
+  // they are dropped and logged again, once.
+  {
+    std::ofstream killed(dir / "run" / "log.csv", std::ios::app);
+    killed << "7,2,0.0001,1,1,1,1,1,1,1,0,0,0,0,0\n8,2,0.0001,1,1,1,1,1,1,1,0,0,0,0,0\n";
+  }
   o.epochs = 3;
   o.resume = true;
   const TrainSummary second = RunTraining(o);
   EXPECT_EQ(second.steps, 9);
   EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 10);
+  {
+    std::ifstream resumed(dir / "run" / "log.csv");
+    std::string line;
+    std::getline(resumed, line);
+    for (int expected = 1; std::getline(resumed, line); ++expected) {
+      EXPECT_EQ(line.substr(0, line.find(',')), std::to_string(expected)) << line;
+      EXPECT_EQ(line.find(",1,1,1,1,1,1,1,0,0,0,0,0"), std::string::npos) << "kept: " << line;
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / "run" / "rank_0.lock"));
 
   WriteTinyPack(dir / "test_pack", "test", 3, 64, 64, 80, 60);
   PredictOptions p;
