@@ -1,5 +1,6 @@
 #include "util/npy.h"
 
+#include <cstdint>
 #include <cstring>
 
 #include "util/error.h"
@@ -136,7 +137,15 @@ NpyArray ParseNpy(const std::string& bytes, const std::string& name) {
     if (!dim || *dim < 0) Fail(name, ": bad dimension '", field, "' in .npy shape");
     array.shape.push_back(*dim);
   }
-  const size_t expected = static_cast<size_t>(array.NumElements()) * NpyDtypeSize(array.dtype);
+  // The data size, refusing shapes whose size overflows (NumElements() would).
+  uint64_t expected = NpyDtypeSize(array.dtype);
+  for (int64_t dim : array.shape) {
+    if (__builtin_mul_overflow(expected, static_cast<uint64_t>(dim), &expected) ||
+        expected > static_cast<uint64_t>(INT64_MAX)) {
+      Fail(name, ": .npy shape (", HeaderValue(header, "shape", name),
+           ") is too large for any file");
+    }
+  }
   const size_t available = bytes.size() - offset - header_len;
   if (available != expected) {
     Fail(name, ": .npy data has ", available, " bytes, shape and dtype need ", expected,
