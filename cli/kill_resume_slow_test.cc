@@ -33,6 +33,7 @@
 #include "cli/dnd_process_testing.h"
 #include "util/file_util.h"
 #include "util/sha256.h"
+#include "util/unit_lock.h"
 
 namespace dnd {
 namespace {
@@ -267,12 +268,15 @@ class KillResume : public testing::Test {
   }
 
   // Kills `args` ("{out}": root/<name>_k/out) `kills` times at seeded points of `reference_s`
-  // (10 % to 90 %), reruns it after each kill and calls `check` on the rerun's output. Returns
-  // how many runs were killed before they finished.
+  // (30 % to 95 %), reruns it after each kill and calls `check` on the rerun's output; counts
+  // the kills that left a checkpoint in `left_checkpoint`. Returns how many runs were killed
+  // before they finished.
   static int KillAndRerun(const std::string& name, const std::vector<std::string>& args,
                           int kills, double reference_s,
-                          const std::function<void(const fs::path&)>& check, std::mt19937* rng) {
-    std::uniform_real_distribution<double> when(0.1, 0.9);
+                          const std::function<void(const fs::path&)>& check, std::mt19937* rng,
+                          int* left_checkpoint) {
+    // Late points: the process start (LibTorch's loading) takes much of a short run.
+    std::uniform_real_distribution<double> when(0.3, 0.95);
     int killed = 0;
     for (int k = 0; k < kills; ++k) {
       const double delay_s = when(*rng) * reference_s;
@@ -284,6 +288,7 @@ class KillResume : public testing::Test {
       if (StartAndKill(WithOut(args, out), parent, k, delay_s)) ++killed;
       if (fs::exists(out / "checkpoint_state.json")) {
         std::printf("    left checkpoint %s", ReadFileToString(out / "checkpoint_state.json").c_str());
+        ++*left_checkpoint;
       }
       const RunResult rerun = RunDnd(WithOut(args, out), root_);
       EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
@@ -360,15 +365,57 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
   EXPECT_GE(killed, 16);
 }
 
+TEST_F(KillResume, ASecondRunOfAShardOrPackRefusesAndAStaleLockIsTakenOver) {
+  const fs::path out = root_ / "locks" / "split";
+  fs::remove_all(out.parent_path());
+  RunIngestStage({"--stage", "model"}, out);
+  // Shard 0/2 held by a live process (this test, standing in for a second job), written as
+  // `dnd` writes it: one error line naming the lock, pid and host; shard 1/2 is another unit.
+  const std::string me = std::to_string(getpid()) + " " + HostName() + "\n";
+  const fs::path shard_lock = out / "shards" / "shard_0_of_2.lock";
+  WriteFileAtomic(shard_lock, me);
+  const RunResult refused = RunDnd(WithOut(Ingest({"--stage", "frames", "--shard", "0/2"}), out),
+                                   root_);
+  EXPECT_EQ(refused.exit_code, 1);
+  EXPECT_EQ(refused.err.substr(refused.err.find("error: ")), "error: " + shard_lock.string() + ": ingest shard 0/2 is held by pid " +
+                             std::to_string(getpid()) + " on host " + HostName() +
+                             " (remove the lock file if that process is gone)\n");
+  EXPECT_FALSE(fs::exists(out / "shards" / "shard_0_of_2.json"));
+  RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
+  // A lock whose process is gone (pid beyond pid_max) is taken over.
+  WriteFileAtomic(shard_lock, "99999999 " + HostName() + "\n");
+  RunIngestStage({"--stage", "frames", "--shard", "0/2"}, out);
+  EXPECT_FALSE(fs::exists(shard_lock));
+  RunIngestStage({"--stage", "merge"}, out);
+  EXPECT_EQ(RunDnd({"validate", out.string()}, root_).exit_code, 0);
+  // dnd pack: <out>.lock beside the pack.
+  const fs::path pack = root_ / "locks" / "pack";
+  const std::vector<std::string> pack_args = {"pack",   "--split",     out.string(), "--out",
+                                              pack.string(), "--size", "96x64",      "--no-flow",
+                                              "--quiet"};
+  WriteFileAtomic(pack.string() + ".lock", me);
+  const RunResult pack_refused = RunDnd(pack_args, root_);
+  EXPECT_EQ(pack_refused.exit_code, 1);
+  EXPECT_NE(pack_refused.err.find("pack.lock: the pack " + pack.string() + " is held by pid " +
+                                  std::to_string(getpid())),
+            std::string::npos)
+      << pack_refused.err;
+  EXPECT_FALSE(fs::exists(pack));
+  WriteFileAtomic(pack.string() + ".lock", "99999999 " + HostName() + "\n");
+  EXPECT_EQ(RunDnd(pack_args, root_).exit_code, 0);
+  EXPECT_FALSE(fs::exists(pack.string() + ".lock"));
+  EXPECT_TRUE(fs::exists(pack / "manifest.json"));
+}
+
 TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
   if (RunDnd({"train", "--help"}, root_).exit_code != 0) GTEST_SKIP() << "no dnd train here";
   const fs::path pack = TrainingPack();
-  // Epochs of 5 steps (10 centres, batch 2), stopped by --max-steps in the middle of the second:
+  // Epochs of 5 steps (10 centres, batch 2), stopped by --max-steps in the middle of the third:
   // kills land before the first checkpoint (written at each epoch's end; the rerun starts over)
-  // and after it (the rerun resumes from step 5).
-  const int64_t max_steps = 8;
+  // and after one (the rerun resumes from step 5 or 10).
+  const int64_t max_steps = 13;
   const std::vector<std::string> train = {
-      "train", "--pack", pack.string(), "--out", "{out}", "--resume", "--epochs", "2", "--batch",
+      "train", "--pack", pack.string(), "--out", "{out}", "--resume", "--epochs", "3", "--batch",
       "2", "--max-steps", std::to_string(max_steps), "--resnet", "18", "--base-channels", "8",
       "--max-depth", "10", "--threads", "1", "--workers", "1", "--quiet"};
   const fs::path ref = root_ / "ref_train";
@@ -381,19 +428,22 @@ TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
   std::printf("train: uninterrupted %.2f s\n", reference_s);
   const std::vector<std::string> expected = LoggedSteps(ref);
   ASSERT_EQ(expected.size(), static_cast<size_t>(max_steps));
-  ASSERT_EQ(expected.back().substr(0, 4), "8,1,") << "the last step is not in the 2nd epoch";
+  ASSERT_EQ(expected.back().substr(0, 5), "13,2,") << "the last step is not in the 3rd epoch";
   const auto check = [&](const fs::path& out) {
     // The same steps, epochs and learning rates, each once and in order.
     EXPECT_EQ(LoggedSteps(out), expected);
     EXPECT_EQ(ReadFileToString(out / "checkpoint_state.json"),
-              "{\"epoch\":1,\"step\":" + std::to_string(max_steps) + "}\n");
+              "{\"epoch\":2,\"step\":" + std::to_string(max_steps) + "}\n");
     EXPECT_TRUE(fs::exists(out / "model.pt"));
     EXPECT_FALSE(fs::exists(out / "rank_0.lock"));
   };
   std::mt19937 rng(1701);
-  const int killed = KillAndRerun("train", train, 4, reference_s, check, &rng);
-  std::printf("train kill points: 4, killed before finishing: %d\n", killed);
+  int left_checkpoint = 0;
+  const int killed = KillAndRerun("train", train, 4, reference_s, check, &rng, &left_checkpoint);
+  std::printf("train kill points: 4, killed before finishing: %d, after a checkpoint: %d\n",
+              killed, left_checkpoint);
   EXPECT_GE(killed, 3);
+  EXPECT_GE(left_checkpoint, 1) << "no kill came after a checkpoint: resuming was not tested";
 }
 
 }  // namespace
