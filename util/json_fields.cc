@@ -9,6 +9,9 @@ nlohmann::json ParseJsonText(const std::string& text, const std::string& source)
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& error) {
     Fail(source, ": not valid JSON at byte ", error.byte, " (", error.what(), ")");
+  } catch (const nlohmann::json::exception& error) {
+    // E.g. out_of_range 406: a number too large for a double (1e99999).
+    Fail(source, ": not valid JSON (", error.what(), ")");
   }
 }
 
