@@ -14,6 +14,7 @@
 
 #include "cli/command_table.h"
 #include "cli/dnd_main.h"
+#include "cli/dnd_process_testing.h"
 #ifdef DND_CLI_TEST_HAS_BENCH
 #include "benchmark/bench_registry.h"
 #endif
@@ -21,50 +22,36 @@
 
 namespace {
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
-
-Result RunDnd(const std::string& args) {
-  const std::string command = std::string(DND_BINARY_DIR) + "/bin/dnd " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
-
 TEST(Cli, HelpAndVersionSucceed) {
-  const Result help = RunDnd("help");
+  const dnd::testing_dnd::RunResult help = dnd::testing_dnd::RunDndWords("help");
   EXPECT_EQ(help.exit_code, 0);
-  EXPECT_NE(help.output.find("validate"), std::string::npos);
-  const Result version = RunDnd("version");
+  EXPECT_NE(help.out.find("validate"), std::string::npos);
+  const dnd::testing_dnd::RunResult version = dnd::testing_dnd::RunDndWords("version");
   EXPECT_EQ(version.exit_code, 0);
-  EXPECT_NE(version.output.find("dnd "), std::string::npos);
+  EXPECT_NE(version.out.find("dnd "), std::string::npos);
   // The model-only build (util, pack, model) has no validate: `dnd help` lists it as not built.
   if (!dnd::HasCommand("validate")) return;
-  EXPECT_EQ(RunDnd("validate --help").exit_code, 0);
-  EXPECT_NE(RunDnd("help validate").output.find("--require"), std::string::npos);
+  EXPECT_EQ(dnd::testing_dnd::RunDndWords("validate --help").exit_code, 0);
+  EXPECT_NE(dnd::testing_dnd::RunDndWords("help validate").out.find("--require"),
+            std::string::npos);
 }
 
 TEST(Cli, BadInputGivesOneErrorLineAndExitOne) {
   for (const std::string args : {"validate /nonexistent/split", "no-such-command",
                                  "validate --require bogus /tmp", "validate"}) {
-    const Result result = RunDnd(args);
+    const dnd::testing_dnd::RunResult result = dnd::testing_dnd::RunDndWords(args);
     EXPECT_EQ(result.exit_code, 1) << args;
-    EXPECT_EQ(result.output.rfind("error: ", 0) == 0 ||
-                  result.output.find("\nerror: ") != std::string::npos,
-              true)
-        << args << " -> " << result.output;
-    EXPECT_EQ(result.output.find("terminate called"), std::string::npos);
-    EXPECT_EQ(result.output.find("Aborted"), std::string::npos);
+    EXPECT_EQ(
+        result.out.rfind("error: ", 0) == 0 || result.out.find("\nerror: ") != std::string::npos,
+        true)
+        << args << " -> " << result.out;
+    EXPECT_EQ(result.out.find("terminate called"), std::string::npos);
+    EXPECT_EQ(result.out.find("Aborted"), std::string::npos);
   }
-  const Result unknown_option = RunDnd("version --frobnicate");
+  const dnd::testing_dnd::RunResult unknown_option =
+      dnd::testing_dnd::RunDndWords("version --frobnicate");
   EXPECT_EQ(unknown_option.exit_code, 1);
-  EXPECT_EQ(unknown_option.output, "error: unknown option --frobnicate (see --help)\n");
+  EXPECT_EQ(unknown_option.out, "error: unknown option --frobnicate (see --help)\n");
 }
 
 // Returns the lines of `text` that start with `prefix`.

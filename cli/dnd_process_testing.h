@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -88,6 +89,22 @@ inline pid_t StartDnd(const std::vector<std::string>& args, const std::filesyste
     ExecDnd(args);
   }
   return pid;
+}
+
+// Runs `dnd` with `words` split at single spaces (no shell, so no quoting: for arguments without
+// spaces) in the test's temporary folder ($TMPDIR, one per test executable); the result's `out`
+// holds what it printed on stdout followed by what it printed on stderr.
+inline RunResult RunDndWords(const std::string& words) {
+  std::vector<std::string> args;
+  for (size_t start = 0; start <= words.size();) {
+    const size_t end = std::min(words.find(' ', start), words.size());
+    if (end > start) args.push_back(words.substr(start, end - start));
+    start = end + 1;
+  }
+  RunResult result = RunDnd(args, std::filesystem::temp_directory_path());
+  result.out += result.err;
+  result.err.clear();
+  return result;
 }
 
 }  // namespace dnd::testing_dnd

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/dnd_process_testing.h"
 #include "core/split.h"
 #include "core_io/image_io.h"
 #include "ingest/localize/localized_poses.h"
@@ -25,22 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
-
-Result RunDnd(const std::string& args) {
-  const std::string command = std::string(DND_BINARY_DIR) + "/bin/dnd " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  std::array<char, 4096> buffer;
-  size_t n;
-  while ((n = fread(buffer.data(), 1, buffer.size(), pipe)) > 0) output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, output};
-}
-
 nlohmann::json ReadJson(const fs::path& path) {
   return nlohmann::json::parse(ReadFileToString(path));
 }
@@ -50,10 +35,11 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string d = dir.string();
-  Result r = RunDnd("synth --preset metro --out " + d +
-                    "/synth --frames 30 --cameras 2 --width "
-                    "320 --height 240 --seed 5 --threads 2 --no-ply");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  testing_dnd::RunResult r =
+      testing_dnd::RunDndWords("synth --preset metro --out " + d +
+                               "/synth --frames 30 --cameras 2 --width "
+                               "320 --height 240 --seed 5 --threads 2 --no-ply");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   // Every fourth frame of each camera is a query: the map (the other frames) surrounds them.
   std::string list;
   for (int cam = 0; cam < 2; ++cam) {
@@ -64,10 +50,10 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
     }
   }
   WriteFileAtomic(dir / "test_list.txt", list);
-  r = RunDnd("ingest kapture --input " + d + "/synth/kapture --masks " + d +
-             "/synth/oracle/kapture/masks --out " + d + "/split --test-list " + d +
-             "/test_list.txt --map-images train");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = testing_dnd::RunDndWords("ingest kapture --input " + d + "/synth/kapture --masks " + d +
+                               "/synth/oracle/kapture/masks --out " + d + "/split --test-list " +
+                               d + "/test_list.txt --map-images train");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   const Split before = ReadSplit(dir / "split");
   const std::string blanked = "cam1_000010";
   const int64_t index = before.FindFrame(blanked);
@@ -76,8 +62,9 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
   const Camera& camera = before.frames[index].camera;
   WriteRgb(before.Resolve(before.frames[index].rgb), RgbImage(camera.width, camera.height, 3, 0));
 
-  r = RunDnd("localize --split " + d + "/split --out " + d + "/loc --method colmap");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = testing_dnd::RunDndWords("localize --split " + d + "/split --out " + d +
+                               "/loc --method colmap");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   int64_t ok = 0, queries = 0;
   for (const LocalizedPose& pose : ReadLocalizedPoses(dir / "loc" / "poses.jsonl")) {
     ++queries;
@@ -88,7 +75,7 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
     }
   }
   EXPECT_EQ(queries, 14);
-  EXPECT_GE(ok, 10) << r.output;
+  EXPECT_GE(ok, 10) << r.out;
   const nlohmann::json summary = ReadJson(dir / "loc" / "summary.json");
   EXPECT_GE(summary["failed"].get<int64_t>(), 1);
   EXPECT_GE(summary["recall_kapture"][2]["recall"].get<double>(), 0.7) << summary.dump();
@@ -96,8 +83,9 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
   EXPECT_EQ(provenance["versions"]["colmap"], "3.8");
   EXPECT_NE(provenance["commands"].dump().find("image_registrator"), std::string::npos);
 
-  r = RunDnd("localize --split " + d + "/split --out " + d + "/loc_pnp --method pnp");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = testing_dnd::RunDndWords("localize --split " + d + "/split --out " + d +
+                               "/loc_pnp --method pnp");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   int64_t pnp_ok = 0;
   for (const LocalizedPose& pose : ReadLocalizedPoses(dir / "loc_pnp" / "poses.jsonl")) {
     if (pose.id == blanked) {
@@ -105,26 +93,27 @@ TEST(LocalizeChain, LocalizeSparsifyBaselineEvalWithABlankedQuery) {
     }
     pnp_ok += pose.ok() ? 1 : 0;
   }
-  EXPECT_GE(pnp_ok, 7) << r.output;
+  EXPECT_GE(pnp_ok, 7) << r.out;
 
-  r = RunDnd("sparsify --split " + d + "/split --from-model --poses " + d +
-             "/loc/poses.jsonl --sparse-variant localized");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = RunDnd("sparsify --split " + d + "/split --from-model --poses " + d +
-             "/loc/poses.jsonl --pose-source known --sparse-variant known_pose_same_map");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = testing_dnd::RunDndWords("sparsify --split " + d + "/split --from-model --poses " + d +
+                               "/loc/poses.jsonl --sparse-variant localized");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = testing_dnd::RunDndWords(
+      "sparsify --split " + d + "/split --from-model --poses " + d +
+      "/loc/poses.jsonl --pose-source known --sparse-variant known_pose_same_map");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   const Split after = ReadSplit(dir / "split");
   EXPECT_EQ(after.info.sparse_variants.at("localized").pose_source, "localized");
   EXPECT_EQ(after.frames[after.FindFrame(blanked)].sparse_variants.count("localized"), 0u);
   EXPECT_EQ(after.frames[after.FindFrame(blanked)].sparse_variants.count("known_pose_same_map"),
             1u);
 
-  r = RunDnd("baseline --method nearest --split " + d + "/split --sparse-variant localized --out " +
-             d + "/pred");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = RunDnd("eval --split " + d + "/split --pred " + d + "/pred --out " + d +
-             "/result.json --allow-missing");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = testing_dnd::RunDndWords("baseline --method nearest --split " + d +
+                               "/split --sparse-variant localized --out " + d + "/pred");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  r = testing_dnd::RunDndWords("eval --split " + d + "/split --pred " + d + "/pred --out " + d +
+                               "/result.json --allow-missing");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
   const nlohmann::json result = ReadJson(dir / "result.json");
   const int64_t missing = result["counts"]["missing_predictions"].get<int64_t>();
   EXPECT_GE(missing, 1);

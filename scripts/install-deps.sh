@@ -11,7 +11,7 @@ PACKAGES=(
   libtorch-dev libgloo-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-format clang-tidy clang libclang-rt-14-dev
-  python3 python3-numpy python3-torch
+  python3 python3-numpy python3-torch python3-opencv
   pybind11-dev
   xvfb xauth chromium-headless-shell
   slurm-wlm munge

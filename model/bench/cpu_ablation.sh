@@ -10,7 +10,8 @@
 # Environment: THREADS (default 2), EPOCHS (default 20), MAX_STEPS (default 600: the budget that
 #   decides, so that a busy machine does not change the result; 600 steps took 6-8.5 minutes on
 #   the 2-core VM, so 6 runs fit the 60 minutes of training), SEEDS (default "0 1"), VARIANTS
-#   (default "full no-fsc-nsc ph-only").
+#   (default "full no-fsc-nsc ph-only"), SYNTH_SEED (default 7: the capture), LR (default: the
+#   trainer's --lr), TRAIN_FLAGS (more `dnd train` flags, e.g. "--fsc-gradient before-warp").
 set -euo pipefail
 dnd=$(realpath "${1:?usage: cpu_ablation.sh DND_BINARY WORK [MINUTES] [SIZE] [RESNET] [FRAMES]}")
 work=${2:?work folder}
@@ -23,15 +24,19 @@ epochs=${EPOCHS:-20}
 max_steps=${MAX_STEPS:-600}
 seeds=${SEEDS:-"0 1"}
 variants=${VARIANTS:-"full no-fsc-nsc ph-only"}
+synth_seed=${SYNTH_SEED:-7}
+lr_flags=()
+[ -n "${LR:-}" ] && lr_flags=(--lr "$LR")
+read -r -a train_flags <<<"${TRAIN_FLAGS:-}"
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$work/logs" "$work/results"
 log() { echo "[$(date -u +%H:%M:%S)] $*" | tee -a "$work/logs/protocol.log"; }
 run() { log "$*"; "$@" >>"$work/logs/commands.log" 2>&1 || { log "FAILED: $*"; tail -20 "$work/logs/commands.log"; exit 1; }; }
 
-log "protocol: ${max_steps} steps/run (cap ${minutes} min), ${size}, ResNet${resnet}, ${frames} frames/camera, seeds ${seeds}, ${threads} threads"
+log "protocol: ${max_steps} steps/run (cap ${minutes} min), ${size}, ResNet${resnet}, ${frames} frames/camera, capture seed ${synth_seed}, seeds ${seeds}, ${threads} threads, lr ${LR:-default}, train flags '${TRAIN_FLAGS:-}'"
 if [ ! -d "$work/synth/tum" ]; then
   run "$dnd" synth --preset metro --format tum --frames "$frames" --cameras 2 --width 256 --height 192 \
-      --seed 7 --no-lidar --no-ply --quiet --threads "$threads" --out "$work/synth"
+      --seed "$synth_seed" --no-lidar --no-ply --quiet --threads "$threads" --out "$work/synth"
 fi
 cam0=$(ls -d "$work"/synth/tum/*cam0 | head -1)
 cam1=$(ls -d "$work"/synth/tum/*cam1 | head -1)
@@ -59,14 +64,17 @@ for variant in $variants; do
     if [ ! -f "$work/runs/$name/model.pt" ]; then
       run "$dnd" train --pack "$work/train_pack" --out "$work/runs/$name" --variant "$variant" \
           --seed "$seed" --resnet "$resnet" --epochs "$epochs" --batch 4 --threads "$threads" \
-          --max-steps "$max_steps" --max-minutes "$minutes" --quiet
+          --max-steps "$max_steps" --max-minutes "$minutes" --quiet ${lr_flags[@]+"${lr_flags[@]}"} \
+          ${train_flags[@]+"${train_flags[@]}"}
     fi
     run "$dnd" predict --model "$work/runs/$name" --pack "$work/test_pack" --out "$work/preds/$name" \
         --threads "$threads" --quiet
     evaluate "$name" "$work/preds/$name/depth.npy"
   done
 done
-methods=$("$dnd" baseline --help 2>&1 | sed -n 's/.*One of: \(.*\)\./\1/p' | tr -d ',')
+# The baselines this build has, from `dnd baseline --help` ("--method a|b|c").
+methods=$("$dnd" baseline --help 2>&1 | sed -n 's/^ *--method \([a-z_|]*\).*/\1/p' | tr '|' ' ')
+[ -n "$methods" ] || { log "FAILED: no baseline methods in '$dnd baseline --help'"; exit 1; }
 for method in $methods; do
   run "$dnd" baseline --method "$method" --split "$work/test_split" --out "$work/baselines/$method" \
       --threads "$threads"
