@@ -240,12 +240,11 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
       if (pairs == 0) continue;
       const torch::Tensor& rows = fsc_rows[k];
       term = Combine(
-          term, FlowShapeLoss(inv[0].index_select(0, rows),
-                              outputs[0].narrow(0, fsc_offset[k], pairs),
-                              b.flow[k].index_select(0, rows), person.index_select(0, rows),
-                              b.nb_instances[k].index_select(0, rows) > 0,
-                              torch::ones({pairs}, torch::kBool).to(b.rgb.device()),
-                              r.fsc_gradient));
+          term,
+          FlowShapeLoss(inv[0].index_select(0, rows), outputs[0].narrow(0, fsc_offset[k], pairs),
+                        b.flow[k].index_select(0, rows), person.index_select(0, rows),
+                        b.nb_instances[k].index_select(0, rows) > 0,
+                        torch::ones({pairs}, torch::kBool).to(b.rgb.device()), r.fsc_gradient));
     }
     add(r.weights.flow_shape, term, &out.flow_shape, /*paper_mean=*/true);
   }
@@ -281,13 +280,33 @@ void SaveAtomically(const fs::path& path, const std::function<void(const std::st
   fs::rename(temporary, path);
 }
 
+// The checkpoint files of the checkpoint after `step` steps.
+fs::path CheckpointModelPath(const fs::path& run, int64_t step) {
+  return run / StrCat("checkpoint_model_step", step, ".pt");
+}
+fs::path CheckpointOptimizerPath(const fs::path& run, int64_t step) {
+  return run / StrCat("checkpoint_optimizer_step", step, ".pt");
+}
+
+// Writes the weights and the optimizer under names that carry the step, then commits them by
+// renaming checkpoint_state.json into place, then removes the older checkpoints' files. A kill
+// at any moment leaves a state file whose step names two complete files of one checkpoint.
 void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimizer, int epoch,
                     int64_t step) {
-  SaveAtomically(run / "checkpoint_model.pt", [&](const std::string& p) { torch::save(net, p); });
-  SaveAtomically(run / "checkpoint_optimizer.pt",
-                 [&](const std::string& p) { torch::save(optimizer, p); });
+  const fs::path model = CheckpointModelPath(run, step);
+  const fs::path optimizer_path = CheckpointOptimizerPath(run, step);
+  SaveAtomically(model, [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(optimizer_path, [&](const std::string& p) { torch::save(optimizer, p); });
   WriteFileAtomic(run / "checkpoint_state.json",
                   StrCat("{\"epoch\":", epoch, ",\"step\":", step, "}\n"));
+  std::error_code ignored;
+  for (const fs::directory_entry& e : fs::directory_iterator(run, ignored)) {
+    const std::string name = e.path().filename().string();
+    const bool checkpoint_file = name.rfind("checkpoint_model_step", 0) == 0 ||
+                                 name.rfind("checkpoint_optimizer_step", 0) == 0;
+    if (checkpoint_file && e.path() != model && e.path() != optimizer_path)
+      fs::remove(e.path(), ignored);
+  }
 }
 
 // Puts the network's 4-D weights (the convolutions') in channels-last memory format, in place.
@@ -321,8 +340,14 @@ void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndN
   *start_epoch = static_cast<int>(RequireInt(state, "epoch", state_path.string()));
   *step = RequireInt(state, "step", state_path.string());
   try {
-    torch::load(net, (run / "checkpoint_model.pt").string(), device);
-    torch::load(optimizer, (run / "checkpoint_optimizer.pt").string(), device);
+    fs::path model = CheckpointModelPath(run, *step);
+    fs::path optimizer_path = CheckpointOptimizerPath(run, *step);
+    if (!fs::exists(model) && fs::exists(run / "checkpoint_model.pt")) {
+      model = run / "checkpoint_model.pt";  // a run folder written before the step in the names
+      optimizer_path = run / "checkpoint_optimizer.pt";
+    }
+    torch::load(net, model.string(), device);
+    torch::load(optimizer, optimizer_path.string(), device);
   } catch (const c10::Error& e) {
     Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
   }
@@ -589,7 +614,8 @@ TrainSummary RunTraining(const TrainOptions& given) {
     while (loader.Next(&cpu_batch)) {
       const Batch b = cpu_batch.To(device);
       optimizer.zero_grad();
-      StepLosses losses = ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed), step);
+      StepLosses losses =
+          ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed), step);
       losses.total.backward();
       if (group) group->AverageGradients(net->parameters());
       optimizer.step();
@@ -732,9 +758,8 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
       "%d: %.3f images/s (median of %d steps); inference %dx%d batch 1: %.1f ms/image (median of "
       "%d runs)\n",
       TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters),
-      o.channels_last ? "channels-last" : "contiguous",
-      o.resnet_layers, o.width, o.height, o.batch, images_per_s, o.steps, o.infer_width,
-      o.infer_height, infer_ms, o.infer_runs);
+      o.channels_last ? "channels-last" : "contiguous", o.resnet_layers, o.width, o.height, o.batch,
+      images_per_s, o.steps, o.infer_width, o.infer_height, infer_ms, o.infer_runs);
   std::printf("  median ms per train step: forward+loss %.1f, backward %.1f, adam %.1f\n",
               1000 * median_seconds(phase_seconds[0]), 1000 * median_seconds(phase_seconds[1]),
               1000 * median_seconds(phase_seconds[2]));

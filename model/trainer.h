@@ -18,10 +18,14 @@
 //                        with an active person; an epoch's last line holds the epoch's shares),
 //                        nsc_bounded_people (instances cut by the bottom edge that got --nsc-cut
 //                        bound's upper bound); 0 without NSC
-//   checkpoint_model.pt, checkpoint_optimizer.pt, checkpoint_state.json ({"epoch": epochs done,
-//                        "step": steps done}): written at the end of every epoch, state last;
-//                        --resume continues from them (log.csv's lines after the checkpoint's
-//                        step, from a killed run, are dropped and computed again)
+//   checkpoint_model_stepN.pt, checkpoint_optimizer_stepN.pt, checkpoint_state.json
+//                        ({"epoch": epochs done, "step": N, the steps done}): written at the end
+//                        of every epoch, each file to a temporary name and renamed; the state
+//                        file last, which commits the checkpoint, and then the older steps'
+//                        files are removed, so a killed run always leaves a state whose N names
+//                        two complete files; --resume continues from them (log.csv's lines
+//                        after the checkpoint's step, from a killed run, are dropped and
+//                        computed again)
 //   rank_<r>.lock        while rank r (0 without --distributed) runs: its UnitLock
 //                        (util/unit_lock.h), so that the same rank started twice refuses
 //   model.pt             the final weights (torch::save of the network), read by `dnd predict`

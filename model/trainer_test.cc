@@ -123,21 +123,24 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   EXPECT_EQ(first.steps, 6);  // 3 steps per epoch, 2 epochs
   EXPECT_EQ(first.epochs_done, 2);
   EXPECT_TRUE(std::isfinite(first.last_total_loss));
-  for (const char* name : {"config.json", "log.csv", "model.pt", "checkpoint_model.pt",
-                           "checkpoint_optimizer.pt", "checkpoint_state.json", "provenance.json"}) {
+  for (const char* name :
+       {"config.json", "log.csv", "model.pt", "checkpoint_model_step6.pt",
+        "checkpoint_optimizer_step6.pt", "checkpoint_state.json", "provenance.json"}) {
     EXPECT_TRUE(fs::exists(dir / "run" / name)) << name;
   }
+  // Only the last checkpoint's files are kept (the epoch-1 checkpoint was at step 3).
+  EXPECT_FALSE(fs::exists(dir / "run" / "checkpoint_model_step3.pt"));
+  EXPECT_FALSE(fs::exists(dir / "run" / "checkpoint_optimizer_step3.pt"));
   EXPECT_EQ(CountLines(dir / "run" / "log.csv"), 7);
   // Every term of the full variant is logged and positive on this pack.
   std::ifstream log(dir / "run" / "log.csv");
   std::string header, row;
   std::getline(log, header);
   std::getline(log, row);
-  EXPECT_EQ(
-      header,
-      "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s,"
-      "nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share,"
-      "nsc_bounded_people");
+  EXPECT_EQ(header,
+            "step,epoch,lr,total,depth,photometric,smoothness,flow_shape,normal_scale,images_per_s,"
+            "nsc_people,nsc_active_people,nsc_epoch_people_share,nsc_epoch_step_share,"
+            "nsc_bounded_people");
   // Each of the batch's 2 centres shows one person (the box of WriteTinyPack).
   std::vector<std::string> fields;
   std::stringstream split_row(row);
