@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -344,6 +345,19 @@ std::vector<Case> Catalogue() {
       {"kapture record naming a missing sensor", {"kapture"},
        [=](auto d) { ReplaceInFile(sensors(d) / "records_camera.txt", ", cam0,", ", cam9,"); },
        kIngestKapture, "error: .*records_camera.txt:[0-9]+: .*cam9.*", "out"},
+      {"COLMAP cameras.bin with a count past the end of the file", {"kapture"},
+       [](auto d) {
+         // A reused model (--colmap-model) whose cameras.bin claims 10^6 cameras in 8 bytes.
+         fs::create_directories(d / "model");
+         const uint64_t count = 1000000;
+         WriteText(d / "model/cameras.bin",
+                   std::string(reinterpret_cast<const char*>(&count), sizeof(count)));
+         WriteText(d / "model/images.bin", std::string(8, '\0'));
+         WriteText(d / "model/points3D.bin", std::string(8, '\0'));
+       },
+       {"ingest", "kapture", "--input", "{dir}/kapture", "--out", "{dir}/out", "--sparse-source",
+        "colmap", "--colmap-model", "{dir}/model", "--quiet"},
+       "error: .*cameras.bin: count 1000000 at byte 8 exceeds the file size", "out"},
       {"kapture rig that refers to itself", {"kapture"},
        [=](auto d) {
          std::string text = ReadFileToString(sensors(d) / "rigs.txt");
