@@ -1,7 +1,9 @@
 #!/bin/bash
 # Inference speed of the DnD network at three sizes, in one run, against the same network in
-# PyTorch Python: for each size, `dnd predict --predict-size WxH` over a test pack (the whole
-# command's per-image time: batch assembly, resize, network, upsampling to the split's size),
+# PyTorch Python: for each size, `dnd predict --predict-size WxH --upsampling bilinear` over a
+# test pack (the whole command's per-image time: batch assembly, resize, network, bilinear
+# resampling to the split's size; bilinear because a network size above the split's cannot go
+# through the guided upsampler),
 # `dnd train --speed-test` (the C++ network alone on random input, batch 1) and
 # model/bench/speed.py (the PyTorch network alone, batch 1), interleaved round by round so that
 # machine load hits all three alike.
@@ -29,7 +31,7 @@ printf "round\tsize\tdnd_predict_ms\tcpp_network_ms\tpytorch_network_ms\n" >"$ra
 for round in $(seq 1 "$rounds"); do
   for size in $sizes; do
     predict=$("$dnd" predict --model "$run" --pack "$pack" --out "$work/pred_$size" \
-      --predict-size "$size" --threads "$threads" --quiet | sed -n 's/.*, \([0-9.]*\) ms\/image.*/\1/p')
+      --predict-size "$size" --upsampling bilinear --threads "$threads" --quiet | sed -n 's/.*, \([0-9.]*\) ms\/image.*/\1/p')
     cpp=$("$dnd" train --speed-test 64x64 --batch 1 --speed-steps 1 --resnet "$resnet" \
       --threads "$threads" --infer-size "$size" --infer-runs "$runs" --quiet |
       sed -n 's/.*batch 1: \([0-9.]*\) ms\/image.*/\1/p')
