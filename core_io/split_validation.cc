@@ -10,7 +10,6 @@
 #include "util/file_util.h"
 #include "util/progress.h"
 #include "util/string_util.h"
-#include "util/unit_lock.h"
 
 namespace dnd {
 

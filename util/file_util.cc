@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdio>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <system_error>
 #include <thread>
@@ -48,6 +49,11 @@ fs::path TemporarySiblingPath(const fs::path& path) {
                        std::to_string(thread_hash) + "-" + std::to_string(id) +
                        path.extension().string());
   return tmp;
+}
+
+bool IsTemporaryName(const std::string& file_name) {
+  static const std::regex pattern(".*\\.tmp-[0-9]+-[0-9]+-[0-9]+(\\.[^.]*)?");
+  return std::regex_match(file_name, pattern);
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& bytes) {

@@ -18,6 +18,10 @@ std::vector<std::string> ReadLines(const std::filesystem::path& path);
 // Returns a temporary sibling name for `path` that is unique to this process and thread.
 std::filesystem::path TemporarySiblingPath(const std::filesystem::path& path);
 
+// True when `file_name` has the form TemporarySiblingPath gives: "<stem>.tmp-PID-T-N<ext>",
+// the temporary of a write that may not have finished.
+bool IsTemporaryName(const std::string& file_name);
+
 // Writes `bytes` to `path` atomically: a temporary sibling is written, flushed and renamed.
 // An interrupted run leaves at most a "*.tmp-*" file, never a truncated `path`.
 void WriteFileAtomic(const std::filesystem::path& path, const std::string& bytes);

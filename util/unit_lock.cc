@@ -118,11 +118,6 @@ UnitLock::~UnitLock() {
   close(fd_);
 }
 
-bool IsTemporaryName(const std::string& file_name) {
-  static const std::regex pattern(".*\\.tmp-[0-9]+-[0-9]+-[0-9]+(\\.[^.]*)?");
-  return std::regex_match(file_name, pattern);
-}
-
 int RemoveStaleTemporaries(const fs::path& path) {
   const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
   const std::string prefix = path.stem().string() + ".tmp-";

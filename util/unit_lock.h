@@ -48,10 +48,6 @@ std::string HostName();
 // True when process `pid` exists on this host.
 bool ProcessAlive(int64_t pid);
 
-// True when `file_name` has the form TemporarySiblingPath (util/file_util.h) gives:
-// "<stem>.tmp-PID-T-N<ext>", the temporary of a write that may not have finished.
-bool IsTemporaryName(const std::string& file_name);
-
 // Removes the temporaries that TemporarySiblingPath(`path`) names ("<stem>.tmp-PID-T-N<ext>"
 // beside `path`) whose process PID no longer exists on this host; returns how many were
 // removed. Call it only while holding the unit's lock for `path` (a temporary of another host
