@@ -169,11 +169,11 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const std::string upsampling =
       !upsample ? "none" : (options.upsampler ? options.upsampler_name : "bilinear");
   std::printf("network at %lldx%lld (trained at %lldx%lld, test pack %dx%d, split %lldx%lld), "
-              "upsampling: %s\n",
+              "upsampling: %s, sparse anchor: %s\n",
               static_cast<long long>(net_w), static_cast<long long>(net_h),
               static_cast<long long>(trained_w), static_cast<long long>(trained_h), m.width,
               m.height, static_cast<long long>(out_w), static_cast<long long>(out_h),
-              upsampling.c_str());
+              upsampling.c_str(), options.refiner ? options.refiner_name.c_str() : "none");
   NpyArray stack =
       MakeNpyArray(NpyDtype::kFloat32, {static_cast<int64_t>(centres.size()), out_h, out_w});
   Progress progress("predict", static_cast<int64_t>(centres.size()));
@@ -197,6 +197,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
           (1.0 / UpsampleTo(inv, out_h, out_w)).to(torch::kCPU).contiguous();
       std::memcpy(slice, depth.data_ptr<float>(), sizeof(float) * out_h * out_w);
     }
+    if (options.refiner) options.refiner(m.frame_ids[centres[c]], out_w, out_h, slice);
     if (c > 0 || centres.size() == 1) {
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     }
@@ -236,6 +237,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   json["share_at_max_depth"] = share_at_max;
   json["network_size"] = {net_w, net_h};
   json["upsampling"] = upsampling;
+  json["sparse_anchor"] = options.refiner ? options.refiner_name : std::string("none");
   WriteFileAtomic(out / "pred.json", DumpJsonLine(json));
   Provenance provenance = Provenance::ForCurrentProcess();
   provenance.AddInputFile("model", run / "model.pt");

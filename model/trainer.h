@@ -168,6 +168,12 @@ using DepthUpsampler = std::function<void(const std::string& frame_id, int64_t i
                                           const float* inverse_depth_in, int64_t out_w,
                                           int64_t out_h, float* depth_out)>;
 
+// Refines a prediction in place at the split's size (`depth_inout`, metres, width x height,
+// row-major), e.g. anchoring it to the frame's sparse input
+// (benchmark/baselines/sparse_anchor.h).
+using DepthRefiner = std::function<void(const std::string& frame_id, int64_t width,
+                                        int64_t height, float* depth_inout)>;
+
 // Everything `dnd predict` takes.
 struct PredictOptions {
   std::string model_dir;
@@ -184,6 +190,10 @@ struct PredictOptions {
   // for pred.json ("upsampling").
   DepthUpsampler upsampler;
   std::string upsampler_name;
+  // Applied to every frame after upsampling (empty: none) and its name for pred.json
+  // ("sparse_anchor").
+  DepthRefiner refiner;
+  std::string refiner_name;
 
   // Throws dnd::Error naming the option for a bad value.
   void Check() const;

@@ -1,0 +1,95 @@
+#include "benchmark/baselines/sparse_anchor.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "util/error.h"
+
+namespace dnd {
+namespace {
+
+constexpr int kW = 40, kH = 30;
+
+std::vector<float> Constant(float value) { return std::vector<float>(kW * kH, value); }
+
+TEST(SparseAnchor, NoneAndNoPointsLeaveThePredictionAlone) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  std::vector<float> depth = Constant(2.0f);
+  SparseAnchorOptions options;
+  SparseAnchorStats stats = AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_EQ(stats.points, 0);
+  EXPECT_EQ(depth, Constant(2.0f));
+  sparse.at(5, 5) = 3.0f;
+  options.mode = "none";
+  stats = AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_EQ(depth, Constant(2.0f));
+}
+
+TEST(SparseAnchor, GlobalIsTheMedianRatio) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  sparse.at(1, 1) = 3.0f;    // ratio 1.5
+  sparse.at(20, 10) = 2.0f;  // ratio 1
+  sparse.at(30, 20) = 8.0f;  // ratio 4: the median of {1, 1.5, 4} is 1.5
+  std::vector<float> depth = Constant(2.0f);
+  depth[0] = 0.0f;  // invalid: stays 0
+  SparseAnchorOptions options;
+  options.mode = "global";
+  const SparseAnchorStats stats = AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_EQ(stats.points, 3);
+  EXPECT_NEAR(stats.global_factor, 1.5, 1e-12);
+  EXPECT_EQ(depth[0], 0.0f);
+  EXPECT_FLOAT_EQ(depth[kW * 15 + 7], 3.0f);
+}
+
+TEST(SparseAnchor, LocalWithOnePointScalesEveryPixelByItsRatio) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  sparse.at(10, 10) = 5.0f;
+  std::vector<float> depth = Constant(4.0f);
+  SparseAnchorOptions options;  // local, sigma width / 32
+  AnchorDepthToSparse(sparse, options, depth.data());
+  for (float d : depth) ASSERT_NEAR(d, 5.0f, 1e-5f);
+}
+
+// Two points 30 px apart with sigma 1 px: ratios 2 and 1/2, so the global median log ratio is
+// 0. At a point, the normalised convolution weighs the point by the kernel's centre value
+// G(0) = 1 / (2 pi) and the prior by 0.5 / (2 pi): log factor (2/3) ln 2 and -(2/3) ln 2. More
+// than 4 sigma from both points the kernel is 0 and the factor is the global one, 1.
+TEST(SparseAnchor, LocalFollowsEachPointNearItAndTheGlobalFactorFarAway) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  sparse.at(5, 15) = 4.0f;
+  sparse.at(35, 15) = 1.0f;
+  std::vector<float> depth = Constant(2.0f);
+  SparseAnchorOptions options;
+  options.sigma_px = 1.0;
+  AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_NEAR(depth[15 * kW + 5], 2.0 * std::pow(2.0, 2.0 / 3.0), 1e-4);
+  EXPECT_NEAR(depth[15 * kW + 35], 2.0 * std::pow(2.0, -2.0 / 3.0), 1e-4);
+  EXPECT_NEAR(depth[15 * kW + 20], 2.0, 1e-6);
+  EXPECT_NEAR(depth[2 * kW + 5], 2.0, 1e-6);
+  // One pixel from the first point, its weight is G(0) exp(-1/2).
+  const double w = std::exp(-0.5), prior = 0.5;
+  EXPECT_NEAR(depth[15 * kW + 6], 2.0 * std::exp(w * std::log(2.0) / (w + prior)), 1e-4);
+}
+
+TEST(SparseAnchor, BadOptionsAndNamesAreExplicit) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  std::vector<float> depth = Constant(1.0f);
+  SparseAnchorOptions options;
+  options.mode = "median";
+  EXPECT_THROW(AnchorDepthToSparse(sparse, options, depth.data()), Error);
+  options.mode = "local";
+  options.prior_points = 0;
+  EXPECT_THROW(options.Check(), Error);
+  options.prior_points = 0.5;
+  EXPECT_EQ(SparseAnchorName(options, 640), "local(sigma=20 px, prior=0.5 points)");
+  options.sigma_px = 8;
+  EXPECT_EQ(SparseAnchorName(options, 640), "local(sigma=8 px, prior=0.5 points)");
+  options.mode = "global";
+  EXPECT_EQ(SparseAnchorName(options, 640), "global(median)");
+}
+
+}  // namespace
+}  // namespace dnd
