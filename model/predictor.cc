@@ -166,8 +166,14 @@ PredictSummary RunPrediction(const PredictOptions& options) {
     ParseNetworkSize(options.predict_size, &net_w, &net_h);
   }
   const bool upsample = net_w != out_w || net_h != out_h;
+  // The guided upsampler only enlarges; a network above the split's size in either side is
+  // resampled bilinearly instead.
+  const bool guided = upsample && options.upsampler && net_w <= out_w && net_h <= out_h;
   const std::string upsampling =
-      !upsample ? "none" : (options.upsampler ? options.upsampler_name : "bilinear");
+      !upsample ? "none"
+                : (guided ? options.upsampler_name
+                          : (net_w > out_w || net_h > out_h ? "bilinear (downsampling)"
+                                                            : "bilinear"));
   std::printf("network at %lldx%lld (trained at %lldx%lld, test pack %dx%d, split %lldx%lld), "
               "upsampling: %s, sparse anchor: %s\n",
               static_cast<long long>(net_w), static_cast<long long>(net_h),
@@ -188,7 +194,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
     }
     const torch::Tensor inv = net->forward(rgb, sparse)[0];
     float* slice = stack.MutableAs<float>() + c * out_h * out_w;
-    if (upsample && options.upsampler) {
+    if (guided) {
       const torch::Tensor low = inv.to(torch::kCPU).contiguous();
       options.upsampler(m.frame_ids[centres[c]], net_w, net_h, low.data_ptr<float>(), out_w,
                         out_h, slice);

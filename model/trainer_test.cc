@@ -191,30 +191,58 @@ TEST_F(TrainerTest, TrainsResumesAndPredicts) {
   EXPECT_EQ(pred["split_sha256"].get<std::string>(), std::string(64, 'a'));
   ASSERT_EQ(pred["frame_ids"].size(), 3u);
   EXPECT_EQ(pred["frame_ids"][2].get<std::string>(), "f2");
-  EXPECT_EQ(pred["upsampling"].get<std::string>(), "bilinear");
+  // The 64x64 network is taller than the 80x60 split: resampled, not guided.
+  EXPECT_EQ(pred["upsampling"].get<std::string>(), "bilinear (downsampling)");
   EXPECT_EQ(pred["network_size"][0].get<int64_t>(), 64);
   // --predict-size full runs the network at the split's size rounded to multiples of 32
-  // (80x60 -> 96x64), and a given upsampler replaces the bilinear one.
+  // (80x60 -> 96x64): above the split's size, so it is resampled bilinearly, never through the
+  // (enlarging) guided upsampler. Below a split's size (64x64 into 128x96), a given upsampler
+  // replaces the bilinear one; a refiner then sees every frame at the split's size.
   p.predict_size = "full";
   p.out_dir = (dir / "pred_full").string();
   int64_t calls = 0;
   p.upsampler = [&](const std::string& id, int64_t in_w, int64_t in_h, const float* inverse,
                     int64_t out_w, int64_t out_h, float* depth_out) {
     EXPECT_EQ(id, "f" + std::to_string(calls++));
-    EXPECT_EQ(in_w * in_h, 96 * 64);
+    EXPECT_EQ(in_w, 64);
+    EXPECT_EQ(in_h, 64);
     EXPECT_GT(inverse[0], 0.0f);
     std::fill(depth_out, depth_out + out_w * out_h, 7.0f);
   };
   p.upsampler_name = "test_upsampler";
   RunPrediction(p);
-  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(calls, 0);
   const NpyArray full = ReadNpy(dir / "pred_full" / "depth.npy");
   EXPECT_EQ(full.shape, (std::vector<int64_t>{3, 60, 80}));
-  EXPECT_EQ(full.As<float>()[123], 7.0f);
   const nlohmann::json pred_full = ReadJsonFile(dir / "pred_full" / "pred.json");
-  EXPECT_EQ(pred_full["upsampling"].get<std::string>(), "test_upsampler");
+  EXPECT_EQ(pred_full["upsampling"].get<std::string>(), "bilinear (downsampling)");
   EXPECT_EQ(pred_full["network_size"][0].get<int64_t>(), 96);
   EXPECT_EQ(pred_full["network_size"][1].get<int64_t>(), 64);
+  EXPECT_EQ(pred_full["sparse_anchor"].get<std::string>(), "none");
+  WriteTinyPack(dir / "test_pack_large", "test", 3, 64, 64, 128, 96);
+  p.predict_size = "pack";
+  p.pack_dir = (dir / "test_pack_large").string();
+  p.out_dir = (dir / "pred_small").string();
+  int64_t refined = 0;
+  p.refiner = [&](const std::string& id, int64_t width, int64_t height, float* depth_inout) {
+    EXPECT_EQ(id, "f" + std::to_string(refined++));
+    EXPECT_EQ(width, 128);
+    EXPECT_EQ(height, 96);
+    EXPECT_EQ(depth_inout[0], 7.0f);
+    depth_inout[0] = 3.0f;
+  };
+  p.refiner_name = "test_refiner";
+  RunPrediction(p);
+  EXPECT_EQ(calls, 3);
+  EXPECT_EQ(refined, 3);
+  const NpyArray small = ReadNpy(dir / "pred_small" / "depth.npy");
+  EXPECT_EQ(small.As<float>()[0], 3.0f);
+  EXPECT_EQ(small.As<float>()[123], 7.0f);
+  const nlohmann::json pred_small = ReadJsonFile(dir / "pred_small" / "pred.json");
+  EXPECT_EQ(pred_small["upsampling"].get<std::string>(), "test_upsampler");
+  EXPECT_EQ(pred_small["sparse_anchor"].get<std::string>(), "test_refiner");
+  p.refiner = nullptr;
+  p.pack_dir = (dir / "test_pack").string();
   p.predict_size = "100x64";  // not a multiple of 32
   EXPECT_THROW(RunPrediction(p), Error);
   p.predict_size = "pack";
