@@ -1,10 +1,15 @@
 #include <cstdio>
+#include <filesystem>
 #include <optional>
+#include <utility>
 
 #include "cli/commands.h"
+#include "core_io/image_io.h"
 #include "metrics/evaluate.h"
+#include "metrics/mask_morphology.h"
 #include "metrics/protocol.h"
 #include "util/error.h"
+#include "util/file_util.h"
 #include "util/option_parser.h"
 #include "util/string_util.h"
 
@@ -37,6 +42,7 @@ struct EvalCommandOptions {
   std::string alignment;
   int64_t min_person_pixels = -1;
   std::string depth_bins = "0,5,10,20";
+  std::string mask_morph;
   bool timings = false;
 
   void Check() const {
@@ -77,6 +83,42 @@ struct EvalCommandOptions {
     return options;
   }
 };
+
+namespace fs = std::filesystem;
+
+// A folder that is removed with everything in it when it goes out of scope.
+class RemovedOnExit {
+ public:
+  explicit RemovedOnExit(fs::path dir) : dir_(std::move(dir)) {}
+  ~RemovedOnExit() {
+    std::error_code error;
+    fs::remove_all(dir_, error);
+  }
+  RemovedOnExit(const RemovedOnExit&) = delete;
+  RemovedOnExit& operator=(const RemovedOnExit&) = delete;
+
+ private:
+  fs::path dir_;
+};
+
+// Evaluates with every test frame's person mask eroded or dilated as `morph_text` says: the
+// changed masks are written to `masks_dir` and the in-memory split points at them (the split
+// on disk is never rewritten).
+EvaluationResult EvaluateWithMorphedMasks(const std::string& split_dir, const std::string& pred,
+                                          const std::string& morph_text, const fs::path& masks_dir,
+                                          const EvaluateOptions& options) {
+  const MaskMorphology morphology = ParseMaskMorphology(morph_text);
+  Split split = ReadSplit(split_dir);
+  CheckUniqueFrameIds(split);
+  CreateDirectories(masks_dir);
+  for (FrameRecord& frame : split.frames) {
+    if (frame.partition != Partition::kTest || frame.mask.empty()) continue;
+    const fs::path morphed = fs::absolute(masks_dir / (frame.id + ".png"));
+    WriteInstanceMask(morphed, MorphMask(ReadInstanceMask(split.Resolve(frame.mask)), morphology));
+    frame.mask = morphed.string();
+  }
+  return Evaluate(split, PredictionSource::Open(pred), options);
+}
 
 }  // namespace
 
@@ -130,6 +172,10 @@ int RunEvalCommand(const CommandArgs& args) {
   parser.AddString("depth-bins", &o.depth_bins,
                    "Lower edges of the ground-truth depth bins in metres (last bin open) for the "
                    "per-bin metrics in RESULT.json; empty: none.");
+  parser.AddString("mask-morph", &o.mask_morph,
+                   "Erode or dilate every test frame's person mask before evaluating "
+                   "(erode:R | dilate:R, R pixels, square window; metrics/mask_morphology.h): how "
+                   "much F depends on mask quality.");
   parser.AddFlag("timings", &o.timings,
                  "Print the CPU seconds of each phase (reading, kernel, bootstrap, JSON writing).");
   if (!parser.Parse(args)) return 0;
@@ -137,7 +183,14 @@ int RunEvalCommand(const CommandArgs& args) {
   EvaluateOptions options = o.ToEvaluateOptions();
   EvalPhaseTimes times;
   if (o.timings) options.phase_times = &times;
-  const EvaluationResult result = Evaluate(o.split, o.pred, options);
+  EvaluationResult result;
+  if (o.mask_morph.empty()) {
+    result = Evaluate(o.split, o.pred, options);
+  } else {
+    const fs::path masks_dir = TemporarySiblingPath(fs::absolute(o.out).string() + ".masks");
+    RemovedOnExit remove_masks(masks_dir);
+    result = EvaluateWithMorphedMasks(o.split, o.pred, o.mask_morph, masks_dir, options);
+  }
   const double write_start = ThreadCpuSeconds();
   WriteResult(o.out, result);
   if (!o.per_image.empty()) WritePerImageCsv(o.per_image, result);
