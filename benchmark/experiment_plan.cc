@@ -13,7 +13,7 @@ namespace {
 using Command = std::vector<std::string>;
 
 std::string SeedSuffix(const ExperimentDataset& dataset, int64_t seed) {
-  return dataset.kind == "synth" ? ".s" + std::to_string(seed) : "";
+  return !dataset.preset.empty() ? ".s" + std::to_string(seed) : "";  // generated data
 }
 
 std::string DataCellName(const ExperimentDataset& dataset, int64_t seed) {
@@ -36,6 +36,79 @@ std::string SplitOf(const ExperimentDataset& dataset, int64_t seed) {
   return CellDir(DataCellName(dataset, seed)) + "/split";
 }
 
+// The split whose train partition dnd methods train on (nyu: the raw dumps' split).
+std::string TrainSplitOf(const ExperimentDataset& dataset, int64_t seed) {
+  if (dataset.kind == "nyu") return CellDir(DataCellName(dataset, seed)) + "/train_split";
+  return SplitOf(dataset, seed);
+}
+
+// What identifies a given input without reading it whole: its size and modification time
+// (a .mat of gigabytes is not hashed); folders by their path alone.
+json InputStamp(const fs::path& path) {
+  std::error_code error;
+  if (!fs::is_regular_file(path, error)) return path.string();
+  return json{
+      {"path", path.string()},
+      {"bytes", static_cast<int64_t>(fs::file_size(path, error))},
+      {"mtime", static_cast<int64_t>(fs::last_write_time(path, error).time_since_epoch().count())}};
+}
+
+// The commands of a data cell of kind tum or nyu (layout in experiment_plan.h).
+std::vector<Command> IngestCommands(const ExperimentDataset& dataset, int64_t seed,
+                                    const std::string& dir, const ExperimentBudget& budget) {
+  std::vector<Command> commands;
+  if (dataset.kind == "tum") {
+    Command ingest = {"{dnd}", "ingest", "tum", "--out", dir + "/split", "--partition", "test"};
+    if (!dataset.preset.empty()) {
+      const std::string sequence = dir + "/synth/tum/" + dataset.preset + "_cam0";
+      Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
+                       dir + "/synth", "--format", "tum",      "--seed",       std::to_string(seed),
+                       "--quiet"};
+      json synth_flags = budget.data;
+      synth_flags.update(dataset.synth);
+      Append(synth, FlagsToArgs(synth_flags, dataset.name + ".synth"));
+      commands.push_back(synth);
+      Append(ingest, {"--input", sequence, "--camera", sequence + "/calibration.json", "--masks",
+                      dir + "/synth/oracle/tum/" + dataset.preset + "_cam0/masks", "--mask-source",
+                      "oracle"});
+    } else {
+      Append(ingest, {"--input", dataset.inputs.at("path").string()});
+      if (dataset.inputs.count("masks") == 1) {
+        Append(ingest, {"--masks", dataset.inputs.at("masks").string()});
+      }
+    }
+    Append(ingest, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
+    commands.push_back(ingest);
+    return commands;
+  }
+  Command labelled = {"{dnd}",
+                      "ingest",
+                      "nyu",
+                      "--input",
+                      dataset.inputs.at("labelled").string(),
+                      "--labeled",
+                      "--splits",
+                      dataset.inputs.at("splits").string(),
+                      "--out",
+                      dir + "/split"};
+  Append(labelled, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
+  json raw_flags = json{{"step", 10}};
+  raw_flags.update(dataset.raw_ingest);
+  Command raw = {"{dnd}",
+                 "ingest",
+                 "nyu",
+                 "--input",
+                 dataset.inputs.at("raw").string(),
+                 "--raw",
+                 "--out",
+                 dir + "/train_split",
+                 "--partition",
+                 "train"};
+  Append(raw, FlagsToArgs(raw_flags, dataset.name + ".raw_ingest"));
+  commands = {labelled, raw};
+  return commands;
+}
+
 PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
                      const ExperimentBudget& budget) {
   PlannedCell cell;
@@ -49,6 +122,9 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
           "' names a split without split.json");
     cell.config["split"] = dataset.split_path.string();
     cell.config["split_json_sha256"] = Sha256File(split_json);
+  } else if (dataset.kind == "tum" || dataset.kind == "nyu") {
+    cell.commands = IngestCommands(dataset, seed, CellDir(cell.name), budget);
+    for (const auto& [key, path] : dataset.inputs) cell.config["inputs"][key] = InputStamp(path);
   } else {
     const std::string dir = CellDir(cell.name);
     Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
@@ -96,7 +172,8 @@ PlannedCell PackCell(const ExperimentDataset& dataset, int64_t seed,
   cell.dependencies = {DataCellName(dataset, seed)};
   const std::string dir = CellDir(cell.name);
   const std::string split = SplitOf(dataset, seed);
-  Command train = {"{dnd}", "pack", "--split", split, "--out", dir + "/train", "--quiet"};
+  Command train = {"{dnd}", "pack",         "--split", TrainSplitOf(dataset, seed),
+                   "--out", dir + "/train", "--quiet"};
   Append(train, FlagsToArgs(budget.pack, "budget.pack"));
   // The test pack keeps every test frame (every method is evaluated on the same frames).
   json test_flags = budget.pack;
@@ -154,6 +231,62 @@ PlannedCell TrainCell(const ExperimentDataset& dataset, int64_t data_seed,
   return cell;
 }
 
+Command BaselineCommand(const ExperimentMethod& method, const std::string& split,
+                        const std::string& pred_dir) {
+  Command baseline = {
+      "{dnd}",   "baseline", "--method", method.baseline.at("method").get<std::string>(),
+      "--split", split,      "--out",    pred_dir};
+  json rest = method.baseline;
+  rest.erase("method");
+  Append(baseline, FlagsToArgs(rest, method.name + ".baseline"));
+  return baseline;
+}
+
+Command PredictCommand(const ExperimentMethod& method, const std::string& model,
+                       const std::string& test_pack, const std::string& pred_dir) {
+  Command predict = {"{dnd}",   "predict", "--model", model,    "--pack",
+                     test_pack, "--out",   pred_dir,  "--quiet"};
+  Append(predict, FlagsToArgs(method.predict, method.name + ".predict"));
+  return predict;
+}
+
+// True when `method` is a sweep point without a sparse variant of a sweep with two or more
+// such points (mask_noise: every point evaluates one prediction differently): those points
+// share one prediction in a cell pred.<...>.
+bool SharesPrediction(const ExperimentSpec& spec, const ExperimentMethod& method) {
+  if (method.sweep_base.empty() || !method.sparse_variant.empty()) return false;
+  int same_input = 0;
+  for (const SweepPoint& point : spec.sweep.points) same_input += point.sparse_variant.empty();
+  return same_input >= 2;
+}
+
+std::string SharedPredCellName(const ExperimentDataset& dataset, int64_t data_seed,
+                               const ExperimentMethod& method, int64_t train_seed) {
+  return "pred." + dataset.name + SeedSuffix(dataset, data_seed) + "." + method.sweep_base +
+         (method.kind == "dnd" ? ".t" + std::to_string(train_seed) : "");
+}
+
+// The prediction of a sweep method that its points share (see SharesPrediction).
+PlannedCell SharedPredCell(const ExperimentDataset& dataset, int64_t data_seed,
+                           const ExperimentMethod& method, int64_t train_seed) {
+  PlannedCell cell = NewCell(SharedPredCellName(dataset, data_seed, method, train_seed), "pred",
+                             dataset.name, method.sweep_base, data_seed, train_seed);
+  const std::string dir = CellDir(cell.name);
+  if (method.kind == "baseline") {
+    cell.dependencies = {DataCellName(dataset, data_seed)};
+    cell.commands = {BaselineCommand(method, SplitOf(dataset, data_seed), dir + "/pred")};
+  } else {
+    const std::string train_cell = TrainCellName(dataset, data_seed, method, train_seed);
+    cell.dependencies = {PackCellName(dataset, data_seed), train_cell};
+    cell.commands = {PredictCommand(method, CellDir(train_cell) + "/run",
+                                    CellDir(PackCellName(dataset, data_seed)) + "/test",
+                                    dir + "/pred")};
+  }
+  cell.config["kind"] = "pred";
+  cell.config["commands"] = cell.commands;
+  return cell;
+}
+
 PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& dataset,
                        int64_t data_seed, const ExperimentMethod& method, int64_t train_seed,
                        const ExperimentBudget& budget) {
@@ -163,14 +296,12 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
   const std::string dir = CellDir(cell.name);
   const std::string split = SplitOf(dataset, data_seed);
   std::string pred;
-  if (method.kind == "baseline") {
-    Command baseline = {
-        "{dnd}",   "baseline", "--method", method.baseline.at("method").get<std::string>(),
-        "--split", split,      "--out",    dir + "/pred"};
-    json rest = method.baseline;
-    rest.erase("method");
-    Append(baseline, FlagsToArgs(rest, method.name + ".baseline"));
-    cell.commands.push_back(baseline);
+  if (SharesPrediction(spec, method)) {
+    const std::string pred_cell = SharedPredCellName(dataset, data_seed, method, train_seed);
+    cell.dependencies.push_back(pred_cell);
+    pred = CellDir(pred_cell) + (method.kind == "dnd" ? "/pred/depth.npy" : "/pred");
+  } else if (method.kind == "baseline") {
+    cell.commands.push_back(BaselineCommand(method, split, dir + "/pred"));
     pred = dir + "/pred";
   } else if (method.kind == "dnd") {
     const std::string pack = CellDir(PackCellName(dataset, data_seed));
@@ -203,10 +334,7 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
         cell.commands.push_back(test);
       }
     }
-    Command predict = {"{dnd}",   "predict", "--model",     model,    "--pack",
-                       test_pack, "--out",   dir + "/pred", "--quiet"};
-    Append(predict, FlagsToArgs(method.predict, method.name + ".predict"));
-    cell.commands.push_back(predict);
+    cell.commands.push_back(PredictCommand(method, model, test_pack, dir + "/pred"));
     pred = dir + "/pred/depth.npy";
   } else {  // external
     std::string pattern = method.pred;
@@ -266,18 +394,31 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
   bool any_dnd = false;
   for (const ExperimentMethod& method : spec.methods) any_dnd = any_dnd || method.kind == "dnd";
   for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty()) {
+      plan.skipped.push_back(dataset.name + ": skipped: " + dataset.skipped +
+                             " (give it with dnd experiment run " + spec.name + " --data " +
+                             dataset.name + ".KEY=PATH)");
+    }
+  }
+  for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty()) continue;
     for (int64_t seed : dataset.seeds) {
       plan.cells.push_back(DataCell(dataset, seed, budget));
       if (any_dnd) plan.cells.push_back(PackCell(dataset, seed, budget));
     }
   }
   for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty()) continue;
     for (int64_t data_seed : dataset.seeds) {
       for (const ExperimentMethod& method : spec.methods) {
         for (int64_t train_seed : method.seeds) {
           if (method.kind == "dnd" && !method.sweep_base.empty()) {
             PlannedCell train = TrainCell(dataset, data_seed, method, train_seed, budget);
             if (plan.Find(train.name) == nullptr) plan.cells.push_back(std::move(train));
+          }
+          if (SharesPrediction(spec, method)) {
+            PlannedCell pred = SharedPredCell(dataset, data_seed, method, train_seed);
+            if (plan.Find(pred.name) == nullptr) plan.cells.push_back(std::move(pred));
           }
           plan.cells.push_back(MethodCell(spec, dataset, data_seed, method, train_seed, budget));
         }

@@ -3,7 +3,11 @@
 // Cells, in the order they run (each folder is DIR/cells/<name>/):
 //   data.<dataset>[.s<seed>]      kind synth: `dnd synth` into synth/, `dnd ingest kapture` into
 //                                 split/ (COLMAP runs once; every method cell reuses it);
-//                                 kind split: no command, the split's split.json is hashed
+//                                 kind split: no command, the split's split.json is hashed;
+//                                 kind tum: (`dnd synth --format tum` and) `dnd ingest tum
+//                                 --partition test` into split/; kind nyu: `dnd ingest nyu
+//                                 --labeled` into split/ (test: the official 654) and `dnd
+//                                 ingest nyu --raw --step 10` into train_split/ (the train pack's)
 //   pack.<dataset>[.s<seed>]      `dnd pack` of the train and test partitions into train/, test/
 //                                 (only when a dnd method exists)
 //   <dataset>[.s<seed>].<method>[.t<train seed>]
@@ -15,6 +19,11 @@
 //                                 sweeps only: the `dnd train` a dnd method's points share; each
 //                                 point's cell packs the test partition with its sparse variant
 //                                 into test_pack/ (none for the split's own sparse) and predicts
+//   pred.<dataset>[.s<seed>].<method>[.t<train seed>]
+//                                 sweeps whose points (two or more) use the split's own sparse
+//                                 input, e.g. mask_noise's: the prediction (`dnd baseline`, or
+//                                 `dnd predict` from the train cell) those points' cells share;
+//                                 they only run `dnd eval` on it
 //   compare.<method cell>         `dnd compare` of the compare_to method's cell against this one
 //                                 into compare.json
 // Commands name the dnd binary "{dnd}" and the output folder "{out}", so the config hash does not
@@ -34,7 +43,7 @@ namespace dnd {
 // One cell of a plan.
 struct PlannedCell {
   std::string name;
-  // data | pack | train | method | compare
+  // data | pack | train | pred | method | compare
   std::string kind;
   std::string dataset;
   std::string method;
@@ -58,6 +67,8 @@ struct PlannedCell {
 struct ExperimentPlan {
   std::string budget;
   std::vector<PlannedCell> cells;
+  // One line per dataset left out because an input is not given or missing (no cells).
+  std::vector<std::string> skipped;
 
   // Returns the cell named `name`, or nullptr.
   const PlannedCell* Find(const std::string& name) const;

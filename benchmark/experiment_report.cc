@@ -375,7 +375,7 @@ ExperimentReportSummary WriteExperimentReport(const fs::path& run_dir,
     // The dataset's own report: qualitative grid, worst frames, drill-down pages.
     const std::string name =
         dataset.name +
-        (dataset.kind == "synth" ? ".s" + std::to_string(dataset.seeds.front()) : std::string());
+        (!dataset.preset.empty() ? ".s" + std::to_string(dataset.seeds.front()) : std::string());
     EvaluationReportOptions sub;
     sub.title = spec.name + ": " + where;
     sub.num_examples = options.num_examples;

@@ -129,6 +129,7 @@ TableInput CollectExperimentTable(const ExperimentSpec& spec, const ExperimentPl
   input.spec = &spec;
   input.budget = plan.budget;
   input.protocol = spec.protocols[protocol];
+  input.skipped = plan.skipped;
   for (const PlannedCell& cell : plan.cells) {
     if (cell.kind != "method") continue;
     const fs::path result = cells_dir / cell.name / cell.result_files[protocol];
@@ -186,7 +187,8 @@ ExperimentRunSummary RunExperiment(const ExperimentSpec& spec, const ExperimentP
   const fs::path cells_dir = out / "cells";
   CreateDirectories(cells_dir);
   {
-    json record = json::parse(ReadFileToString(spec.path));
+    const json record =
+        spec.source.is_null() ? json::parse(ReadFileToString(spec.path)) : spec.source;
     json experiment;
     experiment["file"] = spec.path.string();
     experiment["budget"] = plan.budget;

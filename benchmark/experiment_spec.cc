@@ -155,12 +155,13 @@ ExperimentSweep ParseSweep(const json& object, const std::string& where) {
   for (size_t i = 0; i < object.at("points").size(); ++i) {
     const json& p = object.at("points")[i];
     const std::string at = where + ".points[" + std::to_string(i) + "]";
-    CheckKeys(p, {"name", "label", "x", "sparse_variant"}, at);
+    CheckKeys(p, {"name", "label", "x", "sparse_variant", "eval"}, at);
     SweepPoint point;
     point.name = CheckedName(p, at);
     Check(names.insert(point.name).second, at, ": point '", point.name, "' appears twice");
     point.label = GetString(p, "label", at, point.name);
     point.sparse_variant = GetString(p, "sparse_variant", at, "");
+    point.eval = GetFlags(p, "eval", at);
     if (p.contains("x")) {
       Check(p.at("x").is_number() && std::isfinite(p.at("x").get<double>()), at,
             ": 'x' must be a number");
@@ -187,6 +188,11 @@ std::vector<ExperimentMethod> ExpandSweep(const std::vector<ExperimentMethod>& m
       m.sweep_point = point.name;
       m.sweep_x = point.x;
       m.sparse_variant = point.sparse_variant;
+      for (const auto& [flag, value] : point.eval.items()) {
+        Check(!method.eval.contains(flag), "method '", method.name, "': eval flag '", flag,
+              "' is also set by sweep point '", point.name, "'");
+        m.eval[flag] = value;
+      }
       if (m.kind == "baseline" && !point.sparse_variant.empty()) {
         m.baseline["sparse-variant"] = point.sparse_variant;
       }
@@ -207,17 +213,41 @@ ExperimentBudget ParseBudget(const std::string& name, const json& object,
   return budget;
 }
 
+// Reads the input path `key` of a tum / nyu dataset into d->inputs; a path that is required and
+// not given, or given and missing, is added to `*skipped` with `what` it should be.
+void ReadInputPath(const json& object, const char* key, const char* what, bool required,
+                   const fs::path& dir, const std::string& at, ExperimentDataset* d,
+                   std::vector<std::string>* skipped) {
+  const std::string path = GetString(object, key, at, "");
+  if (path.empty()) {
+    if (required) skipped->push_back(std::string(key) + " (" + what + ") not given");
+    return;
+  }
+  const fs::path absolute = fs::absolute(dir / path).lexically_normal();
+  if (!fs::exists(absolute)) {
+    skipped->push_back(std::string(key) + " " + absolute.string() + " does not exist");
+    return;
+  }
+  d->inputs[key] = absolute;
+}
+
 ExperimentDataset ParseDataset(const json& object, const std::string& where, const fs::path& dir) {
-  CheckKeys(object,
-            {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
-             "paper_dataset", "sparse_variants"},
-            where);
+  CheckKeys(
+      object,
+      {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
+       "paper_dataset", "sparse_variants", "masks", "labelled", "splits", "raw", "raw_ingest"},
+      where);
   ExperimentDataset d;
   d.name = CheckedName(object, where);
   const std::string at = where + " (" + d.name + ")";
   d.label = GetString(object, "label", at, d.name);
   d.paper_dataset = GetString(object, "paper_dataset", at, "");
   d.kind = GetString(object, "kind", at, "", true);
+  auto refuse = [&](std::initializer_list<const char*> keys) {
+    for (const char* key : keys) {
+      Check(!object.contains(key), at, ": '", key, "' does not apply to kind ", d.kind);
+    }
+  };
   if (d.kind == "synth") {
     d.preset = GetString(object, "preset", at, "", true);
     Check(d.preset == "metro" || d.preset == "store", at, ": preset must be metro or store");
@@ -230,18 +260,46 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
     d.synth = GetFlags(object, "synth", at);
     d.ingest = GetFlags(object, "ingest", at);
     d.sparse_variants = GetSparseVariants(object, at);
-    Check(!object.contains("path"), at, ": 'path' is for kind split");
+    refuse({"path", "masks", "labelled", "splits", "raw", "raw_ingest"});
   } else if (d.kind == "split") {
     const std::string path = GetString(object, "path", at, "", true);
     d.split_path = fs::absolute(dir / path).lexically_normal();
     d.seeds = {0};
-    for (const char* key :
-         {"preset", "seeds", "test_share", "synth", "ingest", "sparse_variants"}) {
+    for (const char* key : {"preset", "seeds", "test_share", "synth", "ingest", "sparse_variants",
+                            "masks", "labelled", "splits", "raw", "raw_ingest"}) {
       Check(!object.contains(key), at, ": '", key,
-            "' is for kind synth (a given split is never rewritten)");
+            "' is not for kind split (a given split is never rewritten)");
     }
+  } else if (d.kind == "tum") {
+    d.ingest = GetFlags(object, "ingest", at);
+    refuse({"test_share", "sparse_variants", "labelled", "splits", "raw", "raw_ingest"});
+    std::vector<std::string> skipped;
+    if (object.contains("preset")) {
+      d.preset = GetString(object, "preset", at, "", true);
+      Check(d.preset == "metro" || d.preset == "store", at, ": preset must be metro or store");
+      Check(!object.contains("path") && !object.contains("masks"), at,
+            ": give either 'preset' (generated) or 'path' (a real sequence), not both");
+      d.seeds = GetSeeds(object, at);
+      d.synth = GetFlags(object, "synth", at);
+    } else {
+      refuse({"seeds", "synth"});
+      d.seeds = {0};
+      ReadInputPath(object, "path", "a TUM RGB-D sequence folder", true, dir, at, &d, &skipped);
+      ReadInputPath(object, "masks", "person masks", false, dir, at, &d, &skipped);
+    }
+    for (const std::string& reason : skipped) d.skipped += (d.skipped.empty() ? "" : "; ") + reason;
+  } else if (d.kind == "nyu") {
+    d.ingest = GetFlags(object, "ingest", at);
+    d.raw_ingest = GetFlags(object, "raw_ingest", at);
+    refuse({"preset", "seeds", "test_share", "synth", "sparse_variants", "masks", "path"});
+    d.seeds = {0};
+    std::vector<std::string> skipped;
+    ReadInputPath(object, "labelled", "nyu_depth_v2_labeled.mat", true, dir, at, &d, &skipped);
+    ReadInputPath(object, "splits", "the official splits.mat", true, dir, at, &d, &skipped);
+    ReadInputPath(object, "raw", "a raw dump scene folder", true, dir, at, &d, &skipped);
+    for (const std::string& reason : skipped) d.skipped += (d.skipped.empty() ? "" : "; ") + reason;
   } else {
-    Fail(at, ": kind must be synth or split, got '", d.kind, "'");
+    Fail(at, ": kind must be synth, split, tum or nyu, got '", d.kind, "'");
   }
   return d;
 }
@@ -335,6 +393,7 @@ ExperimentSpec ParseExperimentSpec(const json& j, const std::string& source, con
   Check(j.contains("schema_version") && j.at("schema_version") == 1, source,
         ": schema_version must be 1");
   ExperimentSpec spec;
+  spec.source = j;
   spec.name = CheckedName(j, source);
   spec.title = GetString(j, "title", source, spec.name);
   spec.paper_table = GetString(j, "paper_table", source, "");
@@ -432,12 +491,40 @@ ExperimentSpec ParseExperimentSpec(const json& j, const std::string& source, con
   return spec;
 }
 
-ExperimentSpec ReadExperimentSpec(const fs::path& path) {
+std::map<std::string, std::string> ParseDataPaths(const std::string& text) {
+  std::map<std::string, std::string> paths;
+  for (const std::string& item : SplitAndTrim(text, ',')) {
+    if (item.empty()) continue;
+    const size_t eq = item.find('=');
+    const size_t dot = item.find('.');
+    Check(eq != std::string::npos && dot != std::string::npos && dot > 0 && dot + 1 < eq, "--data ",
+          item, ": write DATASET.KEY=PATH (e.g. nyu.labelled=/data/nyu_depth_v2_labeled.mat)");
+    Check(paths.emplace(item.substr(0, eq), item.substr(eq + 1)).second, "--data ",
+          item.substr(0, eq), ": given twice");
+  }
+  return paths;
+}
+
+ExperimentSpec ReadExperimentSpec(const fs::path& path,
+                                  const std::map<std::string, std::string>& data_paths) {
   json j;
   try {
     j = json::parse(ReadFileToString(path));
   } catch (const json::parse_error& e) {
     Fail(path.string(), ": not valid JSON: ", e.what());
+  }
+  for (const auto& [target, value] : data_paths) {
+    const std::string dataset = target.substr(0, target.find('.'));
+    const std::string key = target.substr(target.find('.') + 1);
+    bool found = false;
+    if (j.is_object() && j.contains("datasets") && j.at("datasets").is_array()) {
+      for (json& entry : j.at("datasets")) {
+        if (!entry.is_object() || entry.value("name", std::string()) != dataset) continue;
+        entry[key] = value.empty() ? value : fs::absolute(value).lexically_normal().string();
+        found = true;
+      }
+    }
+    Check(found, "--data ", target, ": ", path.string(), " has no dataset '", dataset, "'");
   }
   ExperimentSpec spec =
       ParseExperimentSpec(j, path.string(), fs::absolute(path).parent_path().lexically_normal());

@@ -17,12 +17,28 @@
 //                   paper_dataset  the paper's dataset these rows stand beside ("MS", "Dept")
 //                   kind    synth: generate with `dnd synth`, ingest with `dnd ingest kapture`
 //                           split: an existing split folder, evaluated as given
+//                           tum: a TUM RGB-D sequence through `dnd ingest tum --partition test`:
+//                                with "preset", the generator's TUM output (`dnd synth --format
+//                                tum`, its first camera's sequence, Kinect model, oracle masks);
+//                                with "path", a real sequence folder (rgb.txt, depth.txt,
+//                                groundtruth.txt) and optional "masks" (--masks of the ingest)
+//                           nyu: NYU Depth v2: "labelled" (nyu_depth_v2_labeled.mat) and
+//                                "splits" (splits.mat) through `dnd ingest nyu --labeled` give the
+//                                test split (the official 654 images); "raw" (a raw dump scene
+//                                folder) through `dnd ingest nyu --raw --partition train --step
+//                                10` gives the frames dnd methods train on
+//                   A path of kind tum or nyu that is "" or absent (where required) or does not
+//                   exist skips that dataset with a one-line message naming it; every path may
+//                   be given on the command line (`dnd experiment run --data DATASET.KEY=PATH`).
 //                   preset  synth: the generator preset (metro | store)
 //                   seeds   synth: [generator seeds], one data cell each (default [1])
 //                   test_share  synth: the last share of the capture's time that is test (0.3)
 //                   synth   synth: {flag: value} more `dnd synth` flags (e.g. crowd)
 //                   ingest  synth: {flag: value} more `dnd ingest kapture` flags
-//                   path    split: the split folder (relative to the experiment file)
+//                   path    split: the split folder; tum: the sequence folder (relative to the
+//                           experiment file)
+//                   masks, labelled, splits, raw   tum / nyu input paths (above)
+//                   raw_ingest  nyu: {flag: value} more `dnd ingest nyu --raw` flags
 //   methods       [method], each:
 //                   name    [A-Za-z0-9_-]+ (cell names use it)
 //                   label   row heading in tables (default: name)
@@ -50,7 +66,9 @@
 //                   paper_parameter  the paper rows' parameter that is x (orientation_error_deg)
 //                   points    [{name [A-Za-z0-9_-]+, label, x (number, or absent: a point in the
 //                             tables but not on the curves), sparse_variant (a variant of the
-//                             dataset's sparse_variants; "" or absent: the split's own sparse)}]
+//                             dataset's sparse_variants; "" or absent: the split's own sparse),
+//                             eval ({flag: value} more `dnd eval` flags of the point, e.g.
+//                             {"mask-morph": "erode:2"}; a method may not set them too)}]
 //                 baselines get --sparse-variant; dnd methods train once per (dataset, seed,
 //                 method, training seed) in a cell train.<...> shared by the points, and each
 //                 point packs the test partition with its variant and predicts
@@ -90,7 +108,9 @@ struct ExperimentDataset {
   std::string name;
   std::string label;
   std::string paper_dataset;
-  std::string kind;  // synth | split
+  std::string kind;  // synth | split | tum | nyu
+  // The generator preset of generated data (kind synth, tum with a preset; cell names then
+  // carry the seed); empty for given data.
   std::string preset;
   std::vector<int64_t> seeds;
   double test_share = 0.3;
@@ -99,6 +119,11 @@ struct ExperimentDataset {
   std::filesystem::path split_path;  // kind split, absolute
   // kind synth: sparse variants the data cell adds with `dnd sparsify` (name, flags).
   std::vector<std::pair<std::string, FlagMap>> sparse_variants;
+  // kinds tum and nyu: the input paths by key (path, masks, labelled, splits, raw), absolute.
+  std::map<std::string, std::filesystem::path> inputs;
+  FlagMap raw_ingest = nlohmann::json::object();
+  // Why the dataset is skipped (a path not given or missing); empty: it runs.
+  std::string skipped;
 };
 
 // One method (a table row) of an experiment.
@@ -129,6 +154,8 @@ struct SweepPoint {
   std::string label;
   double x = std::numeric_limits<double>::quiet_NaN();
   std::string sparse_variant;
+  // More `dnd eval` flags of this point's cells.
+  FlagMap eval = nlohmann::json::object();
 };
 
 // A sweep over sparse inputs (empty points: none).
@@ -154,6 +181,8 @@ struct ExperimentSpec {
   ExperimentSweep sweep;
   // Crowd density share splitting the report's crowd tables; NaN: none.
   double crowd_split = std::numeric_limits<double>::quiet_NaN();
+  // The JSON that was parsed (after --data overrides), as DIR/experiment.json records it.
+  nlohmann::json source;
 
   // Returns the method named `name`, or nullptr.
   const ExperimentMethod* FindMethod(const std::string& name) const;
@@ -164,8 +193,13 @@ struct ExperimentSpec {
 ExperimentSpec ParseExperimentSpec(const nlohmann::json& json, const std::string& source,
                                    const std::filesystem::path& dir);
 
-// Reads and parses an experiment file.
-ExperimentSpec ReadExperimentSpec(const std::filesystem::path& path);
+// Reads and parses an experiment file; `data_paths` ("DATASET.KEY" -> path, relative to the
+// working directory) set dataset paths before parsing (`dnd experiment run --data`).
+ExperimentSpec ReadExperimentSpec(const std::filesystem::path& path,
+                                  const std::map<std::string, std::string>& data_paths = {});
+
+// Parses "DATASET.KEY=PATH,..." of `--data`; throws dnd::Error naming the bad item.
+std::map<std::string, std::string> ParseDataPaths(const std::string& text);
 
 // The folder of the shipped experiment files (benchmark/experiments in the source tree).
 std::filesystem::path ExperimentsDirectory();

@@ -38,7 +38,9 @@ TEST(ExperimentSpec, ShippedExperimentsParseAndPlan) {
     EXPECT_EQ(spec.name, name);
     for (const char* budget : {"smoke", "quick", "full"}) {
       const ExperimentPlan plan = PlanExperiment(spec, budget);
-      EXPECT_FALSE(plan.cells.empty()) << name << " " << budget;
+      // nyu needs the user's NYU files: without them it plans no cell and says so.
+      EXPECT_EQ(plan.cells.empty(), name == "nyu") << name << " " << budget;
+      EXPECT_EQ(plan.skipped.size(), name == "nyu" ? 1u : name == "tum" ? 4u : 0u) << name;
     }
   }
   const ExperimentSpec table1 = ReadExperimentSpec(ResolveExperimentFile("table1"));

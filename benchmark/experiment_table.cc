@@ -249,6 +249,10 @@ std::string FormatExperimentMarkdown(const TableInput& input) {
     }
     text += ".\n";
   }
+  for (const std::string& line : input.skipped) text += "\nSkipped dataset " + line + "\n";
+  if (input.cells.empty() && input.missing.empty() && !input.skipped.empty()) {
+    text += "\nThe experiment was skipped: no dataset has its inputs.\n";
+  }
   return text;
 }
 
@@ -275,6 +279,10 @@ std::string FormatExperimentLatex(const TableInput& input) {
       }
       text += " \\\\\n";
     }
+  }
+  for (const std::string& line : input.skipped) {
+    text += "\\midrule\n\\multicolumn{" + std::to_string(columns) + "}{l}{\\emph{Skipped dataset " +
+            LatexEscape(line) + "}} \\\\\n";
   }
   text += "\\bottomrule\n\\end{tabular}\n\\end{table}\n";
   return text;

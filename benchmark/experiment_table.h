@@ -61,6 +61,8 @@ struct TableInput {
   std::vector<PaperTableRow> paper;
   // Cells of the plan without a result (not run, failed): named in a note.
   std::vector<std::string> missing;
+  // Datasets the plan left out, one line each (ExperimentPlan::skipped): named in a note.
+  std::vector<std::string> skipped;
 };
 
 // One metric and region over a row's cells: the mean of the cells' per-image means, their

@@ -49,7 +49,7 @@ int RunExperimentCheckPaperCommand(const CommandArgs& args) {
 namespace fs = std::filesystem;
 
 int RunExperimentRunCommand(const CommandArgs& args) {
-  std::string experiment, out, budget = "smoke", only, force;
+  std::string experiment, out, budget = "smoke", only, force, data;
   std::string paper_values = DefaultPaperValuesDir().string();
   bool list = false;
   OptionParser parser(
@@ -76,10 +76,18 @@ int RunExperimentRunCommand(const CommandArgs& args) {
   parser.AddString("force", &force, "Comma list of cell names or globs to recompute anyway.");
   parser.AddString("paper-values", &paper_values,
                    "Folder of the paper's values shown beside the rows (\"\": none).");
+  parser.AddString("data", &data,
+                   "Comma list of DATASET.KEY=PATH: input paths of the experiment's datasets "
+                   "(e.g. nyu.labelled=nyu_depth_v2_labeled.mat, tum_walking_xyz.path=DIR); a "
+                   "dataset without its inputs is skipped with a message.");
   parser.AddFlag("list", &list, "Print the cells and their commands; run nothing.");
   if (!parser.Parse(args)) return 0;
-  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile(experiment));
+  const ExperimentSpec spec =
+      ReadExperimentSpec(ResolveExperimentFile(experiment), ParseDataPaths(data));
   const ExperimentPlan plan = PlanExperiment(spec, budget);
+  for (const std::string& line : plan.skipped) {
+    std::printf("%s: dataset %s\n", spec.name.c_str(), line.c_str());
+  }
   if (list) {
     for (const PlannedCell& cell : plan.cells) {
       std::printf("%s (%s)\n", cell.name.c_str(), cell.kind.c_str());
@@ -97,6 +105,9 @@ int RunExperimentRunCommand(const CommandArgs& args) {
   options.paper_values_dir = paper_values;
   if (!only.empty()) options.only = SplitAndTrim(only, ',');
   if (!force.empty()) options.force = SplitAndTrim(force, ',');
+  if (plan.cells.empty()) {
+    std::printf("%s: skipped (no dataset has its inputs)\n", spec.name.c_str());
+  }
   const ExperimentRunSummary summary = RunExperiment(spec, plan, options);
   std::printf(
       "\n%s (budget %s): %zu cells computed, %zu reused, %zu failed, %zu blocked, %zu not "

@@ -1,0 +1,166 @@
+// Datasets of kinds tum and nyu, their skip messages, --data paths and sweep points with eval
+// flags (mask_noise).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "benchmark/experiment_plan.h"
+#include "benchmark/experiment_spec.h"
+#include "util/error.h"
+#include "util/file_util.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json WithDataset(const nlohmann::json& dataset) {
+  nlohmann::json j = nlohmann::json::parse(R"({
+    "schema": "dnd.experiment", "schema_version": 1, "name": "t",
+    "budgets": {"smoke": {"data": {"frames": 4}}, "quick": {}, "full": {}},
+    "methods": [{"name": "nn", "kind": "baseline", "baseline": {"method": "nearest"}}]})");
+  j["datasets"] = nlohmann::json::array({dataset});
+  return j;
+}
+
+// Returns the one command of `cell` whose words start with `first` and `second`.
+std::vector<std::string> CommandOf(const PlannedCell& cell, const std::string& first,
+                                   const std::string& second) {
+  for (const std::vector<std::string>& command : cell.commands) {
+    if (command.size() > 2 && command[1] == first && command[2] == second) return command;
+  }
+  return {};
+}
+
+bool Has(const std::vector<std::string>& words, const std::vector<std::string>& run) {
+  return std::search(words.begin(), words.end(), run.begin(), run.end()) != words.end();
+}
+
+TEST(ExperimentInputs, TumPresetGeneratesAndIngestsTheFirstSequence) {
+  const ExperimentSpec spec = ParseExperimentSpec(
+      WithDataset({{"name", "m"}, {"kind", "tum"}, {"preset", "metro"}, {"seeds", {2}}}), "t.json",
+      "/tmp");
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  ASSERT_TRUE(plan.skipped.empty());
+  const PlannedCell* data = plan.Find("data.m.s2");
+  ASSERT_NE(data, nullptr);
+  ASSERT_EQ(data->commands.size(), 2u);
+  EXPECT_TRUE(Has(data->commands[0], {"--format", "tum", "--seed", "2"}));
+  EXPECT_TRUE(Has(data->commands[0], {"--frames", "4"}));
+  const std::vector<std::string> ingest = CommandOf(*data, "ingest", "tum");
+  EXPECT_TRUE(Has(ingest, {"--partition", "test"}));
+  EXPECT_TRUE(Has(ingest, {"--input", "{out}/cells/data.m.s2/synth/tum/metro_cam0"}));
+  EXPECT_TRUE(Has(ingest, {"--masks", "{out}/cells/data.m.s2/synth/oracle/tum/metro_cam0/masks"}));
+  EXPECT_NE(plan.Find("m.s2.nn"), nullptr);
+}
+
+TEST(ExperimentInputs, RealTumPathIsIngestedOrSkippedWithItsName) {
+  const fs::path dir = fs::temp_directory_path() / ("dnd_inputs_test_" + std::to_string(getpid()));
+  CreateDirectories(dir / "rgbd_dataset_freiburg3_walking_xyz");
+  const nlohmann::json given = WithDataset(
+      {{"name", "xyz"}, {"kind", "tum"}, {"path", "rgbd_dataset_freiburg3_walking_xyz"}});
+  const ExperimentPlan plan = PlanExperiment(ParseExperimentSpec(given, "t.json", dir), "smoke");
+  ASSERT_TRUE(plan.skipped.empty());
+  const PlannedCell* data = plan.Find("data.xyz");
+  ASSERT_NE(data, nullptr);
+  ASSERT_EQ(data->commands.size(), 1u);
+  EXPECT_TRUE(
+      Has(data->commands[0], {"--input", (dir / "rgbd_dataset_freiburg3_walking_xyz").string()}));
+  // Not given, and given but absent: no cell, one line naming what is missing.
+  for (const std::string& path : {std::string(), std::string("nowhere")}) {
+    const ExperimentPlan skipped = PlanExperiment(
+        ParseExperimentSpec(WithDataset({{"name", "xyz"}, {"kind", "tum"}, {"path", path}}),
+                            "t.json", dir),
+        "smoke");
+    EXPECT_TRUE(skipped.cells.empty());
+    ASSERT_EQ(skipped.skipped.size(), 1u);
+    EXPECT_NE(
+        skipped.skipped[0].find(path.empty() ? "path (a TUM RGB-D sequence folder) not given"
+                                             : (dir / "nowhere").string() + " does not exist"),
+        std::string::npos)
+        << skipped.skipped[0];
+  }
+  fs::remove_all(dir);
+}
+
+TEST(ExperimentInputs, ShippedNyuIsSkippedNamingEveryMissingFile) {
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("nyu"));
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  EXPECT_TRUE(plan.cells.empty());
+  ASSERT_EQ(plan.skipped.size(), 1u);
+  EXPECT_EQ(plan.skipped[0],
+            "nyu: skipped: labelled (nyu_depth_v2_labeled.mat) not given; splits (the official "
+            "splits.mat) not given; raw (a raw dump scene folder) not given (give it with dnd "
+            "experiment run nyu --data nyu.KEY=PATH)");
+}
+
+TEST(ExperimentInputs, DataPathsFillNyuAndTrainOnTheRawSplit) {
+  const fs::path dir = fs::temp_directory_path() / ("dnd_inputs_nyu_" + std::to_string(getpid()));
+  CreateDirectories(dir / "raw_scene");
+  WriteFileAtomic(dir / "labelled.mat", "x");
+  WriteFileAtomic(dir / "splits.mat", "y");
+  const ExperimentSpec spec = ReadExperimentSpec(
+      ResolveExperimentFile("nyu"),
+      ParseDataPaths("nyu.labelled=" + (dir / "labelled.mat").string() + ",nyu.splits=" +
+                     (dir / "splits.mat").string() + ",nyu.raw=" + (dir / "raw_scene").string()));
+  EXPECT_EQ(spec.source.at("datasets")[0].at("raw"), (dir / "raw_scene").string());
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  EXPECT_TRUE(plan.skipped.empty());
+  const PlannedCell* data = plan.Find("data.nyu");
+  ASSERT_NE(data, nullptr);
+  const std::vector<std::string> labelled = data->commands.at(0);
+  EXPECT_TRUE(Has(labelled, {"--input", (dir / "labelled.mat").string(), "--labeled"}));
+  EXPECT_TRUE(Has(labelled, {"--splits", (dir / "splits.mat").string()}));
+  EXPECT_TRUE(Has(data->commands.at(1), {"--partition", "train", "--step", "10"}));
+  EXPECT_EQ(data->config.at("inputs").at("labelled").at("bytes"), 1);
+  const PlannedCell* pack = plan.Find("pack.nyu");
+  ASSERT_NE(pack, nullptr);
+  EXPECT_TRUE(Has(pack->commands.at(0), {"--split", "{out}/cells/data.nyu/train_split"}));
+  EXPECT_TRUE(Has(pack->commands.at(1), {"--split", "{out}/cells/data.nyu/split"}));
+  EXPECT_THROW(ParseDataPaths("nyu.labelled"), Error);
+  EXPECT_THROW(ParseDataPaths("labelled=/x"), Error);
+  EXPECT_THROW(ReadExperimentSpec(ResolveExperimentFile("nyu"), ParseDataPaths("other.raw=/x")),
+               Error);
+  fs::remove_all(dir);
+}
+
+TEST(ExperimentInputs, SweepPointEvalFlagsReachEveryMethodsEval) {
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("mask_noise"));
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  const PlannedCell* eroded = plan.Find("metro.s1.delaunay-erode2");
+  ASSERT_NE(eroded, nullptr);
+  EXPECT_TRUE(Has(CommandOf(*eroded, "eval", "--split"), {"--mask-morph", "erode:2"}));
+  const PlannedCell* exact = plan.Find("metro.s1.nearest-exact");
+  ASSERT_NE(exact, nullptr);
+  for (const std::string& word : exact->commands.back()) EXPECT_NE(word, "--mask-morph");
+  // Every point evaluates one shared prediction: the fill runs once, DnD trains and predicts
+  // once.
+  ASSERT_EQ(exact->commands.size(), 1u);
+  EXPECT_EQ(exact->dependencies,
+            (std::vector<std::string>{"data.metro.s1", "pred.metro.s1.nearest"}));
+  EXPECT_TRUE(Has(exact->commands[0], {"--pred", "{out}/cells/pred.metro.s1.nearest/pred"}));
+  const PlannedCell* dnd = plan.Find("metro.s1.dnd_full-dilate4.t1");
+  ASSERT_NE(dnd, nullptr);
+  ASSERT_EQ(dnd->commands.size(), 1u);
+  EXPECT_TRUE(Has(dnd->commands[0], {"--mask-morph", "dilate:4"}));
+  EXPECT_TRUE(
+      Has(dnd->commands[0], {"--pred", "{out}/cells/pred.metro.s1.dnd_full.t1/pred/depth.npy"}));
+  const PlannedCell* pred = plan.Find("pred.metro.s1.dnd_full.t1");
+  ASSERT_NE(pred, nullptr);
+  EXPECT_EQ(pred->dependencies,
+            (std::vector<std::string>{"pack.metro.s1", "train.metro.s1.dnd_full.t1"}));
+  int method_cells = 0, pred_cells = 0;
+  for (const PlannedCell& cell : plan.cells) {
+    method_cells += cell.kind == "method";
+    pred_cells += cell.kind == "pred";
+  }
+  EXPECT_EQ(method_cells, 5 * 7);
+  EXPECT_EQ(pred_cells, 5);
+  // A method may not set what a point sets.
+  nlohmann::json j = spec.source;
+  j["methods"][0]["eval"] = {{"mask-morph", "erode:1"}};
+  EXPECT_THROW(ParseExperimentSpec(j, "t.json", "/tmp"), Error);
+}
+
+}  // namespace
+}  // namespace dnd
