@@ -89,9 +89,9 @@ TEST(ExperimentInputs, ShippedNyuIsSkippedNamingEveryMissingFile) {
   EXPECT_TRUE(plan.cells.empty());
   ASSERT_EQ(plan.skipped.size(), 1u);
   EXPECT_EQ(plan.skipped[0],
-            "nyu: skipped: labelled (nyu_depth_v2_labeled.mat) not given; splits (the official "
-            "splits.mat) not given; raw (a raw dump scene folder) not given (give it with dnd "
-            "experiment run nyu --data nyu.KEY=PATH)");
+            "nyu: labelled (nyu_depth_v2_labeled.mat) not given; splits (the official "
+            "splits.mat) not given; raw (a raw dump scene folder) not given (dnd experiment run "
+            "nyu --data nyu.labelled=PATH,nyu.splits=PATH,nyu.raw=PATH)");
 }
 
 TEST(ExperimentInputs, DataPathsFillNyuAndTrainOnTheRawSplit) {

@@ -394,11 +394,13 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
   bool any_dnd = false;
   for (const ExperimentMethod& method : spec.methods) any_dnd = any_dnd || method.kind == "dnd";
   for (const ExperimentDataset& dataset : spec.datasets) {
-    if (!dataset.skipped.empty()) {
-      plan.skipped.push_back(dataset.name + ": skipped: " + dataset.skipped +
-                             " (give it with dnd experiment run " + spec.name + " --data " +
-                             dataset.name + ".KEY=PATH)");
+    if (dataset.skipped.empty()) continue;
+    std::string data;
+    for (const std::string& key : dataset.skipped_keys) {
+      data += (data.empty() ? "" : ",") + dataset.name + "." + key + "=PATH";
     }
+    plan.skipped.push_back(dataset.name + ": " + dataset.skipped + " (dnd experiment run " +
+                           spec.name + " --data " + data + ")");
   }
   for (const ExperimentDataset& dataset : spec.datasets) {
     if (!dataset.skipped.empty()) continue;

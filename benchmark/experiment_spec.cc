@@ -221,11 +221,13 @@ void ReadInputPath(const json& object, const char* key, const char* what, bool r
   const std::string path = GetString(object, key, at, "");
   if (path.empty()) {
     if (required) skipped->push_back(std::string(key) + " (" + what + ") not given");
+    if (required) d->skipped_keys.push_back(key);
     return;
   }
   const fs::path absolute = fs::absolute(dir / path).lexically_normal();
   if (!fs::exists(absolute)) {
     skipped->push_back(std::string(key) + " " + absolute.string() + " does not exist");
+    d->skipped_keys.push_back(key);
     return;
   }
   d->inputs[key] = absolute;

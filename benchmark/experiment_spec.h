@@ -124,6 +124,8 @@ struct ExperimentDataset {
   FlagMap raw_ingest = nlohmann::json::object();
   // Why the dataset is skipped (a path not given or missing); empty: it runs.
   std::string skipped;
+  // The keys of the paths that were not given or are missing.
+  std::vector<std::string> skipped_keys;
 };
 
 // One method (a table row) of an experiment.

@@ -45,6 +45,7 @@ std::vector<Block> BuildBlocks(const TableInput& input) {
   const ExperimentSpec& spec = *input.spec;
   std::vector<Block> blocks;
   for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty()) continue;  // named in the skipped note instead
     Block block;
     block.label = dataset.label;
     block.best.assign(spec.metrics.size(), {std::nan(""), std::nan("")});

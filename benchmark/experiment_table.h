@@ -5,7 +5,8 @@
 // "F+B / F" of the per-image means, "mean +- spread" where a row has several cells (seeds;
 // spread = sample standard deviation); the best value of each column and region within a
 // dataset block is bold. The paper's rows for the block's paper_dataset follow, marked
-// "(paper, real data)". The caption states the experiment, budget and protocol.
+// "(paper, real data)". The caption states the experiment, budget and protocol. A dataset
+// skipped for want of its inputs has no block, only a line in the note after the tables.
 //
 // table.csv: one row per method cell: experiment, budget, protocol, dataset, method, label,
 // data_seed, train_seed, cell, then for each region FB, F, B and each metric of MetricFields()

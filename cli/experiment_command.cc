@@ -86,7 +86,7 @@ int RunExperimentRunCommand(const CommandArgs& args) {
       ReadExperimentSpec(ResolveExperimentFile(experiment), ParseDataPaths(data));
   const ExperimentPlan plan = PlanExperiment(spec, budget);
   for (const std::string& line : plan.skipped) {
-    std::printf("%s: dataset %s\n", spec.name.c_str(), line.c_str());
+    std::printf("%s: skipped dataset %s\n", spec.name.c_str(), line.c_str());
   }
   if (list) {
     for (const PlannedCell& cell : plan.cells) {

@@ -1,0 +1,122 @@
+// `dnd experiment run` of mask_noise, tum and nyu at --budget smoke through the built binary:
+// each finishes from a fresh --out with every method in table.csv (nyu: skipped without its
+// NYU files, exit 0), and a rerun recomputes no cell.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+#include "benchmark/experiment_spec.h"
+#include "cli/dnd_process_testing.h"
+#include "util/file_util.h"
+#include "util/string_util.h"
+
+namespace dnd {
+namespace {
+
+namespace fs = std::filesystem;
+using testing_dnd::RunDnd;
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("experiment_inputs_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+size_t ComputedCells(const fs::path& out) {
+  return nlohmann::json::parse(ReadFileToString(out / "run_summary.json")).at("computed").size();
+}
+
+// The method column of table.csv (the fields before it hold no comma).
+std::set<std::string> TableMethods(const fs::path& out) {
+  std::set<std::string> methods;
+  const std::vector<std::string> lines = ReadLines(out / "table.csv");
+  for (size_t i = 1; i < lines.size(); ++i) {
+    if (!lines[i].empty()) methods.insert(SplitAndTrim(lines[i], ',').at(4));
+  }
+  return methods;
+}
+
+// Runs `experiment` at smoke into `dir`/out twice; checks the methods and the rerun.
+void RunTwiceAndCheck(const std::string& experiment, const fs::path& dir,
+                      const std::set<std::string>& methods) {
+  const fs::path out = dir / "out";
+  const testing_dnd::RunResult first =
+      RunDnd({"experiment", "run", experiment, "--out", out.string(), "--budget", "smoke"}, dir);
+  ASSERT_EQ(first.exit_code, 0) << first.out << first.err;
+  EXPECT_GT(ComputedCells(out), 0u);
+  EXPECT_EQ(TableMethods(out), methods);
+  const testing_dnd::RunResult second =
+      RunDnd({"experiment", "run", experiment, "--out", out.string(), "--budget", "smoke"}, dir);
+  ASSERT_EQ(second.exit_code, 0) << second.out << second.err;
+  EXPECT_EQ(ComputedCells(out), 0u) << second.out;
+  EXPECT_EQ(TableMethods(out), methods);
+}
+
+std::set<std::string> MethodNames(const ExperimentSpec& spec) {
+  std::set<std::string> names;
+  for (const ExperimentMethod& method : spec.methods) names.insert(method.name);
+  return names;
+}
+
+TEST(ExperimentInputsSmoke, MaskNoiseHasEveryMethodAtEveryPoint) {
+  const fs::path dir = FreshDir("mask_noise");
+  nlohmann::json file =
+      nlohmann::json::parse(ReadFileToString(ResolveExperimentFile("mask_noise")));
+  // A build without Torch has no `dnd train`: its copy of the file leaves the dnd methods out.
+  if (RunDnd({"train", "--help"}, dir).exit_code != 0) {
+    nlohmann::json methods = nlohmann::json::array();
+    for (const nlohmann::json& method : file.at("methods")) {
+      if (method.at("kind") != "dnd") methods.push_back(method);
+    }
+    file["methods"] = methods;
+  }
+  WriteFileAtomic(dir / "mask_noise.json", file.dump(2));
+  const ExperimentSpec spec = ReadExperimentSpec(dir / "mask_noise.json");
+  EXPECT_EQ(MethodNames(spec).size(), file.at("methods").size() * 7);
+  RunTwiceAndCheck((dir / "mask_noise.json").string(), dir, MethodNames(spec));
+  // F changes with the masks, F+B does not (one prediction, every pixel either way).
+  const auto fb = [&](const std::string& cell, const char* region) {
+    return nlohmann::json::parse(ReadFileToString(dir / "out" / "cells" / cell / "RESULT.json"))
+        .at("regions")
+        .at(region)
+        .at("mean")
+        .at("rmse_m")
+        .get<double>();
+  };
+  // (F+B sums the regions' sums: the order of the additions changes with the masks.)
+  EXPECT_NEAR(fb("metro.s1.nearest-exact", "FB"), fb("metro.s1.nearest-dilate4", "FB"), 1e-9);
+  EXPECT_NE(fb("metro.s1.nearest-exact", "F"), fb("metro.s1.nearest-dilate4", "F"));
+}
+
+TEST(ExperimentInputsSmoke, TumRunsTheGeneratedSequenceAndSkipsTheRealOnes) {
+  const fs::path dir = FreshDir("tum");
+  RunTwiceAndCheck("tum", dir, MethodNames(ReadExperimentSpec(ResolveExperimentFile("tum"))));
+  const std::string table = ReadFileToString(dir / "out" / "table.md");
+  EXPECT_NE(table.find("Skipped dataset walking_xyz: path (a TUM RGB-D sequence folder) not "
+                       "given (dnd experiment run tum --data walking_xyz.path=PATH)"),
+            std::string::npos)
+      << table;
+  EXPECT_EQ(table.find("### fr3/walking_xyz"), std::string::npos);
+}
+
+TEST(ExperimentInputsSmoke, NyuWithoutItsFilesIsSkippedWithExitZero) {
+  const fs::path dir = FreshDir("nyu");
+  const testing_dnd::RunResult run =
+      RunDnd({"experiment", "run", "nyu", "--out", (dir / "out").string()}, dir);
+  ASSERT_EQ(run.exit_code, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("nyu: skipped dataset nyu: labelled (nyu_depth_v2_labeled.mat) not "
+                         "given; splits (the official splits.mat) not given; raw (a raw dump "
+                         "scene folder) not given (dnd experiment run nyu --data "
+                         "nyu.labelled=PATH,nyu.splits=PATH,nyu.raw=PATH)\n"),
+            std::string::npos)
+      << run.out;
+  EXPECT_NE(run.out.find("nyu: skipped (no dataset has its inputs)"), std::string::npos);
+  EXPECT_NE(ReadFileToString(dir / "out" / "table.md").find("The experiment was skipped"),
+            std::string::npos);
+  EXPECT_EQ(ComputedCells(dir / "out"), 0u);
+}
+
+}  // namespace
+}  // namespace dnd
