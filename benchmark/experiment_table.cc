@@ -45,6 +45,7 @@ std::vector<Block> BuildBlocks(const TableInput& input) {
   const ExperimentSpec& spec = *input.spec;
   std::vector<Block> blocks;
   for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty()) continue;  // named in the skipped note instead
     Block block;
     block.label = dataset.label;
     block.best.assign(spec.metrics.size(), {std::nan(""), std::nan("")});
@@ -249,6 +250,10 @@ std::string FormatExperimentMarkdown(const TableInput& input) {
     }
     text += ".\n";
   }
+  for (const std::string& line : input.skipped) text += "\nSkipped dataset " + line + "\n";
+  if (input.cells.empty() && input.missing.empty() && !input.skipped.empty()) {
+    text += "\nThe experiment was skipped: no dataset has its inputs.\n";
+  }
   return text;
 }
 
@@ -275,6 +280,10 @@ std::string FormatExperimentLatex(const TableInput& input) {
       }
       text += " \\\\\n";
     }
+  }
+  for (const std::string& line : input.skipped) {
+    text += "\\midrule\n\\multicolumn{" + std::to_string(columns) + "}{l}{\\emph{Skipped dataset " +
+            LatexEscape(line) + "}} \\\\\n";
   }
   text += "\\bottomrule\n\\end{tabular}\n\\end{table}\n";
   return text;
