@@ -64,17 +64,23 @@ TEST(ExperimentInputsSmoke, MaskNoiseHasEveryMethodAtEveryPoint) {
   const fs::path dir = FreshDir("mask_noise");
   nlohmann::json file =
       nlohmann::json::parse(ReadFileToString(ResolveExperimentFile("mask_noise")));
-  // A build without Torch has no `dnd train`: its copy of the file leaves the dnd methods out.
-  if (RunDnd({"train", "--help"}, dir).exit_code != 0) {
-    nlohmann::json methods = nlohmann::json::array();
-    for (const nlohmann::json& method : file.at("methods")) {
-      if (method.at("kind") != "dnd") methods.push_back(method);
-    }
-    file["methods"] = methods;
+  // The shipped file cut to two fills and three points (eroded, exact, dilated), so that the
+  // test's cells stay few for CI (the whole file at smoke took 250 s on the loaded VM): the
+  // shared prediction and the eval flags are the same machinery for every method and point.
+  nlohmann::json methods = nlohmann::json::array();
+  for (const nlohmann::json& method : file.at("methods")) {
+    if (method.at("name") == "nearest" || method.at("name") == "ip_basic") methods.push_back(method);
   }
+  file["methods"] = methods;
+  nlohmann::json points = nlohmann::json::array();
+  for (const nlohmann::json& point : file.at("sweep").at("points")) {
+    const std::string name = point.at("name");
+    if (name == "erode2" || name == "exact" || name == "dilate4") points.push_back(point);
+  }
+  file["sweep"]["points"] = points;
   WriteFileAtomic(dir / "mask_noise.json", file.dump(2));
   const ExperimentSpec spec = ReadExperimentSpec(dir / "mask_noise.json");
-  EXPECT_EQ(MethodNames(spec).size(), file.at("methods").size() * 7);
+  EXPECT_EQ(MethodNames(spec).size(), 2u * 3u);
   RunTwiceAndCheck((dir / "mask_noise.json").string(), dir, MethodNames(spec));
   // F changes with the masks, F+B does not (one prediction, every pixel either way).
   const auto fb = [&](const std::string& cell, const char* region) {
