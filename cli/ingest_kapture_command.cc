@@ -22,8 +22,8 @@ struct IngestKaptureFlags {
   std::string sparse = "colmap", sparse_points = "track", scale = "metric", colmap_model;
   std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
   std::string test_time_range, stage = "all", shard, gt_occlusion = "surface";
-  std::string gt_person = "cluster+fill";
-  double gt_skirt = 0.5;
+  std::string gt_person = "cluster+fill", depth_time = "interpolate";
+  double gt_skirt = 0.5, depth_time_margin = 0.05;
   double gt_edge_angle_deg = 10.0, gt_near_window_s = 0.1, depth_window_s = 0.1;
   double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
   double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0,
@@ -71,6 +71,8 @@ struct IngestKaptureFlags {
     o.gt_source = gt_source;
     o.gt.window_s = lidar_window_s;
     o.gt.depth_window_s = depth_window_s;
+    o.gt.depth_time = DepthTimeModeFromName(depth_time);
+    o.gt.projection.time_blend_margin = depth_time_margin;
     if (!lidar_sensors.empty()) o.gt.sensors = SplitAndTrim(lidar_sensors, ',');
     o.gt.projection.occlusion = gt_occlusion;
     dnd::Check(gt_person == "cluster+fill" || gt_person == "cluster" || gt_person == "none",
@@ -194,7 +196,14 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "smaller angles are depth discontinuities.");
   parser.AddDouble("depth-window", &f.depth_window_s,
                    "Depth cameras (--gt-source depth): total window around the image time in "
-                   "which each sensor's nearest frame is registered as a surface, seconds.");
+                   "which each sensor's nearest frame (see --depth-time) is registered as a "
+                   "surface, seconds.");
+  parser.AddChoice("depth-time", &f.depth_time, {"nearest", "interpolate"},
+                   "Depth cameras: register each sensor's frame nearest in time, or also the "
+                   "frame on the other side of the image time and blend the two to it.");
+  parser.AddDouble("depth-time-margin", &f.depth_time_margin,
+                   "--depth-time interpolate: largest relative difference between the two "
+                   "frames' depths at a pixel that is blended (else the nearest frame's).");
   parser.AddDouble("occlusion-tolerance", &f.occlusion_tolerance,
                    "Relative depth margin of the ground-truth occlusion test.");
   parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,

@@ -31,6 +31,10 @@ struct Projection {
   const Camera& camera;
   const GroundTruthProjectionOptions& options;
   const InstanceMask* person_mask;
+  // Per surface cloud, the same sensor's record on the other side of the image time (may be
+  // null), and the image time.
+  const std::vector<const WorldCloud*>* time_partners = nullptr;
+  std::optional<int64_t> image_time_ns;
   int w = 0, h = 0;
   float tolerance = 1.0f;
   std::vector<Hit> hits;
@@ -233,12 +237,51 @@ class SurroundedTest {
   DepthMap cells_;
 };
 
+// Returns the weight of `partner` in the time blend of `cloud` to the image time, or nullopt
+// when the two records do not bracket it.
+std::optional<double> PartnerWeight(const WorldCloud& cloud, const WorldCloud& partner,
+                                    int64_t image_time_ns) {
+  if (cloud.time_ns.empty() || partner.time_ns.empty()) return std::nullopt;
+  const int64_t t0 = cloud.time_ns.front(), t1 = partner.time_ns.front();
+  if (t0 == t1) return std::nullopt;
+  const double weight = static_cast<double>(image_time_ns - t0) / static_cast<double>(t1 - t0);
+  if (!(weight >= 0 && weight <= 1)) return std::nullopt;
+  return weight;
+}
+
+// Dense surfaces with time partners: each record's surface blended in time with its partner's
+// (BlendDepthInTime()), then the nearest per pixel.
+DepthMap BlendedDenseSurface(const Projection& p) {
+  DepthMap nearest(p.w, p.h, 1, std::numeric_limits<float>::infinity());
+  for (size_t c = 0; c < p.surfaces.size(); ++c) {
+    DepthMap surface = RasterizeSurfaces({p.surfaces[c]}, p.cam_from_world, p.camera,
+                                         p.options.min_depth_m);
+    const WorldCloud* partner = (*p.time_partners)[c];
+    const std::optional<double> weight =
+        partner != nullptr ? PartnerWeight(*p.surfaces[c], *partner, *p.image_time_ns)
+                           : std::nullopt;
+    if (weight) {
+      BlendDepthInTime(
+          RasterizeSurfaces({partner}, p.cam_from_world, p.camera, p.options.min_depth_m),
+          *weight, p.options.time_blend_margin, &surface);
+    }
+    for (size_t k = 0; k < surface.data.size(); ++k) {
+      nearest.data[k] = std::min(nearest.data[k], surface.data[k]);
+    }
+  }
+  return nearest;
+}
+
 // The disc z-buffer, surrounded and record-surface tests: sets `kept`.
 void VisibilityTests(Projection& p) {
   const DepthMap zbuffer = DiscZBuffer(p);
   const SurroundedTest surrounded(p);
   p.surface_test = p.options.occlusion == "surface" && !p.surfaces.empty();
-  if (p.surface_test) {
+  const bool blend = p.surface_test && p.options.dense_from_surface &&
+                     p.time_partners != nullptr && p.image_time_ns.has_value();
+  if (blend) {
+    p.surface = BlendedDenseSurface(p);
+  } else if (p.surface_test) {
     p.surface = RasterizeSurfaces(p.surfaces, p.cam_from_world, p.camera, p.options.min_depth_m,
                                   128.0, nullptr, nullptr,
                                   p.options.skirt_fraction > 0 && !p.options.dense_from_surface,
@@ -384,15 +427,23 @@ void CountConfidence(Projection& p) {
   }
 }
 
-// ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty).
+// ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty)
+// and their time partners (may be null).
 GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
                                const std::vector<const WorldCloud*>& surfaces,
                                const Rigid3d& cam_from_world, const Camera& camera,
                                const GroundTruthProjectionOptions& options, bool keep_points,
                                const InstanceMask* person_mask,
-                               std::optional<int64_t> image_time_ns) {
+                               std::optional<int64_t> image_time_ns,
+                               const std::vector<const WorldCloud*>* time_partners) {
   options.Check();
   Projection p(clouds, surfaces, cam_from_world, camera, options, person_mask);
+  if (time_partners != nullptr) {
+    Check(time_partners->size() == surfaces.size(), "ground truth: ", time_partners->size(),
+          " time partners for ", surfaces.size(), " records");
+    p.time_partners = time_partners;
+  }
+  p.image_time_ns = image_time_ns;
   p.w = camera.width;
   p.h = camera.height;
   p.tolerance = static_cast<float>(1.0 + options.occlusion_tolerance);
@@ -426,19 +477,20 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options, bool keep_points) {
   return ProjectPoints(clouds, {}, cam_from_world, camera, options, keep_points, nullptr,
-                       std::nullopt);
+                       std::nullopt, nullptr);
 }
 
 GroundTruthImage ProjectGroundTruth(const std::vector<const WorldCloud*>& clouds,
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options, bool keep_points,
                                     const InstanceMask* person_mask,
-                                    std::optional<int64_t> image_time_ns) {
+                                    std::optional<int64_t> image_time_ns,
+                                    const std::vector<const WorldCloud*>* time_partners) {
   std::vector<const std::vector<Eigen::Vector3f>*> points;
   points.reserve(clouds.size());
   for (const WorldCloud* cloud : clouds) points.push_back(&cloud->points);
   return ProjectPoints(points, clouds, cam_from_world, camera, options, keep_points, person_mask,
-                       image_time_ns);
+                       image_time_ns, time_partners);
 }
 
 }  // namespace dnd

@@ -22,6 +22,16 @@ double ThreadCpuSeconds() {
 
 }  // namespace
 
+DepthTimeMode DepthTimeModeFromName(const std::string& name) {
+  if (name == "nearest") return DepthTimeMode::kNearest;
+  if (name == "interpolate") return DepthTimeMode::kInterpolate;
+  Fail("--depth-time must be nearest or interpolate, got '", name, "'");
+}
+
+std::string DepthTimeModeName(DepthTimeMode mode) {
+  return mode == DepthTimeMode::kNearest ? "nearest" : "interpolate";
+}
+
 void GroundTruthSourceOptions::Check() const {
   dnd::Check(window_s >= 0 && window_s <= 10, "--lidar-window must be in [0, 10] s");
   dnd::Check(depth_window_s >= 0 && depth_window_s <= 10, "--depth-window must be in [0, 10] s");
@@ -313,6 +323,8 @@ GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& c
                                              std::vector<size_t>* record_indices,
                                              const InstanceMask* person_mask) {
   std::vector<size_t> selected;
+  // Depth cameras: per selected frame, its time partner (ProjectGroundTruth()).
+  std::vector<std::optional<size_t>> partners;
   std::optional<int64_t> image_time_ns;
   if (unit_ != TimestampUnit::kSequence) image_time_ns = TimestampToNanoseconds(timestamp, unit_);
   if (options_.kind != GroundTruthKind::kNone && !records_.empty()) {
@@ -332,37 +344,61 @@ GroundTruthImage GroundTruthSource::ForImage(int64_t timestamp, const Rigid3d& c
       hi = t + half;
     }
     const auto first = std::lower_bound(times_.begin(), times_.end(), lo);
-    // Depth cameras: per sensor, the frame nearest in time.
-    std::map<std::string, size_t> nearest;
+    // Depth cameras: per sensor, the last frame at or before the image time and the first after.
+    std::map<std::string, std::pair<std::optional<size_t>, std::optional<size_t>>> brackets;
     for (auto it = first; it != times_.end() && *it <= hi; ++it) {
       const size_t i = static_cast<size_t>(it - times_.begin());
       if (options_.kind != GroundTruthKind::kDepth || unit_ == TimestampUnit::kSequence) {
         selected.push_back(i);
         continue;
       }
-      const int64_t t = *image_time_ns;
-      auto [entry, inserted] = nearest.try_emplace(records_[i]->sensor_id, i);
-      if (!inserted && std::abs(times_[i] - t) < std::abs(times_[entry->second] - t)) {
-        entry->second = i;
+      auto& [before, after] = brackets[records_[i]->sensor_id];
+      if (times_[i] <= *image_time_ns) {
+        before = i;
+      } else if (!after) {
+        after = i;
       }
     }
-    for (const auto& [sensor, i] : nearest) selected.push_back(i);
-    std::sort(selected.begin(), selected.end());
+    // The nearest frame (the earlier on a tie); its partner is the other one, when blending.
+    std::map<size_t, size_t> nearest_to_other;
+    for (const auto& [sensor, bracket] : brackets) {
+      const auto& [before, after] = bracket;
+      const bool after_nearer =
+          !before || (after && times_[*after] - *image_time_ns < *image_time_ns - times_[*before]);
+      const size_t nearest = after_nearer ? *after : *before;
+      const std::optional<size_t> other = after_nearer ? before : after;
+      const bool blend = options_.depth_time == DepthTimeMode::kInterpolate && other &&
+                         times_[nearest] != *image_time_ns;
+      nearest_to_other[nearest] = blend ? *other : nearest;
+    }
+    for (const auto& [nearest, other] : nearest_to_other) {
+      selected.push_back(nearest);
+      partners.push_back(other != nearest ? std::optional<size_t>(other) : std::nullopt);
+    }
   }
   std::vector<Cloud> clouds;
-  std::vector<const WorldCloud*> pointers;
-  for (size_t index : selected) {
-    Cloud cloud = Load(index);
+  std::vector<const WorldCloud*> pointers, partner_pointers;
+  std::vector<size_t> used = selected;
+  bool any_partner = false;
+  for (size_t k = 0; k < selected.size(); ++k) {
+    Cloud cloud = Load(selected[k]);
     if (cloud == nullptr) continue;
     clouds.push_back(cloud);
     pointers.push_back(cloud.get());
+    const bool paired = k < partners.size() && partners[k].has_value();
+    if (paired) used.push_back(*partners[k]);
+    Cloud partner = paired ? Load(*partners[k]) : nullptr;
+    if (partner != nullptr) clouds.push_back(partner);
+    partner_pointers.push_back(partner.get());
+    any_partner = any_partner || partner != nullptr;
   }
-  if (num_records != nullptr) *num_records = static_cast<int>(pointers.size());
-  if (record_indices != nullptr) *record_indices = selected;
+  std::sort(used.begin(), used.end());
+  if (num_records != nullptr) *num_records = static_cast<int>(clouds.size());
+  if (record_indices != nullptr) *record_indices = used;
   const double start = ThreadCpuSeconds();
-  GroundTruthImage image =
-      ProjectGroundTruth(pointers, cam_from_world, camera, options_.projection, keep_points,
-                         person_mask, image_time_ns);
+  GroundTruthImage image = ProjectGroundTruth(pointers, cam_from_world, camera,
+                                              options_.projection, keep_points, person_mask,
+                                              image_time_ns, any_partner ? &partner_pointers : nullptr);
   const double seconds = ThreadCpuSeconds() - start;
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.project_seconds += seconds;

@@ -28,15 +28,31 @@ namespace dnd {
 // Where ground truth comes from.
 enum class GroundTruthKind { kNone, kLidar, kDepth };
 
+// Which frames of a depth camera give an image's ground truth: the one nearest in time, or the
+// two that bracket the image time, blended to it (GroundTruthProjectionOptions::
+// time_blend_margin).
+enum class DepthTimeMode { kNearest, kInterpolate };
+
+// Returns the mode named `name` ("nearest" or "interpolate"); throws dnd::Error otherwise.
+DepthTimeMode DepthTimeModeFromName(const std::string& name);
+
+// Returns the name of `mode`.
+std::string DepthTimeModeName(DepthTimeMode mode);
+
 // Options of GroundTruthSource.
 struct GroundTruthSourceOptions {
   GroundTruthKind kind = GroundTruthKind::kLidar;
   // Total window length around the image time (LiDAR: every sweep inside counts).
   double window_s = 0.3;
   // Depth cameras: total window around the image time inside which, per sensor, only the
-  // frame nearest in time is registered (a 30 Hz camera has 9 frames in 0.3 s and people move
-  // between them), as a surface (GroundTruthProjectionOptions::dense_from_surface).
+  // frame nearest in time (and with kInterpolate the frame on the other side of the image time)
+  // is registered (a 30 Hz camera has 9 frames in 0.3 s and people move between them), as a
+  // surface (GroundTruthProjectionOptions::dense_from_surface).
   double depth_window_s = 0.1;
+  // Depth cameras: with kInterpolate the two frames that bracket the image time are blended
+  // to it (people move 4.5 cm at 1.34 m/s in a 30 Hz camera's 33 ms, and the nearest frame
+  // alone is up to half of that off); without a frame on each side, the nearest alone.
+  DepthTimeMode depth_time = DepthTimeMode::kInterpolate;
   // Sensor ids to use (empty: every LiDAR / depth sensor with records).
   std::vector<std::string> sensors;
   // Number of de-skewed records kept in memory.

@@ -67,6 +67,8 @@ json OptionsFingerprint(const KaptureIngestOptions& o) {
   j["gt_edge_angle_deg"] = o.gt.mesh.min_edge_angle_deg;
   j["gt_near_window_s"] = o.gt.projection.near_window_s;
   j["depth_window_s"] = o.gt.depth_window_s;
+  j["depth_time"] = DepthTimeModeName(o.gt.depth_time);
+  j["depth_time_margin"] = o.gt.projection.time_blend_margin;
   j["gt_skirt_fraction"] = o.gt.projection.skirt_fraction;
   j["gt_person"] = !o.gt.projection.person.enabled ? "none"
                    : o.gt.projection.person.fill  ? "cluster+fill"

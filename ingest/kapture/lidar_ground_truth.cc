@@ -38,6 +38,8 @@ void GroundTruthProjectionOptions::Check() const {
              "ground truth: skirt fraction must be in [0, 1]");
   dnd::Check(near_window_s >= 0 && near_window_s <= 10,
              "ground truth: near-time window must be in [0, 10] s");
+  dnd::Check(time_blend_margin >= 0 && time_blend_margin < 1,
+             "ground truth: time blend margin must be in [0, 1)");
   dnd::Check(occlusion == "surface" || occlusion == "disc", "ground truth: unknown occlusion test '",
              occlusion, "' (expected surface or disc)");
 }

@@ -149,6 +149,11 @@ struct GroundTruthProjectionOptions {
   // kept points only where no surface covers a pixel): the registration of a dense depth map as
   // a surface (a mesh broken at discontinuities), instead of its pixels as points.
   bool dense_from_surface = false;
+  // Dense surfaces with time partners (ProjectGroundTruth()): where a record's surface and its
+  // partner's (the same sensor's record on the other side of the image time) differ by at most
+  // this relative margin at a pixel, the two depths are interpolated linearly to the image time;
+  // elsewhere (an edge that moved, a surface only one record saw) the record's own stands.
+  double time_blend_margin = 0.05;
   // Also hide points behind the skirts of the record surfaces, reaching this fraction of the
   // way across each discontinuity's band (RasterizeSurfaces()); 0 = no skirts.
   double skirt_fraction = 0.5;
@@ -197,12 +202,16 @@ struct GroundTruthImage {
 // Projects world points into a pinhole-or-distorted camera with a z-buffer and occlusion test;
 // with `person_mask` (the image's instances, camera-sized; may be null) also the
 // person-instance test and fill; with `image_time_ns` and point times the near-time tests.
+// `time_partners` (may be null; else one entry per cloud, null for none; dense surfaces with
+// `image_time_ns` only): the record of the same sensor on the other side of the image time,
+// whose surface is blended with the cloud's to the image time (BlendDepthInTime()).
 GroundTruthImage ProjectGroundTruth(const std::vector<const WorldCloud*>& clouds,
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options,
                                     bool keep_points = false,
                                     const InstanceMask* person_mask = nullptr,
-                                    std::optional<int64_t> image_time_ns = std::nullopt);
+                                    std::optional<int64_t> image_time_ns = std::nullopt,
+                                    const std::vector<const WorldCloud*>* time_partners = nullptr);
 
 // As above for clouds without surfaces (the surface test then has nothing to rasterise).
 GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,

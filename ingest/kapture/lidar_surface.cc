@@ -389,6 +389,24 @@ bool SensorRangeImage::SeesBeyond(const Eigen::Vector3f& world_point, double tol
   return std::isfinite(seen) && range * (1.0 + tolerance) < seen;
 }
 
+void BlendDepthInTime(const DepthMap& partner, double partner_weight, double margin,
+                      DepthMap* depth) {
+  Check(partner.width == depth->width && partner.height == depth->height,
+        "time blend: partner surface is ", partner.width, "x", partner.height, " but the surface is ",
+        depth->width, "x", depth->height);
+  Check(partner_weight >= 0 && partner_weight <= 1, "time blend: weight ", partner_weight,
+        " is outside [0, 1]");
+  const float w = static_cast<float>(partner_weight);
+  const float limit = static_cast<float>(margin);
+  for (size_t k = 0; k < depth->data.size(); ++k) {
+    float& z0 = depth->data[k];
+    const float z1 = partner.data[k];
+    if (!(z0 > 0) || !(z1 > 0) || !std::isfinite(z0) || !std::isfinite(z1)) continue;
+    if (std::abs(z1 - z0) > limit * std::min(z0, z1)) continue;
+    z0 = (1.0f - w) * z0 + w * z1;
+  }
+}
+
 DepthMap RasterizeInstanceSurfaces(const std::vector<const WorldCloud*>& clouds,
                                    const std::vector<std::vector<uint16_t>>& vertex_instance,
                                    const InstanceMask& mask, const Rigid3d& cam_from_world,

@@ -91,6 +91,14 @@ DepthMap RasterizeSurfaces(const std::vector<const WorldCloud*>& clouds,
                            const std::vector<std::vector<uint8_t>>* vertex_allowed = nullptr,
                            bool include_skirts = false, double skirt_fraction = 0.5);
 
+// Blends `depth`, a record's surface at time t0 (z per pixel, +infinity or 0 = none), with
+// `partner`, the same sensor's surface at t1 on the other side of the image time t, to t:
+// partner_weight = (t - t0) / (t1 - t0) in [0, 1]. Where both exist and differ by at most
+// `margin` relative to the nearer, z = (1 - w) z0 + w z1 (exact for a plane moving at constant
+// velocity); elsewhere `depth` is left as it is.
+void BlendDepthInTime(const DepthMap& partner, double partner_weight, double margin,
+                      DepthMap* depth);
+
 // Rasterises, per person instance k, the triangles whose three vertices are marked k in
 // `vertex_instance` (per cloud, per point; 0 = unmarked) onto the pixels where mask == k:
 // returns the nearest such surface z per pixel (0 where none).
