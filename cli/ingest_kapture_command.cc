@@ -23,9 +23,10 @@ struct IngestKaptureFlags {
   std::string map_images = "all", matcher, colmap_binary = "colmap", test_list, test_sequences;
   std::string test_time_range, stage = "all", shard, gt_occlusion = "surface";
   std::string gt_person = "cluster+fill", depth_time = "interpolate";
-  double gt_skirt = 0.5, depth_time_margin = 0.05;
+  double gt_skirt = 0.5, depth_time_margin = 0.05, gt_edge_jump = 0.1;
+  int gt_edge_points = 2, gt_edge_radius_px = 1;
   double gt_edge_angle_deg = 10.0, gt_near_window_s = 0.1, depth_window_s = 0.1;
-  double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = 0.03;
+  double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = -1;
   double occlusion_radius_px = 8.0, zbuffer_radius_px = 2.0, min_depth_m = 0.1, max_depth_m = 100.0,
          splat_radius_px = 2.0;
   int max_width = 0, max_features = 2048, sequential_overlap = 5, threads = 2;
@@ -82,6 +83,9 @@ struct IngestKaptureFlags {
     o.gt.mesh.min_edge_angle_deg = gt_edge_angle_deg;
     o.gt.projection.near_window_s = gt_near_window_s;
     o.gt.projection.skirt_fraction = gt_skirt;
+    o.gt.projection.edge_min_points = gt_edge_points;
+    o.gt.projection.edge_radius_px = gt_edge_radius_px;
+    o.gt.projection.edge_jump = gt_edge_jump;
     o.gt.projection.occlusion_tolerance = occlusion_tolerance;
     o.gt.projection.zbuffer_radius_px = zbuffer_radius_px;
     o.gt.projection.occlusion_radius_px = occlusion_radius_px;
@@ -191,6 +195,12 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "How far into the band beside each LiDAR silhouette (between the last "
                    "foreground and first background return) the foreground is assumed to reach "
                    "when hiding other viewpoints' points, 0-1 (0 = off).");
+  parser.AddInt("gt-edge-points", &f.gt_edge_points,
+                "LiDAR: a pixel within --gt-edge-radius of a discontinuity of the record surfaces "
+                "keeps its depth only with this many agreeing points (0 = off).");
+  parser.AddInt("gt-edge-radius", &f.gt_edge_radius_px, "--gt-edge-points: radius, pixels.");
+  parser.AddDouble("gt-edge-jump", &f.gt_edge_jump,
+                   "--gt-edge-points: relative depth step of a discontinuity.");
   parser.AddDouble("gt-edge-angle", &f.gt_edge_angle_deg,
                    "Surface mesh: smallest angle between an edge and the farther beam, degrees; "
                    "smaller angles are depth discontinuities.");
@@ -205,7 +215,8 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "--depth-time interpolate: largest relative difference between the two "
                    "frames' depths at a pixel that is blended (else the nearest frame's).");
   parser.AddDouble("occlusion-tolerance", &f.occlusion_tolerance,
-                   "Relative depth margin of the ground-truth occlusion test.");
+                   "Relative depth margin of the ground-truth occlusion test (negative: 0.06 "
+                   "with --gt-occlusion surface, 0.03 with disc).");
   parser.AddDouble("zbuffer-radius", &f.zbuffer_radius_px,
                    "Ground-truth z-buffer disc radius in pixels.");
   parser.AddDouble("occlusion-radius", &f.occlusion_radius_px,

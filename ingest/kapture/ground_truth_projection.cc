@@ -317,7 +317,7 @@ void TransientTest(Projection& p) {
     if (p.kept[i] == 0 || p.IsNear(hit)) continue;
     const Eigen::Vector3f& world_point = p.surfaces[hit.cloud]->points[hit.index];
     for (const SensorRangeImage& view : views) {
-      if (!view.SeesBeyond(world_point, p.options.occlusion_tolerance)) continue;
+      if (!view.SeesBeyond(world_point, p.options.Tolerance())) continue;
       p.Drop(i, kGtReasonTransient, &p.out.num_transient);
       break;
     }
@@ -427,6 +427,49 @@ void CountConfidence(Projection& p) {
   }
 }
 
+// Pixels beside a discontinuity of the record surfaces whose depth rests on fewer than
+// edge_min_points kept points lose it (the pixel's centre may see either side of the edge).
+void DropThinEdgePixels(Projection& p) {
+  const int r = p.options.edge_radius_px;
+  const float jump = static_cast<float>(1.0 + p.options.edge_jump);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Window minimum and maximum of the finite surface, separably (rows, then columns).
+  DepthMap row_min(p.w, p.h, 1, kInf), row_max(p.w, p.h, 1, -kInf);
+  for (int y = 0; y < p.h; ++y) {
+    for (int x = 0; x < p.w; ++x) {
+      for (int dx = -r; dx <= r; ++dx) {
+        if (x + dx < 0 || x + dx >= p.w) continue;
+        const float z = p.surface.at(x + dx, y);
+        if (!std::isfinite(z)) continue;
+        row_min.at(x, y) = std::min(row_min.at(x, y), z);
+        row_max.at(x, y) = std::max(row_max.at(x, y), z);
+      }
+    }
+  }
+  for (int y = 0; y < p.h; ++y) {
+    for (int x = 0; x < p.w; ++x) {
+      float& depth = p.out.depth.at(x, y);
+      uint16_t& reason = p.out.reason.at(x, y);
+      if (depth == 0.0f || (reason & kGtReasonPoint) == 0 || (reason & kGtReasonPersonFilled) != 0 ||
+          p.out.confidence.at(x, y) >= static_cast<float>(p.options.edge_min_points)) {
+        continue;
+      }
+      float lo = kInf, hi = -kInf;
+      for (int dy = -r; dy <= r; ++dy) {
+        if (y + dy < 0 || y + dy >= p.h) continue;
+        lo = std::min(lo, row_min.at(x, y + dy));
+        hi = std::max(hi, row_max.at(x, y + dy));
+      }
+      if (!(hi > lo * jump)) continue;
+      depth = 0.0f;
+      p.out.confidence.at(x, y) = 0.0f;
+      reason |= kGtReasonEdgeDropped;
+      --p.out.num_written;
+      ++p.out.num_edge_dropped;
+    }
+  }
+}
+
 // ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty)
 // and their time partners (may be null).
 GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
@@ -446,7 +489,7 @@ GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector
   p.image_time_ns = image_time_ns;
   p.w = camera.width;
   p.h = camera.height;
-  p.tolerance = static_cast<float>(1.0 + options.occlusion_tolerance);
+  p.tolerance = static_cast<float>(1.0 + options.Tolerance());
   p.out.depth = DepthMap(p.w, p.h, 1, 0.0f);
   p.out.confidence = DepthMap(p.w, p.h, 1, 0.0f);
   p.out.reason = InstanceMask(p.w, p.h, 1, 0);
@@ -468,6 +511,7 @@ GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector
     FillPersons(p);
   }
   CountConfidence(p);
+  if (options.edge_min_points > 0 && p.surface_test && !dense) DropThinEdgePixels(p);
   return std::move(p.out);
 }
 

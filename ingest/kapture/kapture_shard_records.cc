@@ -70,6 +70,9 @@ json OptionsFingerprint(const KaptureIngestOptions& o) {
   j["depth_time"] = DepthTimeModeName(o.gt.depth_time);
   j["depth_time_margin"] = o.gt.projection.time_blend_margin;
   j["gt_skirt_fraction"] = o.gt.projection.skirt_fraction;
+  j["gt_edge_points"] = o.gt.projection.edge_min_points;
+  j["gt_edge_radius_px"] = o.gt.projection.edge_radius_px;
+  j["gt_edge_jump"] = o.gt.projection.edge_jump;
   j["gt_person"] = !o.gt.projection.person.enabled ? "none"
                    : o.gt.projection.person.fill  ? "cluster+fill"
                                                   : "cluster";

@@ -22,12 +22,17 @@ std::vector<Eigen::Vector3f> DeskewSweepToWorld(
                                 new_index);
 }
 
+double GroundTruthProjectionOptions::Tolerance() const {
+  if (occlusion_tolerance >= 0) return occlusion_tolerance;
+  return occlusion == "surface" ? 0.06 : 0.03;
+}
+
 void GroundTruthProjectionOptions::Check() const {
   dnd::Check(min_depth_m > 0 && max_depth_m > min_depth_m,
              "ground truth: need 0 < min depth < max depth");
   dnd::Check(zbuffer_radius_px >= 0 && zbuffer_radius_px <= 32,
              "ground truth: z-buffer radius must be in [0, 32] px");
-  dnd::Check(occlusion_tolerance >= 0 && occlusion_tolerance < 1,
+  dnd::Check(occlusion_tolerance < 1,
              "ground truth: occlusion tolerance must be in [0, 1)");
   dnd::Check(occlusion_radius_px >= 0 && occlusion_radius_px <= 64,
              "ground truth: occlusion radius must be in [0, 64] px");
@@ -40,6 +45,8 @@ void GroundTruthProjectionOptions::Check() const {
              "ground truth: near-time window must be in [0, 10] s");
   dnd::Check(time_blend_margin >= 0 && time_blend_margin < 1,
              "ground truth: time blend margin must be in [0, 1)");
+  dnd::Check(edge_min_points >= 0 && edge_radius_px >= 0 && edge_radius_px <= 16 && edge_jump > 0,
+             "ground truth: edge test needs points >= 0, radius in [0, 16] px and a jump > 0");
   dnd::Check(occlusion == "surface" || occlusion == "disc", "ground truth: unknown occlusion test '",
              occlusion, "' (expected surface or disc)");
 }

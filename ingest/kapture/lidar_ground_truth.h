@@ -123,13 +123,16 @@ struct GroundTruthProjectionOptions {
   // Occlusion test (issue 12):
   //   "surface" (default): a point is hidden when a rasterised record surface (the triangles of
   //              WorldCloud, lidar_surface.h) or the disc z-buffer lies nearer than the point
-  //              by more than `occlusion_tolerance` at its pixel, or it is surrounded (below);
+  //              by more than the tolerance (Tolerance()) at its pixel, or it is surrounded
+  //              (below);
   //   "disc":    the disc z-buffer and the surrounded test only (the test before issue 12).
   std::string occlusion = "surface";
   // z-buffer disc radius in pixels: a point is dropped when a point nearer by more than
   // `occlusion_tolerance` (relative) covers its pixel within this radius.
   double zbuffer_radius_px = 2.0;
-  double occlusion_tolerance = 0.03;
+  // Negative: 0.06 with "surface" (its edge test below drops the single points beside edges
+  // that a wider margin lets through), 0.03 with "disc" (the test before issue 12).
+  double occlusion_tolerance = -1;
   // Second occlusion test for sparse foreground sampling (LiDAR rings leave gaps of many
   // pixels): the image is cut into cells of `occlusion_cell_px`; a point is dropped when cells
   // within `occlusion_radius_px` on two opposite sides (left and right, above and below, or
@@ -154,9 +157,20 @@ struct GroundTruthProjectionOptions {
   // this relative margin at a pixel, the two depths are interpolated linearly to the image time;
   // elsewhere (an edge that moved, a surface only one record saw) the record's own stands.
   double time_blend_margin = 0.05;
+  // Edge test (surface test, point-written pixels only): a pixel within `edge_radius_px` of a
+  // discontinuity of the rasterised record surfaces (nearest and farthest surface in the window
+  // more than `edge_jump` apart, relative) keeps its depth only when at least `edge_min_points`
+  // kept points agree on it (gt_confidence): a single point there may lie on the other side of
+  // the edge from what the pixel's centre sees. 0 points = off.
+  int edge_min_points = 2;
+  int edge_radius_px = 1;
+  double edge_jump = 0.1;
   // Also hide points behind the skirts of the record surfaces, reaching this fraction of the
   // way across each discontinuity's band (RasterizeSurfaces()); 0 = no skirts.
   double skirt_fraction = 0.5;
+
+  // Returns occlusion_tolerance, or its default for the occlusion test when negative.
+  double Tolerance() const;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;
@@ -177,6 +191,7 @@ inline constexpr uint16_t kGtReasonHiddenByPoints = 8;    // hidden by the disc 
 inline constexpr uint16_t kGtReasonPersonDropped = 16;    // dropped by the person-instance test
 inline constexpr uint16_t kGtReasonTransient = 32;        // in free space at the image time
 inline constexpr uint16_t kGtReasonSurface = 64;          // depth from a dense record surface
+inline constexpr uint16_t kGtReasonEdgeDropped = 128;     // too few points beside a surface edge
 
 // The ground truth of one image.
 struct GroundTruthImage {
@@ -194,6 +209,8 @@ struct GroundTruthImage {
   int64_t num_person_filled = 0;
   // Points dropped as transient (counted in num_occluded too).
   int64_t num_transient = 0;
+  // Pixels emptied by the edge test (not counted in num_written).
+  int64_t num_edge_dropped = 0;
   int64_t num_written = 0;
   // Every point in view, when requested (tests, quality reports).
   std::vector<ProjectedPoint> points;
