@@ -31,6 +31,10 @@ struct Projection {
   const Camera& camera;
   const GroundTruthProjectionOptions& options;
   const InstanceMask* person_mask;
+  // Per surface cloud, the same sensor's record on the other side of the image time (may be
+  // null), and the image time.
+  const std::vector<const WorldCloud*>* time_partners = nullptr;
+  std::optional<int64_t> image_time_ns;
   int w = 0, h = 0;
   float tolerance = 1.0f;
   std::vector<Hit> hits;
@@ -233,12 +237,51 @@ class SurroundedTest {
   DepthMap cells_;
 };
 
+// Returns the weight of `partner` in the time blend of `cloud` to the image time, or nullopt
+// when the two records do not bracket it.
+std::optional<double> PartnerWeight(const WorldCloud& cloud, const WorldCloud& partner,
+                                    int64_t image_time_ns) {
+  if (cloud.time_ns.empty() || partner.time_ns.empty()) return std::nullopt;
+  const int64_t t0 = cloud.time_ns.front(), t1 = partner.time_ns.front();
+  if (t0 == t1) return std::nullopt;
+  const double weight = static_cast<double>(image_time_ns - t0) / static_cast<double>(t1 - t0);
+  if (!(weight >= 0 && weight <= 1)) return std::nullopt;
+  return weight;
+}
+
+// Dense surfaces with time partners: each record's surface blended in time with its partner's
+// (BlendDepthInTime()), then the nearest per pixel.
+DepthMap BlendedDenseSurface(const Projection& p) {
+  DepthMap nearest(p.w, p.h, 1, std::numeric_limits<float>::infinity());
+  for (size_t c = 0; c < p.surfaces.size(); ++c) {
+    DepthMap surface = RasterizeSurfaces({p.surfaces[c]}, p.cam_from_world, p.camera,
+                                         p.options.min_depth_m);
+    const WorldCloud* partner = (*p.time_partners)[c];
+    const std::optional<double> weight =
+        partner != nullptr ? PartnerWeight(*p.surfaces[c], *partner, *p.image_time_ns)
+                           : std::nullopt;
+    if (weight) {
+      BlendDepthInTime(
+          RasterizeSurfaces({partner}, p.cam_from_world, p.camera, p.options.min_depth_m),
+          *weight, p.options.time_blend_margin, &surface);
+    }
+    for (size_t k = 0; k < surface.data.size(); ++k) {
+      nearest.data[k] = std::min(nearest.data[k], surface.data[k]);
+    }
+  }
+  return nearest;
+}
+
 // The disc z-buffer, surrounded and record-surface tests: sets `kept`.
 void VisibilityTests(Projection& p) {
   const DepthMap zbuffer = DiscZBuffer(p);
   const SurroundedTest surrounded(p);
   p.surface_test = p.options.occlusion == "surface" && !p.surfaces.empty();
-  if (p.surface_test) {
+  const bool blend = p.surface_test && p.options.dense_from_surface &&
+                     p.time_partners != nullptr && p.image_time_ns.has_value();
+  if (blend) {
+    p.surface = BlendedDenseSurface(p);
+  } else if (p.surface_test) {
     p.surface = RasterizeSurfaces(p.surfaces, p.cam_from_world, p.camera, p.options.min_depth_m,
                                   128.0, nullptr, nullptr,
                                   p.options.skirt_fraction > 0 && !p.options.dense_from_surface,
@@ -274,7 +317,7 @@ void TransientTest(Projection& p) {
     if (p.kept[i] == 0 || p.IsNear(hit)) continue;
     const Eigen::Vector3f& world_point = p.surfaces[hit.cloud]->points[hit.index];
     for (const SensorRangeImage& view : views) {
-      if (!view.SeesBeyond(world_point, p.options.occlusion_tolerance)) continue;
+      if (!view.SeesBeyond(world_point, p.options.Tolerance())) continue;
       p.Drop(i, kGtReasonTransient, &p.out.num_transient);
       break;
     }
@@ -384,18 +427,69 @@ void CountConfidence(Projection& p) {
   }
 }
 
-// ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty).
+// Pixels beside a discontinuity of the record surfaces whose depth rests on fewer than
+// edge_min_points kept points lose it (the pixel's centre may see either side of the edge).
+void DropThinEdgePixels(Projection& p) {
+  const int r = p.options.edge_radius_px;
+  const float jump = static_cast<float>(1.0 + p.options.edge_jump);
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  // Window minimum and maximum of the finite surface, separably (rows, then columns).
+  DepthMap row_min(p.w, p.h, 1, kInf), row_max(p.w, p.h, 1, -kInf);
+  for (int y = 0; y < p.h; ++y) {
+    for (int x = 0; x < p.w; ++x) {
+      for (int dx = -r; dx <= r; ++dx) {
+        if (x + dx < 0 || x + dx >= p.w) continue;
+        const float z = p.surface.at(x + dx, y);
+        if (!std::isfinite(z)) continue;
+        row_min.at(x, y) = std::min(row_min.at(x, y), z);
+        row_max.at(x, y) = std::max(row_max.at(x, y), z);
+      }
+    }
+  }
+  for (int y = 0; y < p.h; ++y) {
+    for (int x = 0; x < p.w; ++x) {
+      float& depth = p.out.depth.at(x, y);
+      uint16_t& reason = p.out.reason.at(x, y);
+      if (depth == 0.0f || (reason & kGtReasonPoint) == 0 || (reason & kGtReasonPersonFilled) != 0 ||
+          p.out.confidence.at(x, y) >= static_cast<float>(p.options.edge_min_points)) {
+        continue;
+      }
+      float lo = kInf, hi = -kInf;
+      for (int dy = -r; dy <= r; ++dy) {
+        if (y + dy < 0 || y + dy >= p.h) continue;
+        lo = std::min(lo, row_min.at(x, y + dy));
+        hi = std::max(hi, row_max.at(x, y + dy));
+      }
+      if (!(hi > lo * jump)) continue;
+      depth = 0.0f;
+      p.out.confidence.at(x, y) = 0.0f;
+      reason |= kGtReasonEdgeDropped;
+      --p.out.num_written;
+      ++p.out.num_edge_dropped;
+    }
+  }
+}
+
+// ProjectGroundTruth() over point lists, with the record surfaces of `surfaces` (may be empty)
+// and their time partners (may be null).
 GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector3f>*>& clouds,
                                const std::vector<const WorldCloud*>& surfaces,
                                const Rigid3d& cam_from_world, const Camera& camera,
                                const GroundTruthProjectionOptions& options, bool keep_points,
                                const InstanceMask* person_mask,
-                               std::optional<int64_t> image_time_ns) {
+                               std::optional<int64_t> image_time_ns,
+                               const std::vector<const WorldCloud*>* time_partners) {
   options.Check();
   Projection p(clouds, surfaces, cam_from_world, camera, options, person_mask);
+  if (time_partners != nullptr) {
+    Check(time_partners->size() == surfaces.size(), "ground truth: ", time_partners->size(),
+          " time partners for ", surfaces.size(), " records");
+    p.time_partners = time_partners;
+  }
+  p.image_time_ns = image_time_ns;
   p.w = camera.width;
   p.h = camera.height;
-  p.tolerance = static_cast<float>(1.0 + options.occlusion_tolerance);
+  p.tolerance = static_cast<float>(1.0 + options.Tolerance());
   p.out.depth = DepthMap(p.w, p.h, 1, 0.0f);
   p.out.confidence = DepthMap(p.w, p.h, 1, 0.0f);
   p.out.reason = InstanceMask(p.w, p.h, 1, 0);
@@ -417,6 +511,7 @@ GroundTruthImage ProjectPoints(const std::vector<const std::vector<Eigen::Vector
     FillPersons(p);
   }
   CountConfidence(p);
+  if (options.edge_min_points > 0 && p.surface_test && !dense) DropThinEdgePixels(p);
   return std::move(p.out);
 }
 
@@ -426,19 +521,20 @@ GroundTruthImage ProjectGroundTruth(const std::vector<const std::vector<Eigen::V
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options, bool keep_points) {
   return ProjectPoints(clouds, {}, cam_from_world, camera, options, keep_points, nullptr,
-                       std::nullopt);
+                       std::nullopt, nullptr);
 }
 
 GroundTruthImage ProjectGroundTruth(const std::vector<const WorldCloud*>& clouds,
                                     const Rigid3d& cam_from_world, const Camera& camera,
                                     const GroundTruthProjectionOptions& options, bool keep_points,
                                     const InstanceMask* person_mask,
-                                    std::optional<int64_t> image_time_ns) {
+                                    std::optional<int64_t> image_time_ns,
+                                    const std::vector<const WorldCloud*>* time_partners) {
   std::vector<const std::vector<Eigen::Vector3f>*> points;
   points.reserve(clouds.size());
   for (const WorldCloud* cloud : clouds) points.push_back(&cloud->points);
   return ProjectPoints(points, clouds, cam_from_world, camera, options, keep_points, person_mask,
-                       image_time_ns);
+                       image_time_ns, time_partners);
 }
 
 }  // namespace dnd
