@@ -102,11 +102,11 @@ TEST(GroundTruthAudit, MetroOtherSeed) {
 TEST(GroundTruthAudit, Store) {
   const Audits audits = GenerateIngestAudit("store", 2);
   ExpectPersonBar(audits);
-  // Shelves the LiDAR sees over leave background points the camera cannot see: measured on
-  // store seed 2 (30 frames) 98.6 % within 5 % at 90 % of the coverage before, and on this
-  // test's capture (16 frames x 2 cameras) 98.7 % at 89.1 % (303,862 of 341,008 px), short of
-  // the 99 % bar (see README: what the bad pixels are); this asserts what holds.
-  ExpectBackground(audits, 0.98, 0.85);
+  // Shelves the LiDAR sees over leave background points the camera cannot see, mostly beside
+  // depth edges on single points: the edge test (--gt-edge-points 2) drops those, and on this
+  // test's capture (16 frames x 2 cameras) the background is 99.23 % within 5 % at 90.4 % of
+  // the coverage before it (98.7 % at 89.1 % without it).
+  ExpectBackground(audits, 0.99, 0.9);
 }
 
 }  // namespace
