@@ -20,6 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -31,6 +32,7 @@
 #include <vector>
 
 #include "cli/dnd_process_testing.h"
+#include "util/error.h"
 #include "util/file_util.h"
 #include "util/sha256.h"
 #include "util/unit_lock.h"
@@ -267,25 +269,65 @@ class KillResume : public testing::Test {
     return pack;
   }
 
-  // Kills `args` ("{out}": root/<name>_k/out) `kills` times at seeded points of `reference_s`
-  // (30 % to 95 %), reruns it after each kill and calls `check` on the rerun's output; counts
-  // the kills that left a checkpoint in `left_checkpoint`. Returns how many runs were killed
-  // before they finished.
+  // Returns the number of complete step lines in RUN/log.csv (0 without the file).
+  static int64_t StepLines(const fs::path& run) {
+    std::error_code error;
+    if (!fs::exists(run / "log.csv", error)) return 0;
+    std::string text;
+    try {
+      text = ReadFileToString(run / "log.csv");
+    } catch (const Error&) {
+      return 0;
+    }
+    int64_t lines = 0;
+    for (char c : text) lines += c == '\n' ? 1 : 0;
+    return std::max<int64_t>(0, lines - 1);  // the header
+  }
+
+  // Starts `args`, SIGKILLs it as soon as `out`'s log.csv holds `kill_after_steps` steps (polled
+  // every 2 ms, so the kill lands mid-training however loaded the machine is), waits for it,
+  // and returns true when it was killed before it finished.
+  static bool StartAndKillAfterSteps(const std::vector<std::string>& args, const fs::path& parent,
+                                     const fs::path& out, int k, int64_t kill_after_steps) {
+    const pid_t pid = testing_dnd::StartDnd(args, root_, parent / "log.txt");
+    int status = 0;
+    bool exited = false;
+    int64_t seen = 0;
+    while (!exited) {
+      seen = StepLines(out);
+      if (seen >= kill_after_steps) break;
+      exited = ::waitpid(pid, &status, WNOHANG) == pid;
+      if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!exited) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+    }
+    const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
+    std::printf("  kill %d after %lld logged steps (saw %lld): %s\n", k,
+                static_cast<long long>(kill_after_steps), static_cast<long long>(seen),
+                was_killed ? "killed" : "had finished");
+    return was_killed;
+  }
+
+  // Kills `args` (a training) `kills` times, each after a seeded number of logged steps in
+  // [1, last_kill_step], checks that the rerun finishes like the reference (`check`), and counts
+  // the kills that left a checkpoint. Returns how many runs were killed before they finished.
   static int KillAndRerun(const std::string& name, const std::vector<std::string>& args,
-                          int kills, double reference_s,
+                          int kills, int64_t last_kill_step,
                           const std::function<void(const fs::path&)>& check, std::mt19937* rng,
                           int* left_checkpoint) {
-    // Late points: the process start (LibTorch's loading) takes much of a short run.
-    std::uniform_real_distribution<double> when(0.3, 0.95);
+    std::uniform_int_distribution<int64_t> when(1, last_kill_step);
     int killed = 0;
     for (int k = 0; k < kills; ++k) {
-      const double delay_s = when(*rng) * reference_s;
-      SCOPED_TRACE(name + " kill " + std::to_string(k) + " at " + std::to_string(delay_s) + " s");
+      const int64_t after_steps = when(*rng);
+      SCOPED_TRACE(name + " kill " + std::to_string(k) + " after " + std::to_string(after_steps) +
+                   " steps");
       const fs::path parent = root_ / (name + "_" + std::to_string(k));
       fs::remove_all(parent);
       fs::create_directories(parent);
       const fs::path out = parent / "out";
-      if (StartAndKill(WithOut(args, out), parent, k, delay_s)) ++killed;
+      if (StartAndKillAfterSteps(WithOut(args, out), parent, out, k, after_steps)) ++killed;
       if (fs::exists(out / "checkpoint_state.json")) {
         std::printf("    left checkpoint %s", ReadFileToString(out / "checkpoint_state.json").c_str());
         ++*left_checkpoint;
@@ -439,7 +481,8 @@ TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
   };
   std::mt19937 rng(1701);
   int left_checkpoint = 0;
-  const int killed = KillAndRerun("train", train, 4, reference_s, check, &rng, &left_checkpoint);
+  // Kill points after 1 .. 11 logged steps: before the first checkpoint (step 5) and after it.
+  const int killed = KillAndRerun("train", train, 4, max_steps - 2, check, &rng, &left_checkpoint);
   std::printf("train kill points: 4, killed before finishing: %d, after a checkpoint: %d\n",
               killed, left_checkpoint);
   EXPECT_GE(killed, 3);
