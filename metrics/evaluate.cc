@@ -30,11 +30,43 @@ DepthMap ResizeDepth(DepthMap& depth, int width, int height, const std::string& 
   return DepthFromCvMat(resized);
 }
 
-// Evaluates one frame (thread-safe).
-ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
+// Reads the ground truth of `frame` (test frames with a ground-truth file).
+DepthMap ReadFrameGroundTruth(const Split& split, const FrameRecord& frame) {
+  DepthEncoding gt_encoding;
+  gt_encoding.format = "auto";
+  auto it = split.info.encodings.find("gt");
+  if (it != split.info.encodings.end()) gt_encoding = it->second;
+  return ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height);
+}
+
+// Reads the instance mask of `frame` and checks that it has the size of its ground truth `gt`.
+InstanceMask ReadFrameMask(const Split& split, const FrameRecord& frame, const DepthMap& gt) {
+  InstanceMask mask = ReadInstanceMask(split.Resolve(frame.mask));
+  if (mask.width != gt.width || mask.height != gt.height) {
+    Fail("frame ", frame.id, ": mask ", frame.mask, " is ", mask.width, "x", mask.height,
+         " but ground truth is ", gt.width, "x", gt.height);
+  }
+  return mask;
+}
+
+// The indices of the frames Evaluate() scores when they have a prediction: test frames with
+// a ground-truth file.
+std::vector<size_t> EvaluatedFrames(const Split& split) {
+  std::vector<size_t> indices;
+  for (size_t i = 0; i < split.frames.size(); ++i) {
+    const FrameRecord& frame = split.frames[i];
+    if (frame.partition == Partition::kTest && !frame.gt.empty()) indices.push_back(i);
+  }
+  return indices;
+}
+
+// Evaluates frame `frame_index` of `split` (thread-safe); its ground truth and mask come from
+// `cache` unless null.
+ImageResult EvaluateFrame(const Split& split, size_t frame_index, const EvalGroundTruth* cache,
                           const PredictionSource& pred, const ResolvedProtocol& protocol,
                           AlignmentMode mode, const std::vector<double>& bin_edges_m,
                           bool allow_scale, bool* resized, EvalPhaseTimes* times) {
+  const FrameRecord& frame = split.frames[frame_index];
   ImageResult image;
   double clock = ThreadCpuSeconds();
   // Adds the CPU seconds since the last call to `*phase`.
@@ -44,23 +76,25 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
     clock = now;
   };
   image.frame_id = frame.id;
-  DepthEncoding gt_encoding;
-  gt_encoding.format = "auto";
-  auto it = split.info.encodings.find("gt");
-  if (it != split.info.encodings.end()) gt_encoding = it->second;
-  const DepthMap gt =
-      ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height);
-  lap(&times->read_gt_s);
-  InstanceMask mask;
-  if (!frame.mask.empty()) {
-    mask = ReadInstanceMask(split.Resolve(frame.mask));
-    if (mask.width != gt.width || mask.height != gt.height) {
-      Fail("frame ", frame.id, ": mask ", frame.mask, " is ", mask.width, "x", mask.height,
-           " but ground truth is ", gt.width, "x", gt.height);
+  // The ground truth and mask: from `cache` (decoded beforehand) or read here.
+  DepthMap gt_read;
+  InstanceMask mask_read;
+  const DepthMap* gt_ptr = &gt_read;
+  const InstanceMask* mask_ptr = nullptr;
+  if (cache != nullptr) {
+    gt_ptr = &cache->depth[frame_index];
+    if (!frame.mask.empty()) mask_ptr = &cache->mask[frame_index];
+  } else {
+    gt_read = ReadFrameGroundTruth(split, frame);
+    lap(&times->read_gt_s);
+    if (!frame.mask.empty()) {
+      mask_read = ReadFrameMask(split, frame, gt_read);
+      mask_ptr = &mask_read;
     }
-    image.has_mask = true;
+    lap(&times->read_mask_s);
   }
-  lap(&times->read_mask_s);
+  const DepthMap& gt = *gt_ptr;
+  image.has_mask = mask_ptr != nullptr;
   DepthMap depth = pred.Load(frame.id, gt.width, gt.height);
   *resized = false;
   if (depth.width != gt.width || depth.height != gt.height) {
@@ -84,7 +118,7 @@ ImageResult EvaluateFrame(const Split& split, const FrameRecord& frame,
   const bool fused_bins =
       !bin_edges_m.empty() && bin_edges_m.size() <= static_cast<size_t>(kMaxFusedDepthBins);
   std::vector<ImageSums> bin_sums;
-  const uint16_t* mask_data = image.has_mask ? mask.data.data() : nullptr;
+  const uint16_t* mask_data = image.has_mask ? mask_ptr->data.data() : nullptr;
   const ImageSums sums =
       fused_bins ? AccumulateImageWithBins(depth.data.data(), gt.data.data(), mask_data, gt.width,
                                            gt.height, kernel, bin_edges_m, &bin_sums)
@@ -144,14 +178,43 @@ void EvaluateOptions::Check() const {
              "bootstrap confidence must be in (0, 1), got ", bootstrap.confidence);
 }
 
-EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
-                          const EvaluateOptions& options) {
+EvalGroundTruth EvalGroundTruth::Read(Split split, int threads) {
+  EvalGroundTruth out;
+  out.split_hash = fs::exists(split.dir / "frames.jsonl") ? SplitHash(split.dir) : "";
+  out.depth.resize(split.frames.size());
+  out.mask.resize(split.frames.size());
+  const std::vector<size_t> indices = EvaluatedFrames(split);
+  ParallelFor(indices.size(), threads, [&](size_t k) {
+    const size_t i = indices[k];
+    const FrameRecord& frame = split.frames[i];
+    out.depth[i] = ReadFrameGroundTruth(split, frame);
+    if (!frame.mask.empty()) out.mask[i] = ReadFrameMask(split, frame, out.depth[i]);
+  });
+  out.split = std::move(split);
+  return out;
+}
+
+size_t EvalGroundTruth::NumFrames() const {
+  size_t n = 0;
+  for (const DepthMap& gt : depth) n += gt.data.empty() ? 0 : 1;
+  return n;
+}
+
+namespace {
+
+// Evaluate() on `split`'s files, or on `cache` (its split) unless null.
+EvaluationResult EvaluateSplit(const Split& split, const EvalGroundTruth* cache,
+                               const PredictionSource& pred, const EvaluateOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const double setup_clock = ThreadCpuSeconds();
   options.Check();
   EvaluationResult result;
   result.split_path = split.dir.string();
-  result.split_hash = fs::exists(split.dir / "frames.jsonl") ? SplitHash(split.dir) : "";
+  if (cache != nullptr) {
+    result.split_hash = cache->split_hash;
+  } else {
+    result.split_hash = fs::exists(split.dir / "frames.jsonl") ? SplitHash(split.dir) : "";
+  }
   result.dataset = split.info.dataset;
   result.prediction_path = pred.path().string();
   result.prediction_kind = PredictionKindName(pred.info().kind);
@@ -208,7 +271,7 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
   Progress progress("eval " + result.method, static_cast<int64_t>(todo.size()));
   ParallelFor(todo.size(), options.threads, [&](size_t k) {
     bool was_resized = false;
-    result.images[k] = EvaluateFrame(split, split.frames[todo[k]], pred, result.protocol, mode,
+    result.images[k] = EvaluateFrame(split, todo[k], cache, pred, result.protocol, mode,
                                      options.depth_bin_edges_m, options.allow_scale,
                                      &was_resized, &image_times[k]);
     resized[k] = was_resized ? 1 : 0;
@@ -245,6 +308,18 @@ EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
     *options.phase_times = times;
   }
   return result;
+}
+
+}  // namespace
+
+EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
+                          const EvaluateOptions& options) {
+  return EvaluateSplit(split, nullptr, pred, options);
+}
+
+EvaluationResult Evaluate(const EvalGroundTruth& ground_truth, const PredictionSource& pred,
+                          const EvaluateOptions& options) {
+  return EvaluateSplit(ground_truth.split, &ground_truth, pred, options);
 }
 
 EvaluationResult Evaluate(const fs::path& split_dir, const fs::path& pred_path,

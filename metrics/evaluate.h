@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/image.h"
 #include "core/split.h"
 #include "metrics/bootstrap.h"
 #include "metrics/eval_result.h"
@@ -45,11 +46,36 @@ struct EvaluateOptions {
   void Check() const;
 };
 
+// The decoded ground truth and instance masks of the frames Evaluate() scores (test partition,
+// with a ground-truth file), read once so that repeated evaluations on the same split (every
+// epoch of a training loop) do not read and decode the files again. Results are bit-identical
+// to evaluating on the split's files.
+struct EvalGroundTruth {
+  Split split;
+  // SplitHash of split.dir when the files were read ("" when the split has no frames.jsonl).
+  std::string split_hash;
+  // Per frame index of `split`: the ground truth (empty for frames Evaluate() skips) and the
+  // instance mask (empty when the frame has none).
+  std::vector<DepthMap> depth;
+  std::vector<InstanceMask> mask;
+
+  // Reads the ground truth and masks of `split`'s test frames on `threads` workers (0: all
+  // cores); throws dnd::Error with Evaluate()'s message for unreadable or mis-sized files.
+  static EvalGroundTruth Read(Split split, int threads);
+  // Returns how many frames have their ground truth here.
+  size_t NumFrames() const;
+};
+
 // Evaluates `pred` on the test frames of `split`. Throws dnd::Error for bad input: a missing
 // prediction (unless allow_missing; the message lists them), unreadable files, size mismatches
 // without resizing, invalid predictions under invalid_prediction = error, a prediction
 // without one finite positive value, a metric prediction in millimetres (unless allow_scale).
 EvaluationResult Evaluate(const Split& split, const PredictionSource& pred,
+                          const EvaluateOptions& options);
+
+// Evaluates `pred` on the test frames of `ground_truth.split`, taking their ground truth and
+// masks from memory instead of the files; the same result as Evaluate(ground_truth.split, ...).
+EvaluationResult Evaluate(const EvalGroundTruth& ground_truth, const PredictionSource& pred,
                           const EvaluateOptions& options);
 
 // Reads the split and the prediction, then evaluates (the API behind `dnd eval`).

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <utility>
 #include <vector>
 
 #include "util/error.h"
@@ -11,11 +15,29 @@ namespace {
 
 bool Usable(float v) { return std::isfinite(v) && v > 0; }
 
-double Median(std::vector<float>* values) {
-  const size_t mid = values->size() / 2;
-  std::nth_element(values->begin(), values->begin() + static_cast<std::ptrdiff_t>(mid),
-                   values->end());
-  return (*values)[mid];
+// The bit pattern of a float; for positive finite floats it orders them as their values.
+uint32_t Bits(float v) {
+  uint32_t bits;
+  std::memcpy(&bits, &v, sizeof(bits));
+  return bits;
+}
+
+// Both values usable, without branches (NaN fails every comparison, inf exceeds FLT_MAX).
+bool BothUsable(float a, float b) {
+  return (a > 0) & (a <= std::numeric_limits<float>::max()) & (b > 0) &
+         (b <= std::numeric_limits<float>::max());
+}
+
+// High 16 bits of a usable float: 0x7f7f at most.
+constexpr size_t kHighBins = 0x7f80;
+
+// The bin of a histogram over the high bits that holds the value of rank `rank` (0-based, in
+// ascending order), and the rank of that value among the bin's values.
+std::pair<uint32_t, size_t> FindRankBin(const std::vector<uint32_t>& histogram, size_t rank) {
+  size_t below = 0;
+  uint32_t bin = 0;
+  while (below + histogram[bin] <= rank) below += histogram[bin++];
+  return {bin, rank - below};
 }
 
 }  // namespace
@@ -37,20 +59,53 @@ void CheckPredictionHasValues(const DepthMap& pred, const std::string& frame_id)
 }
 
 double MedianPredictionOverGroundTruth(const DepthMap& pred, const DepthMap& gt) {
-  std::vector<float> p, g;
+  // Exact medians (the value of rank n / 2, as std::nth_element gives) without copying the
+  // image: a histogram of the high 16 bits of the values finds the bin that holds the median,
+  // then only that bin's values are selected among.
   const size_t n = std::min(pred.data.size(), gt.data.size());
+  const float* p = pred.data.data();
+  const float* g = gt.data.data();
+  std::vector<uint32_t> histogram_p(kHighBins, 0), histogram_g(kHighBins, 0);
+  size_t count = 0;
   for (size_t i = 0; i < n; ++i) {
-    if (Usable(pred.data[i]) && Usable(gt.data[i])) {
-      p.push_back(pred.data[i]);
-      g.push_back(gt.data[i]);
-    }
+    if (!BothUsable(p[i], g[i])) continue;
+    ++histogram_p[Bits(p[i]) >> 16];
+    ++histogram_g[Bits(g[i]) >> 16];
+    ++count;
   }
-  if (p.empty()) return 0.0;
-  return Median(&p) / Median(&g);
+  if (count == 0) return 0.0;
+  const auto [bin_p, rank_p] = FindRankBin(histogram_p, count / 2);
+  const auto [bin_g, rank_g] = FindRankBin(histogram_g, count / 2);
+  std::vector<float> in_bin_p, in_bin_g;
+  in_bin_p.reserve(histogram_p[bin_p]);
+  in_bin_g.reserve(histogram_g[bin_g]);
+  for (size_t i = 0; i < n; ++i) {
+    if (!BothUsable(p[i], g[i])) continue;
+    if ((Bits(p[i]) >> 16) == bin_p) in_bin_p.push_back(p[i]);
+    if ((Bits(g[i]) >> 16) == bin_g) in_bin_g.push_back(g[i]);
+  }
+  auto select = [](std::vector<float>* values, size_t rank) -> double {
+    std::nth_element(values->begin(), values->begin() + static_cast<std::ptrdiff_t>(rank),
+                     values->end());
+    return (*values)[rank];
+  };
+  return select(&in_bin_p, rank_p) / select(&in_bin_g, rank_g);
 }
 
 void CheckMetricPredictionUnits(const DepthMap& pred, const DepthMap& gt,
                                 const std::string& frame_id) {
+  // The ratio of the medians is at most max(pred) / min(gt) over the same pixels: when that is
+  // below 300 the medians are not needed (one pass the compiler vectorizes).
+  float max_p = 0, min_g = std::numeric_limits<float>::max();
+  const size_t n = std::min(pred.data.size(), gt.data.size());
+  const float* p = pred.data.data();
+  const float* g = gt.data.data();
+  for (size_t i = 0; i < n; ++i) {
+    const bool usable = BothUsable(p[i], g[i]);
+    max_p = std::max(max_p, usable ? p[i] : 0.0f);
+    min_g = std::min(min_g, usable ? g[i] : std::numeric_limits<float>::max());
+  }
+  if (static_cast<double>(max_p) / min_g < 300.0) return;
   const double ratio = MedianPredictionOverGroundTruth(pred, gt);
   if (ratio >= 300.0 && ratio <= 3000.0) {
     Fail("frame ", frame_id, ": median prediction / ground truth is ", ratio,

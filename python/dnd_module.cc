@@ -6,6 +6,8 @@
 //   dnd.write_depth(path, array, format="auto", scale=0)
 //   dnd.evaluate(split, predictions, protocol="dnd", kind="metric_depth", ...) -> RESULT.json dict
 //   dnd.Evaluator(split, protocol="dnd", ...) with .add(frame_id, pred) and .result()
+//   dnd.GroundTruth(split, threads=0)         a split's test ground truth and masks, decoded
+//                                             once; pass it as `split` to the two above
 //   dnd.Error                                 every bad input, with the CLI's one-line message
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -14,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "core/split.h"
@@ -62,8 +65,10 @@ DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
     }
     Fail(what, ": prediction must be a 2-D (H, W) array, got shape (", shape, ")");
   }
-  DepthMap depth(static_cast<int>(array.shape(1)), static_cast<int>(array.shape(0)));
-  std::copy(array.data(), array.data() + array.size(), depth.data.begin());
+  DepthMap depth;  // filled by one copy (constructing it at its size would zero it first)
+  depth.width = static_cast<int>(array.shape(1));
+  depth.height = static_cast<int>(array.shape(0));
+  depth.data.assign(array.data(), array.data() + array.size());
   return depth;
 }
 
@@ -84,41 +89,44 @@ EvaluateOptions MakeOptions(const std::string& protocol, const std::string& name
   return options;
 }
 
-// Evaluates in-memory predictions with the GIL released; returns the RESULT.json dict.
-py::object EvaluateInMemory(const Split& split, const EvaluateOptions& options, PredictionKind kind,
-                            std::map<std::string, DepthMap> predictions) {
-  PredictionInfo info;
-  info.kind = kind;
-  const PredictionSource source = PredictionSource::FromMemory(info, std::move(predictions));
-  EvaluationResult result;
-  {
-    py::gil_scoped_release release;
-    result = Evaluate(split, source, options);
-  }
-  return JsonToPython(ResultToJson(result));
+// Ground truth decoded once (dnd.GroundTruth), shared by the evaluations that use it.
+// (Not const: pybind11's holder is shared_ptr<EvalGroundTruth>; Python gets no mutator.)
+using GroundTruthPtr = std::shared_ptr<EvalGroundTruth>;
+// What evaluate() and Evaluator take as `split`: a dnd.GroundTruth or a split folder.
+using SplitArg = std::variant<GroundTruthPtr, std::string>;
+
+// Reads a split's test ground truth and masks with the GIL released.
+GroundTruthPtr ReadGroundTruth(const std::string& split_dir, int threads) {
+  py::gil_scoped_release release;
+  return std::make_shared<EvalGroundTruth>(EvalGroundTruth::Read(ReadSplit(split_dir), threads));
 }
 
 // Evaluation inside a training loop: predictions are added by frame id (copied), result()
-// evaluates them against the split read once at construction.
+// evaluates them against the split read once at construction, and against its ground truth
+// decoded once when constructed from a dnd.GroundTruth (else read from the files each time).
 class Evaluator {
  public:
-  Evaluator(const std::string& split_dir, EvaluateOptions options, PredictionKind kind)
-      : split_(ReadSplit(split_dir)), options_(std::move(options)), kind_(kind) {}
+  Evaluator(const SplitArg& split, EvaluateOptions options, PredictionKind kind)
+      : options_(std::move(options)), kind_(kind) {
+    if (const auto* ground_truth = std::get_if<GroundTruthPtr>(&split)) {
+      ground_truth_ = *ground_truth;
+    } else {
+      split_ = ReadSplit(std::get<std::string>(split));
+    }
+  }
 
   // Adds (or replaces) the prediction of `frame_id`; throws for ids the split lacks.
   void Add(const std::string& frame_id, const py::handle& pred) {
-    if (split_.FindFrame(frame_id) < 0) {
-      Fail(split_.dir.string(), ": frame '", frame_id, "' is not in the split");
+    if (GetSplit().FindFrame(frame_id) < 0) {
+      Fail(GetSplit().dir.string(), ": frame '", frame_id, "' is not in the split");
     }
     predictions_[frame_id] = ArrayToDepth(pred, "frame " + frame_id);
   }
 
   // Evaluates the added predictions (kept: more may be added and result() called again).
-  py::object Result() const { return EvaluateInMemory(split_, options_, kind_, predictions_); }
+  py::object Result() const { return EvaluateAndConvert(predictions_); }
   // Evaluates the added predictions and forgets them (no copy).
-  py::object TakeResult() {
-    return EvaluateInMemory(split_, options_, kind_, std::move(predictions_));
-  }
+  py::object TakeResult() { return EvaluateAndConvert(std::move(predictions_)); }
 
   // Forgets the added predictions.
   void Clear() { predictions_.clear(); }
@@ -126,13 +134,30 @@ class Evaluator {
   size_t Size() const { return predictions_.size(); }
 
  private:
-  Split split_;
+  const Split& GetSplit() const { return ground_truth_ ? ground_truth_->split : split_; }
+
+  // Evaluates `predictions` with the GIL released; returns the RESULT.json dict.
+  py::object EvaluateAndConvert(std::map<std::string, DepthMap> predictions) const {
+    PredictionInfo info;
+    info.kind = kind_;
+    const PredictionSource source = PredictionSource::FromMemory(info, std::move(predictions));
+    EvaluationResult result;
+    {
+      py::gil_scoped_release release;
+      result = ground_truth_ ? Evaluate(*ground_truth_, source, options_)
+                             : Evaluate(split_, source, options_);
+    }
+    return JsonToPython(ResultToJson(result));
+  }
+
+  GroundTruthPtr ground_truth_;
+  Split split_;  // when ground_truth_ is null
   EvaluateOptions options_;
   PredictionKind kind_;
   std::map<std::string, DepthMap> predictions_;
 };
 
-Evaluator MakeEvaluator(const std::string& split, const std::string& protocol,
+Evaluator MakeEvaluator(const SplitArg& split, const std::string& protocol,
                         const std::string& kind, const std::string& name, bool allow_missing,
                         int bootstrap, uint64_t seed, int threads, const std::string& resize,
                         const std::vector<double>& depth_bins) {
@@ -195,10 +220,26 @@ PYBIND11_MODULE(dnd, m) {
       "Writes a 2-D array (metres) as a depth file atomically; format auto takes it from the "
       "extension.");
 
+  py::class_<EvalGroundTruth, std::shared_ptr<EvalGroundTruth>>(
+      m, "GroundTruth",
+      "A split's test ground truth and masks, read and decoded once; pass it as `split` to "
+      "evaluate() or Evaluator() to evaluate against it from memory (the same result).")
+      .def(py::init(&ReadGroundTruth), py::arg("split"), py::arg("threads") = 0,
+           "Reads the split and decodes its test frames' ground truth and masks on `threads` "
+           "threads (0: all cores).")
+      .def_property_readonly(
+          "dir", [](const EvalGroundTruth& gt) { return gt.split.dir.string(); },
+          "The split folder.")
+      .def_property_readonly(
+          "hash", [](const EvalGroundTruth& gt) { return gt.split_hash; },
+          "SplitHash of the split when it was read.")
+      .def("__len__", &EvalGroundTruth::NumFrames,
+           "The number of test frames whose ground truth is held.");
+
   const std::vector<double> default_bins = EvaluateOptions().depth_bin_edges_m;
   m.def(
       "evaluate",
-      [](const std::string& split, const py::dict& predictions, const std::string& protocol,
+      [](const SplitArg& split, const py::dict& predictions, const std::string& protocol,
          const std::string& kind, const std::string& name, bool allow_missing, int bootstrap,
          uint64_t seed, int threads, const std::string& resize,
          const std::vector<double>& depth_bins) {
@@ -213,8 +254,9 @@ PYBIND11_MODULE(dnd, m) {
       py::arg("kind") = "metric_depth", py::arg("name") = "python",
       py::arg("allow_missing") = false, py::arg("bootstrap") = 1000, py::arg("seed") = 0,
       py::arg("threads") = 0, py::arg("resize") = "", py::arg("depth_bins") = default_bins,
-      "Evaluates predictions {frame_id: (H, W) array} on the split's test frames; returns the "
-      "RESULT.json dict of `dnd eval` (same defaults; resize '' keeps the protocol's).");
+      "Evaluates predictions {frame_id: (H, W) array} on the test frames of `split` (a folder, "
+      "or a dnd.GroundTruth to skip reading the ground truth again); returns the RESULT.json "
+      "dict of `dnd eval` (same defaults; resize '' keeps the protocol's).");
 
   py::class_<Evaluator>(m, "Evaluator",
                         "Collects predictions by frame id and evaluates them with result().")

@@ -95,6 +95,40 @@ class DndModuleTest(unittest.TestCase):
         with self.assertRaisesRegex(dnd.Error, "frame 'nope' is not in the split"):
             evaluator.add("nope", self.preds["f0"])
 
+    def test_ground_truth_equals_files(self):
+        # Ground truth decoded once gives the same dict, bit for bit, call after call.
+        gt = dnd.GroundTruth(self.split, threads=2)
+        self.assertEqual(len(gt), 4)
+        self.assertEqual(gt.hash, dnd.read_split(self.split)["hash"])
+        for options in (dict(), dict(bootstrap=0, depth_bins=[], threads=1)):
+            files = comparable(dnd.evaluate(self.split, self.preds, name="noisy", **options))
+            for _ in range(2):
+                self.assertEqual(comparable(dnd.evaluate(gt, self.preds, name="noisy", **options)),
+                                 files)
+        evaluator = dnd.Evaluator(gt, name="noisy")
+        for frame_id, pred in self.preds.items():
+            evaluator.add(frame_id, pred)
+        self.assertEqual(comparable(evaluator.result()),
+                         comparable(dnd.evaluate(self.split, self.preds, name="noisy")))
+        other = dnd.evaluate(gt, {i: p * 1.1 for i, p in self.preds.items()}, name="noisy")
+        self.assertNotEqual(comparable(other)["regions"], files["regions"])
+
+    def test_ground_truth_errors(self):
+        gt = dnd.GroundTruth(self.split)
+        extra = dict(self.preds)
+        extra["f9"] = self.preds["f0"]
+        with self.assertRaisesRegex(dnd.Error, "frame 'f9' is not in the split"):
+            dnd.evaluate(gt, extra)
+        with self.assertRaisesRegex(dnd.Error, "frame 'f9' is not in the split"):
+            dnd.Evaluator(gt).add("f9", self.preds["f0"])
+        wrong = dict(self.preds)
+        wrong["f2"] = np.ones((10, 10), np.float32)
+        with self.assertRaisesRegex(dnd.Error, r"^frame f2: prediction is 10x10 but ground truth "
+                                               r"is 64x48"):
+            dnd.evaluate(gt, wrong)
+        with self.assertRaisesRegex(dnd.Error, "nowhere"):
+            dnd.GroundTruth(os.path.join(self.root, "nowhere"))
+
     def test_errors_name_the_frame(self):
         wrong = dict(self.preds)
         wrong["f1"] = np.ones((10, 10), np.float32)

@@ -7,11 +7,13 @@ side by side in one run, on the same frames.
 
 Predictions are the ground truth times a seeded log-normal factor (sigma 0.1), held in memory.
 Both sides evaluate the split's test frames with ground truth in F+B, F and B over
-gt_valid_range_m with predictions clipped to it (protocol dnd). dnd.evaluate also reads the
-ground truth and masks from the split's files on every call and computes per-bin metrics;
-the NumPy side gets them already in memory and has no bootstrap or bins. Prints, for each, the
-best wall-clock and CPU seconds of --repeat runs and the speed-up over NumPy (CPU time is the
-fairer number on a loaded machine; both sides use one thread with --threads 1).
+gt_valid_range_m with predictions clipped to it (protocol dnd). dnd.evaluate is timed twice:
+on the split folder (it reads and decodes the ground truth and masks from the files on every
+call) and on a dnd.GroundTruth decoded once beforehand (ground truth in memory, as the NumPy
+side gets it; the training-loop use). Both must give the same dict. The NumPy side has no
+bootstrap or bins. Prints, for each, the best wall-clock and CPU seconds of --repeat runs and
+the speed-up over NumPy (CPU time is the fairer number on a loaded machine; both sides use one
+thread with --threads 1).
 """
 import argparse
 import importlib.util
@@ -74,21 +76,38 @@ def main():
     gt_stack, mask_stack = np.stack(gt), np.stack(mask)
     pred_stack = np.stack([pred[f["id"]] for f in frames])
 
+    start_cpu = time.process_time()
+    ground_truth = dnd.GroundTruth(args.split, threads=args.threads)
+    decode_cpu = time.process_time() - start_cpu
+    lean = dict(bootstrap=0, depth_bins=[], threads=args.threads)
+
+    def comparable(result):
+        return {k: v for k, v in result.items() if k != "provenance"}
+
+    for options in (lean, dict(threads=args.threads)):
+        if (comparable(dnd.evaluate(args.split, pred, **options)) !=
+                comparable(dnd.evaluate(ground_truth, pred, **options))):
+            sys.exit("error: dnd.evaluate on a dnd.GroundTruth differs from the split's files")
     runs = [
         ("NumPy formulas (arrays in memory)", lambda: numpy_metrics.evaluate(
             gt_stack, pred_stack, mask_stack, lo, hi, True)),
-        ("dnd.evaluate, no bins, bootstrap 0", lambda: dnd.evaluate(
-            args.split, pred, bootstrap=0, depth_bins=[], threads=args.threads)),
-        ("dnd.evaluate, defaults (bins, bootstrap 1000)", lambda: dnd.evaluate(
+        ("dnd.evaluate files, no bins, bootstrap 0", lambda: dnd.evaluate(
+            args.split, pred, **lean)),
+        ("dnd.evaluate files, defaults (bins, 1000)", lambda: dnd.evaluate(
             args.split, pred, threads=args.threads)),
+        ("dnd.evaluate GroundTruth, no bins, bootstrap 0", lambda: dnd.evaluate(
+            ground_truth, pred, **lean)),
+        ("dnd.evaluate GroundTruth, defaults (bins, 1000)", lambda: dnd.evaluate(
+            ground_truth, pred, threads=args.threads)),
     ]
-    print("%d images, %.1f Mpixel, NumPy %s, dnd.evaluate threads=%d, best of %d"
-          % (len(frames), pixels / 1e6, np.__version__, args.threads, args.repeat))
+    print("%d images, %.1f Mpixel, NumPy %s, dnd.evaluate threads=%d, best of %d; "
+          "dnd.GroundTruth decoded once in %.3f CPU-s (same dicts as from the files)"
+          % (len(frames), pixels / 1e6, np.__version__, args.threads, args.repeat, decode_cpu))
     base = None
     for name, fn in runs:
         wall, cpu = best_of(args.repeat, fn)
         base = base or (wall, cpu)
-        print("%-46s wall %7.3f s (%5.1fx)  CPU %7.3f s (%5.1fx)  %6.1f Mpixel/CPU-s"
+        print("%-48s wall %7.3f s (%5.1fx)  CPU %7.3f s (%5.1fx)  %6.1f Mpixel/CPU-s"
               % (name, wall, base[0] / wall, cpu, base[1] / cpu, pixels / cpu / 1e6))
 
 
