@@ -1,5 +1,6 @@
 #include "metrics/prediction.h"
 
+#include <algorithm>
 #include <set>
 
 #include "core_io/depth_io.h"
@@ -185,6 +186,18 @@ PredictionSource PredictionSource::FromMemory(PredictionInfo info,
   return source;
 }
 
+PredictionSource PredictionSource::FromLoader(
+    PredictionInfo info, const std::vector<std::string>& ids,
+    std::function<DepthMap(const std::string& id)> load) {
+  PredictionSource source = FromMemory(std::move(info), {});
+  for (const std::string& id : ids) {
+    if (source.stack_index_.emplace(id, 0).second) source.info_.frame_ids.push_back(id);
+  }
+  std::sort(source.info_.frame_ids.begin(), source.info_.frame_ids.end());
+  source.load_ = std::move(load);
+  return source;
+}
+
 bool PredictionSource::Has(const std::string& id) const {
   return is_stack_ ? stack_index_.count(id) > 0 : files_.count(id) > 0;
 }
@@ -193,7 +206,7 @@ DepthMap PredictionSource::Load(const std::string& id, int width, int height) co
   if (is_stack_) {
     auto it = stack_index_.find(id);
     if (it == stack_index_.end()) Fail(path_.string(), ": no prediction for frame '", id, "'");
-    return stack_[it->second];
+    return load_ ? load_(id) : stack_[it->second];
   }
   auto it = files_.find(id);
   if (it == files_.end()) Fail(path_.string(), ": no prediction for frame '", id, "'");

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -72,6 +73,11 @@ class PredictionSource {
   // Wraps in-memory predictions (frame id -> raw values, as stored; e.g. from Python) described
   // by `info` (its frame_ids become the map's ids, `file` is ignored); path() is empty.
   static PredictionSource FromMemory(PredictionInfo info, std::map<std::string, DepthMap> depths);
+  // Wraps predictions held elsewhere (e.g. NumPy arrays the caller keeps alive while the source
+  // is used), without copying them up front: `load(id)` returns the values of one of `ids` and
+  // must be thread-safe. Otherwise as FromMemory.
+  static PredictionSource FromLoader(PredictionInfo info, const std::vector<std::string>& ids,
+                                     std::function<DepthMap(const std::string& id)> load);
 
   // Returns the metadata.
   const PredictionInfo& info() const { return info_; }
@@ -97,6 +103,7 @@ class PredictionSource {
   std::map<std::string, std::vector<std::filesystem::path>> files_;  // folder: id -> files
   std::map<std::string, size_t> stack_index_;                        // stack: id -> slice
   std::vector<DepthMap> stack_;
+  std::function<DepthMap(const std::string&)> load_;  // FromLoader: ids in stack_index_
 };
 
 }  // namespace dnd

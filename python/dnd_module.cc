@@ -48,9 +48,9 @@ py::array DepthToArray(DepthMap depth) {
       owned->data.data(), free_when_done);
 }
 
-// Copies a 2-D array (anything NumPy converts to float32) into a DepthMap; `what` names the
-// array in the error for any other shape.
-DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
+// Returns `object` as a C-contiguous float32 array (converted when it is not one); `what`
+// names the array in the error for anything not 2-D.
+FloatArray ToFloatArray(const py::handle& object, const std::string& what) {
   FloatArray array;
   try {
     array = py::cast<FloatArray>(object);
@@ -65,11 +65,23 @@ DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
     }
     Fail(what, ": prediction must be a 2-D (H, W) array, got shape (", shape, ")");
   }
+  return array;
+}
+
+// Copies (H, W) float32 values at `data` into a DepthMap (needs no GIL).
+DepthMap CopyToDepth(const float* data, py::ssize_t height, py::ssize_t width) {
   DepthMap depth;  // filled by one copy (constructing it at its size would zero it first)
-  depth.width = static_cast<int>(array.shape(1));
-  depth.height = static_cast<int>(array.shape(0));
-  depth.data.assign(array.data(), array.data() + array.size());
+  depth.width = static_cast<int>(width);
+  depth.height = static_cast<int>(height);
+  depth.data.assign(data, data + height * width);
   return depth;
+}
+
+// Copies a 2-D array (anything NumPy converts to float32) into a DepthMap; `what` names the
+// array in the error for any other shape.
+DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
+  const FloatArray array = ToFloatArray(object, what);
+  return CopyToDepth(array.data(), array.shape(0), array.shape(1));
 }
 
 // The options every evaluation call shares, as `dnd eval`'s defaults.
@@ -117,16 +129,40 @@ class Evaluator {
 
   // Adds (or replaces) the prediction of `frame_id`; throws for ids the split lacks.
   void Add(const std::string& frame_id, const py::handle& pred) {
-    if (GetSplit().FindFrame(frame_id) < 0) {
-      Fail(GetSplit().dir.string(), ": frame '", frame_id, "' is not in the split");
-    }
+    CheckFrame(frame_id);
     predictions_[frame_id] = ArrayToDepth(pred, "frame " + frame_id);
   }
 
+  // Evaluates `predictions` {frame_id: array} without copying them first (each is copied
+  // when its frame is evaluated, on the evaluation's threads); the added ones are ignored.
+  py::object EvaluateDict(const py::dict& predictions) const {
+    // The arrays (converted where they were not float32) stay referenced here while the
+    // evaluation reads them without the GIL.
+    std::vector<FloatArray> arrays;
+    struct View {
+      const float* data;
+      py::ssize_t height, width;
+    };
+    std::map<std::string, View> views;
+    std::vector<std::string> ids;
+    for (const auto& [key, value] : predictions) {
+      const std::string id = py::str(key).cast<std::string>();
+      CheckFrame(id);
+      arrays.push_back(ToFloatArray(value, "frame " + id));
+      views[id] = {arrays.back().data(), arrays.back().shape(0), arrays.back().shape(1)};
+      ids.push_back(id);
+    }
+    return EvaluateSource(PredictionSource::FromLoader(
+        Info(), ids, [&views](const std::string& id) {
+          const View& view = views.at(id);
+          return CopyToDepth(view.data, view.height, view.width);
+        }));
+  }
+
   // Evaluates the added predictions (kept: more may be added and result() called again).
-  py::object Result() const { return EvaluateAndConvert(predictions_); }
-  // Evaluates the added predictions and forgets them (no copy).
-  py::object TakeResult() { return EvaluateAndConvert(std::move(predictions_)); }
+  py::object Result() const {
+    return EvaluateSource(PredictionSource::FromMemory(Info(), predictions_));
+  }
 
   // Forgets the added predictions.
   void Clear() { predictions_.clear(); }
@@ -136,11 +172,21 @@ class Evaluator {
  private:
   const Split& GetSplit() const { return ground_truth_ ? ground_truth_->split : split_; }
 
-  // Evaluates `predictions` with the GIL released; returns the RESULT.json dict.
-  py::object EvaluateAndConvert(std::map<std::string, DepthMap> predictions) const {
+  // Throws for an id the split lacks.
+  void CheckFrame(const std::string& frame_id) const {
+    if (GetSplit().FindFrame(frame_id) < 0) {
+      Fail(GetSplit().dir.string(), ": frame '", frame_id, "' is not in the split");
+    }
+  }
+
+  PredictionInfo Info() const {
     PredictionInfo info;
     info.kind = kind_;
-    const PredictionSource source = PredictionSource::FromMemory(info, std::move(predictions));
+    return info;
+  }
+
+  // Evaluates `source` with the GIL released; returns the RESULT.json dict.
+  py::object EvaluateSource(const PredictionSource& source) const {
     EvaluationResult result;
     {
       py::gil_scoped_release release;
@@ -243,12 +289,9 @@ PYBIND11_MODULE(dnd, m) {
          const std::string& kind, const std::string& name, bool allow_missing, int bootstrap,
          uint64_t seed, int threads, const std::string& resize,
          const std::vector<double>& depth_bins) {
-        Evaluator evaluator = MakeEvaluator(split, protocol, kind, name, allow_missing, bootstrap,
-                                            seed, threads, resize, depth_bins);
-        for (const auto& [id, pred] : predictions) {
-          evaluator.Add(py::str(id).cast<std::string>(), pred);
-        }
-        return evaluator.TakeResult();
+        return MakeEvaluator(split, protocol, kind, name, allow_missing, bootstrap, seed,
+                             threads, resize, depth_bins)
+            .EvaluateDict(predictions);
       },
       py::arg("split"), py::arg("predictions"), py::arg("protocol") = "dnd",
       py::arg("kind") = "metric_depth", py::arg("name") = "python",

@@ -14,8 +14,16 @@ side gets it; the training-loop use). Both must give the same dict. The NumPy si
 bootstrap or bins. Prints, for each, the best wall-clock and CPU seconds of --repeat runs and
 the speed-up over NumPy (CPU time is the fairer number on a loaded machine; both sides use one
 thread with --threads 1).
+
+On this VM a page fault is expensive, and glibc's malloc returns large freed blocks to the
+kernel or keeps them depending on what the process allocated before (its dynamic mmap and
+trim thresholds), so NumPy's per-image float64 temporaries either fault afresh on every call
+or are recycled: the same NumPy run took 0.15 or 1.6 CPU-s (94K or 353K page faults). By
+default both sides therefore run with fixed thresholds (mallopt: blocks up to 256 MB come
+from the heap and the heap is never trimmed below 1 GB); --default-malloc keeps glibc's.
 """
 import argparse
+import ctypes
 import importlib.util
 import os
 import sys
@@ -52,7 +60,15 @@ def main():
     parser.add_argument("--split", required=True)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--default-malloc", action="store_true",
+                        help="keep glibc's dynamic mmap/trim thresholds (see above)")
     args = parser.parse_args()
+    if not args.default_malloc:
+        libc = ctypes.CDLL("libc.so.6")
+        m_trim_threshold, m_mmap_threshold = -1, -3
+        if not (libc.mallopt(m_mmap_threshold, 256 << 20) and
+                libc.mallopt(m_trim_threshold, 1 << 30)):
+            sys.exit("error: mallopt failed (pass --default-malloc)")
     numpy_metrics = load_numpy_metrics()
     split = dnd.read_split(args.split)
     lo, hi = split["info"]["gt_valid_range_m"]
@@ -100,9 +116,10 @@ def main():
         ("dnd.evaluate GroundTruth, defaults (bins, 1000)", lambda: dnd.evaluate(
             ground_truth, pred, threads=args.threads)),
     ]
-    print("%d images, %.1f Mpixel, NumPy %s, dnd.evaluate threads=%d, best of %d; "
+    print("%d images, %.1f Mpixel, NumPy %s, dnd.evaluate threads=%d, best of %d, %s malloc; "
           "dnd.GroundTruth decoded once in %.3f CPU-s (same dicts as from the files)"
-          % (len(frames), pixels / 1e6, np.__version__, args.threads, args.repeat, decode_cpu))
+          % (len(frames), pixels / 1e6, np.__version__, args.threads, args.repeat,
+             "glibc's default" if args.default_malloc else "fixed-threshold", decode_cpu))
     base = None
     for name, fn in runs:
         wall, cpu = best_of(args.repeat, fn)
