@@ -40,6 +40,34 @@ std::pair<uint32_t, size_t> FindRankBin(const std::vector<uint32_t>& histogram, 
   return {bin, rank - below};
 }
 
+// The largest p[i] and the smallest g[i] over the pixels where both are usable (0 and FLT_MAX
+// when there is none), in one pass on the bit patterns, which the compiler vectorizes (a float
+// max/min reduction it would not): a float is usable when its pattern lies in [1, kMaxBits]
+// (positive, finite, not zero), where patterns order as the floats. Unsigned max/min need
+// SSE4.1, hence a clone for x86-64-v3 beside the baseline one.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("arch=x86-64-v3", "default")))
+#endif
+void UsableBounds(const float* p, const float* g, size_t n, float* max_p, float* min_g) {
+  constexpr uint32_t kMaxBits = 0x7f7fffff;  // FLT_MAX
+  constexpr size_t kBlock = 256;
+  uint32_t block_p[kBlock], block_g[kBlock];
+  uint32_t max_bits = 0, min_bits = kMaxBits;
+  for (size_t start = 0; start < n; start += kBlock) {
+    const size_t size = std::min(kBlock, n - start);
+    std::memcpy(block_p, p + start, size * sizeof(float));
+    std::memcpy(block_g, g + start, size * sizeof(float));
+    for (size_t i = 0; i < size; ++i) {
+      const uint32_t usable = 0u - static_cast<uint32_t>((block_p[i] - 1u < kMaxBits) &
+                                                         (block_g[i] - 1u < kMaxBits));
+      max_bits = std::max(max_bits, block_p[i] & usable);
+      min_bits = std::min(min_bits, (block_g[i] & usable) | (kMaxBits & ~usable));
+    }
+  }
+  std::memcpy(max_p, &max_bits, sizeof(float));
+  std::memcpy(min_g, &min_bits, sizeof(float));
+}
+
 }  // namespace
 
 void CheckPredictionHasValues(const DepthMap& pred, const std::string& frame_id) {
@@ -95,17 +123,11 @@ double MedianPredictionOverGroundTruth(const DepthMap& pred, const DepthMap& gt)
 void CheckMetricPredictionUnits(const DepthMap& pred, const DepthMap& gt,
                                 const std::string& frame_id) {
   // The ratio of the medians is at most max(pred) / min(gt) over the same pixels: when that is
-  // below 300 the medians are not needed (one pass the compiler vectorizes).
-  float max_p = 0, min_g = std::numeric_limits<float>::max();
-  const size_t n = std::min(pred.data.size(), gt.data.size());
-  const float* p = pred.data.data();
-  const float* g = gt.data.data();
-  for (size_t i = 0; i < n; ++i) {
-    const bool usable = BothUsable(p[i], g[i]);
-    max_p = std::max(max_p, usable ? p[i] : 0.0f);
-    min_g = std::min(min_g, usable ? g[i] : std::numeric_limits<float>::max());
-  }
-  if (static_cast<double>(max_p) / min_g < 300.0) return;
+  // below 300 the medians are not needed.
+  float max_pred, min_gt;
+  UsableBounds(pred.data.data(), gt.data.data(), std::min(pred.data.size(), gt.data.size()),
+               &max_pred, &min_gt);
+  if (static_cast<double>(max_pred) / min_gt < 300.0) return;
   const double ratio = MedianPredictionOverGroundTruth(pred, gt);
   if (ratio >= 300.0 && ratio <= 3000.0) {
     Fail("frame ", frame_id, ": median prediction / ground truth is ", ratio,
