@@ -145,8 +145,9 @@ struct ImageSums {
 
 // One fused pass over an image: ground-truth validity, prediction handling, region split and
 // all sums, branch-free in SIMD registers (invalid pixels are computed and masked out).
-// `mask` may be null (every pixel counts as background). Uses 8 lanes (AVX2 / AVX-512) when
-// the CPU has them, else 4 (SSE2 / NEON); results agree to float rounding.
+// `mask` may be null (every pixel counts as background). Sums 8 lanes (AVX2, and AVX-512,
+// which computes 16 pixels at a time and gives the AVX2 sums bit for bit) when the CPU has
+// them, else 4 (SSE2 / NEON); the 4- and 8-lane results agree to float rounding.
 ImageSums AccumulateImage(const float* pred, const float* gt, const uint16_t* mask, int width,
                           int height, const KernelOptions& options);
 
@@ -168,6 +169,10 @@ const char* KernelInstructionSet();
 
 // Forces the portable 4-lane kernel even where AVX2 is available (tests check both paths).
 void ForceBaselineKernel(bool force);
+
+// Forces the kernel whose KernelInstructionSet() name begins with `name` ("baseline", "avx2",
+// "avx512"; "" for this CPU's best); returns false, changing nothing, when this CPU lacks it.
+bool ForceKernel(const std::string& name);
 
 // Natural logarithm of four floats at once (relative error below 2e-7 for normal inputs); the
 // kernel's vectorised logarithm, exposed for tests.

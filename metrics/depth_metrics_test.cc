@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -393,6 +394,49 @@ TEST_P(FusedKernel, DoubleSumsStayAccurateOverManyPixels) {
   EXPECT_EQ(m.num_pixels, static_cast<int64_t>(w) * h);
   EXPECT_NEAR(m.abs_rel, 0.1, 1e-6);
   EXPECT_NEAR(m.mae_m, 0.3, 1e-6);
+}
+
+// The AVX-512 kernel computes 16 pixels at a time and sums them as two vectors of 8: the sums
+// must be those of the AVX2 kernel bit for bit, with and without bins, on rows whose length
+// leaves an odd vector of 8 and a tail.
+TEST(FusedKernel, Avx512SumsEqualAvx2BitForBit) {
+  if (!ForceKernel("avx512") || !ForceKernel("avx2")) {
+    ForceKernel("");
+    GTEST_SKIP() << "this CPU lacks AVX2 or AVX-512";
+  }
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> depth(0.05f, 12.0f), noise(-0.5f, 0.5f), unit(0.0f, 1.0f);
+  const std::vector<double> edges = {0.5, 2.0, 4.0, 8.0};
+  for (const int w : {8, 24, 41, 203, 640}) {
+    const int h = 13;
+    std::vector<float> g(w * h), d(w * h);
+    std::vector<uint16_t> mask(w * h);
+    for (int i = 0; i < w * h; ++i) {
+      g[i] = unit(rng) < 0.1f ? 0.0f : depth(rng);
+      d[i] = unit(rng) < 0.02f ? (unit(rng) < 0.5f ? kNaNf : -1.0f) : g[i] * std::exp(noise(rng));
+      mask[i] = (i % w) > w / 3 && (i % w) < w / 2 + 3 ? 1 : 0;  // F in part of each row
+    }
+    KernelOptions k;
+    k.crop = w > 100 ? PixelRect{3, 1, w - 2, h} : PixelRect{};
+    ImageSums sums[2];
+    std::vector<ImageSums> bins[2];
+    for (int kernel = 0; kernel < 2; ++kernel) {
+      ASSERT_TRUE(ForceKernel(kernel == 0 ? "avx2" : "avx512"));
+      sums[kernel] = AccumulateImageWithBins(d.data(), g.data(), mask.data(), w, h, k, edges,
+                                             &bins[kernel]);
+    }
+    ForceKernel("");
+    const auto same = [](const MetricSums& a, const MetricSums& b) {
+      return std::memcmp(&a, &b, sizeof(MetricSums)) == 0;
+    };
+    EXPECT_TRUE(same(sums[0].f, sums[1].f)) << "width " << w << " F";
+    EXPECT_TRUE(same(sums[0].b, sums[1].b)) << "width " << w << " B";
+    EXPECT_EQ(sums[0].pred_nan, sums[1].pred_nan) << "width " << w;
+    for (size_t b = 0; b < edges.size(); ++b) {
+      EXPECT_TRUE(same(bins[0][b].f, bins[1][b].f)) << "width " << w << " bin " << b << " F";
+      EXPECT_TRUE(same(bins[0][b].b, bins[1][b].b)) << "width " << w << " bin " << b << " B";
+    }
+  }
 }
 
 TEST(Protocol, Crops) {
