@@ -6,6 +6,8 @@
 //   dnd.write_depth(path, array, format="auto", scale=0)
 //   dnd.evaluate(split, predictions, protocol="dnd", kind="metric_depth", ...) -> RESULT.json dict
 //   dnd.Evaluator(split, protocol="dnd", ...) with .add(frame_id, pred) and .result()
+//   dnd.GroundTruth(split, threads=0)         a split's test ground truth and masks, decoded
+//                                             once; pass it as `split` to the two above
 //   dnd.Error                                 every bad input, with the CLI's one-line message
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -14,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "core/split.h"
@@ -45,9 +48,9 @@ py::array DepthToArray(DepthMap depth) {
       owned->data.data(), free_when_done);
 }
 
-// Copies a 2-D array (anything NumPy converts to float32) into a DepthMap; `what` names the
-// array in the error for any other shape.
-DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
+// Returns `object` as a C-contiguous float32 array (converted when it is not one); `what`
+// names the array in the error for anything not 2-D.
+FloatArray ToFloatArray(const py::handle& object, const std::string& what) {
   FloatArray array;
   try {
     array = py::cast<FloatArray>(object);
@@ -62,9 +65,23 @@ DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
     }
     Fail(what, ": prediction must be a 2-D (H, W) array, got shape (", shape, ")");
   }
-  DepthMap depth(static_cast<int>(array.shape(1)), static_cast<int>(array.shape(0)));
-  std::copy(array.data(), array.data() + array.size(), depth.data.begin());
+  return array;
+}
+
+// Copies (H, W) float32 values at `data` into a DepthMap (needs no GIL).
+DepthMap CopyToDepth(const float* data, py::ssize_t height, py::ssize_t width) {
+  DepthMap depth;  // filled by one copy (constructing it at its size would zero it first)
+  depth.width = static_cast<int>(width);
+  depth.height = static_cast<int>(height);
+  depth.data.assign(data, data + height * width);
   return depth;
+}
+
+// Copies a 2-D array (anything NumPy converts to float32) into a DepthMap; `what` names the
+// array in the error for any other shape.
+DepthMap ArrayToDepth(const py::handle& object, const std::string& what) {
+  const FloatArray array = ToFloatArray(object, what);
+  return CopyToDepth(array.data(), array.shape(0), array.shape(1));
 }
 
 // The options every evaluation call shares, as `dnd eval`'s defaults.
@@ -84,40 +101,67 @@ EvaluateOptions MakeOptions(const std::string& protocol, const std::string& name
   return options;
 }
 
-// Evaluates in-memory predictions with the GIL released; returns the RESULT.json dict.
-py::object EvaluateInMemory(const Split& split, const EvaluateOptions& options, PredictionKind kind,
-                            std::map<std::string, DepthMap> predictions) {
-  PredictionInfo info;
-  info.kind = kind;
-  const PredictionSource source = PredictionSource::FromMemory(info, std::move(predictions));
-  EvaluationResult result;
-  {
-    py::gil_scoped_release release;
-    result = Evaluate(split, source, options);
-  }
-  return JsonToPython(ResultToJson(result));
+// Ground truth decoded once (dnd.GroundTruth), shared by the evaluations that use it.
+// (Not const: pybind11's holder is shared_ptr<EvalGroundTruth>; Python gets no mutator.)
+using GroundTruthPtr = std::shared_ptr<EvalGroundTruth>;
+// What evaluate() and Evaluator take as `split`: a dnd.GroundTruth or a split folder.
+using SplitArg = std::variant<GroundTruthPtr, std::string>;
+
+// Reads a split's test ground truth and masks with the GIL released.
+GroundTruthPtr ReadGroundTruth(const std::string& split_dir, int threads) {
+  py::gil_scoped_release release;
+  return std::make_shared<EvalGroundTruth>(EvalGroundTruth::Read(ReadSplit(split_dir), threads));
 }
 
 // Evaluation inside a training loop: predictions are added by frame id (copied), result()
-// evaluates them against the split read once at construction.
+// evaluates them against the split read once at construction, and against its ground truth
+// decoded once when constructed from a dnd.GroundTruth (else read from the files each time).
 class Evaluator {
  public:
-  Evaluator(const std::string& split_dir, EvaluateOptions options, PredictionKind kind)
-      : split_(ReadSplit(split_dir)), options_(std::move(options)), kind_(kind) {}
+  Evaluator(const SplitArg& split, EvaluateOptions options, PredictionKind kind)
+      : options_(std::move(options)), kind_(kind) {
+    if (const auto* ground_truth = std::get_if<GroundTruthPtr>(&split)) {
+      ground_truth_ = *ground_truth;
+    } else {
+      split_ = ReadSplit(std::get<std::string>(split));
+    }
+  }
 
   // Adds (or replaces) the prediction of `frame_id`; throws for ids the split lacks.
   void Add(const std::string& frame_id, const py::handle& pred) {
-    if (split_.FindFrame(frame_id) < 0) {
-      Fail(split_.dir.string(), ": frame '", frame_id, "' is not in the split");
-    }
+    CheckFrame(frame_id);
     predictions_[frame_id] = ArrayToDepth(pred, "frame " + frame_id);
   }
 
+  // Evaluates `predictions` {frame_id: array} without copying them first (each is copied
+  // when its frame is evaluated, on the evaluation's threads); the added ones are ignored.
+  py::object EvaluateDict(const py::dict& predictions) const {
+    // The arrays (converted where they were not float32) stay referenced here while the
+    // evaluation reads them without the GIL.
+    std::vector<FloatArray> arrays;
+    struct View {
+      const float* data;
+      py::ssize_t height, width;
+    };
+    std::map<std::string, View> views;
+    std::vector<std::string> ids;
+    for (const auto& [key, value] : predictions) {
+      const std::string id = py::str(key).cast<std::string>();
+      CheckFrame(id);
+      arrays.push_back(ToFloatArray(value, "frame " + id));
+      views[id] = {arrays.back().data(), arrays.back().shape(0), arrays.back().shape(1)};
+      ids.push_back(id);
+    }
+    return EvaluateSource(PredictionSource::FromLoader(
+        Info(), ids, [&views](const std::string& id) {
+          const View& view = views.at(id);
+          return CopyToDepth(view.data, view.height, view.width);
+        }));
+  }
+
   // Evaluates the added predictions (kept: more may be added and result() called again).
-  py::object Result() const { return EvaluateInMemory(split_, options_, kind_, predictions_); }
-  // Evaluates the added predictions and forgets them (no copy).
-  py::object TakeResult() {
-    return EvaluateInMemory(split_, options_, kind_, std::move(predictions_));
+  py::object Result() const {
+    return EvaluateSource(PredictionSource::FromMemory(Info(), predictions_));
   }
 
   // Forgets the added predictions.
@@ -126,13 +170,40 @@ class Evaluator {
   size_t Size() const { return predictions_.size(); }
 
  private:
-  Split split_;
+  const Split& GetSplit() const { return ground_truth_ ? ground_truth_->split : split_; }
+
+  // Throws for an id the split lacks.
+  void CheckFrame(const std::string& frame_id) const {
+    if (GetSplit().FindFrame(frame_id) < 0) {
+      Fail(GetSplit().dir.string(), ": frame '", frame_id, "' is not in the split");
+    }
+  }
+
+  PredictionInfo Info() const {
+    PredictionInfo info;
+    info.kind = kind_;
+    return info;
+  }
+
+  // Evaluates `source` with the GIL released; returns the RESULT.json dict.
+  py::object EvaluateSource(const PredictionSource& source) const {
+    EvaluationResult result;
+    {
+      py::gil_scoped_release release;
+      result = ground_truth_ ? Evaluate(*ground_truth_, source, options_)
+                             : Evaluate(split_, source, options_);
+    }
+    return JsonToPython(ResultToJson(result));
+  }
+
+  GroundTruthPtr ground_truth_;
+  Split split_;  // when ground_truth_ is null
   EvaluateOptions options_;
   PredictionKind kind_;
   std::map<std::string, DepthMap> predictions_;
 };
 
-Evaluator MakeEvaluator(const std::string& split, const std::string& protocol,
+Evaluator MakeEvaluator(const SplitArg& split, const std::string& protocol,
                         const std::string& kind, const std::string& name, bool allow_missing,
                         int bootstrap, uint64_t seed, int threads, const std::string& resize,
                         const std::vector<double>& depth_bins) {
@@ -195,26 +266,40 @@ PYBIND11_MODULE(dnd, m) {
       "Writes a 2-D array (metres) as a depth file atomically; format auto takes it from the "
       "extension.");
 
+  py::class_<EvalGroundTruth, std::shared_ptr<EvalGroundTruth>>(
+      m, "GroundTruth",
+      "A split's test ground truth and masks, read and decoded once; pass it as `split` to "
+      "evaluate() or Evaluator() to evaluate against it from memory (the same result).")
+      .def(py::init(&ReadGroundTruth), py::arg("split"), py::arg("threads") = 0,
+           "Reads the split and decodes its test frames' ground truth and masks on `threads` "
+           "threads (0: all cores).")
+      .def_property_readonly(
+          "dir", [](const EvalGroundTruth& gt) { return gt.split.dir.string(); },
+          "The split folder.")
+      .def_property_readonly(
+          "hash", [](const EvalGroundTruth& gt) { return gt.split_hash; },
+          "SplitHash of the split when it was read.")
+      .def("__len__", &EvalGroundTruth::NumFrames,
+           "The number of test frames whose ground truth is held.");
+
   const std::vector<double> default_bins = EvaluateOptions().depth_bin_edges_m;
   m.def(
       "evaluate",
-      [](const std::string& split, const py::dict& predictions, const std::string& protocol,
+      [](const SplitArg& split, const py::dict& predictions, const std::string& protocol,
          const std::string& kind, const std::string& name, bool allow_missing, int bootstrap,
          uint64_t seed, int threads, const std::string& resize,
          const std::vector<double>& depth_bins) {
-        Evaluator evaluator = MakeEvaluator(split, protocol, kind, name, allow_missing, bootstrap,
-                                            seed, threads, resize, depth_bins);
-        for (const auto& [id, pred] : predictions) {
-          evaluator.Add(py::str(id).cast<std::string>(), pred);
-        }
-        return evaluator.TakeResult();
+        return MakeEvaluator(split, protocol, kind, name, allow_missing, bootstrap, seed,
+                             threads, resize, depth_bins)
+            .EvaluateDict(predictions);
       },
       py::arg("split"), py::arg("predictions"), py::arg("protocol") = "dnd",
       py::arg("kind") = "metric_depth", py::arg("name") = "python",
       py::arg("allow_missing") = false, py::arg("bootstrap") = 1000, py::arg("seed") = 0,
       py::arg("threads") = 0, py::arg("resize") = "", py::arg("depth_bins") = default_bins,
-      "Evaluates predictions {frame_id: (H, W) array} on the split's test frames; returns the "
-      "RESULT.json dict of `dnd eval` (same defaults; resize '' keeps the protocol's).");
+      "Evaluates predictions {frame_id: (H, W) array} on the test frames of `split` (a folder, "
+      "or a dnd.GroundTruth to skip reading the ground truth again); returns the RESULT.json "
+      "dict of `dnd eval` (same defaults; resize '' keeps the protocol's).");
 
   py::class_<Evaluator>(m, "Evaluator",
                         "Collects predictions by frame id and evaluates them with result().")
