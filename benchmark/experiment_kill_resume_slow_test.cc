@@ -1,5 +1,7 @@
 // Kill and resume of `dnd experiment run` (issue 17): the runner is sent SIGKILL at 4 seeded
-// points in time (its cells' children die with it), and the rerun of the same command must
+// points of its progress (after a seeded number of finished cells, plus a seeded delay into the
+// next one, so a loaded machine cannot make the run finish first; its cells' children die with
+// it), and the rerun of the same command must
 // finish with a table.csv byte-identical to an uninterrupted run's, leaving no cell lock.
 // Three classical fills on a small synthetic split, smoke budget, through the built binary.
 #include <gtest/gtest.h>
@@ -24,6 +26,17 @@ namespace {
 
 namespace fs = std::filesystem;
 using testing_dnd::RunDnd;
+
+// Returns the number of finished cells under OUT/cells (each has its cell.json).
+int FinishedCells(const fs::path& out) {
+  std::error_code error;
+  int count = 0;
+  for (fs::directory_iterator it(out / "cells", error), end; !error && it != end;
+       it.increment(error)) {
+    count += fs::exists(it->path() / "cell.json", error) ? 1 : 0;
+  }
+  return count;
+}
 using testing_dnd::RunResult;
 
 const char* kFills = R"({
@@ -66,23 +79,37 @@ TEST(ExperimentKillResume, TheRerunAfterSigkillGivesTheSameTable) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string table = ReadFileToString(root / "ref" / "table.csv");
   ASSERT_NE(table.find("ip_basic"), std::string::npos) << table;
-  std::printf("experiment run: uninterrupted %.2f s\n", reference_s);
+  const int cells = FinishedCells(root / "ref");
+  ASSERT_GE(cells, 2) << "the reference run has too few cells to kill between";
+  std::printf("experiment run: uninterrupted %.2f s, %d cells\n", reference_s, cells);
 
   std::mt19937 rng(1702);
-  std::uniform_real_distribution<double> when(0.1, 0.9);
+  // After 0 .. cells-1 finished cells, then 0-100 ms into the next one.
+  std::uniform_int_distribution<int> after_cells(0, cells - 1);
+  std::uniform_real_distribution<double> into_next_s(0.0, 0.1);
   int killed = 0;
   for (int k = 0; k < 4; ++k) {
-    const double delay_s = when(rng) * reference_s;
-    SCOPED_TRACE("kill " + std::to_string(k) + " at " + std::to_string(delay_s) + " s");
+    const int after = after_cells(rng);
+    const double delay_s = into_next_s(rng);
+    SCOPED_TRACE("kill " + std::to_string(k) + " after " + std::to_string(after) + " cells + " +
+                 std::to_string(delay_s) + " s");
     const fs::path out = root / ("out_" + std::to_string(k));
     const pid_t pid = testing_dnd::StartDnd(command(out), root, root / "log.txt");
-    std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
-    ::kill(pid, SIGKILL);
     int status = 0;
-    ::waitpid(pid, &status, 0);
+    bool exited = false;
+    while (!exited && FinishedCells(out) < after) {
+      exited = ::waitpid(pid, &status, WNOHANG) == pid;
+      if (!exited) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    if (!exited) {
+      std::this_thread::sleep_for(std::chrono::duration<double>(delay_s));
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+    }
     const bool was_killed = WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL;
     killed += was_killed ? 1 : 0;
-    std::printf("  kill %d at %.2f s: %s\n", k, delay_s, was_killed ? "killed" : "had finished");
+    std::printf("  kill %d after %d cells + %.3f s: %s\n", k, after, delay_s,
+                was_killed ? "killed" : "had finished");
     const RunResult rerun = RunDnd(command(out), root);
     ASSERT_EQ(rerun.exit_code, 0) << rerun.err;
     EXPECT_EQ(ReadFileToString(out / "table.csv"), table) << "the resumed run's table differs";
