@@ -53,6 +53,19 @@ json InputStamp(const fs::path& path) {
       {"mtime", static_cast<int64_t>(fs::last_write_time(path, error).time_since_epoch().count())}};
 }
 
+// The `dnd synth` command of a generated dataset into DIR/synth, in `format`, with the
+// budget's data flags under the dataset's own.
+Command SynthCommand(const ExperimentDataset& dataset, int64_t seed, const std::string& dir,
+                     const ExperimentBudget& budget, const std::string& format) {
+  Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
+                   dir + "/synth", "--format", format,     "--seed",       std::to_string(seed),
+                   "--quiet"};
+  json synth_flags = budget.data;
+  synth_flags.update(dataset.synth);
+  Append(synth, FlagsToArgs(synth_flags, dataset.name + ".synth"));
+  return synth;
+}
+
 // The commands of a data cell of kind tum or nyu (layout in experiment_plan.h).
 std::vector<Command> IngestCommands(const ExperimentDataset& dataset, int64_t seed,
                                     const std::string& dir, const ExperimentBudget& budget) {
@@ -61,13 +74,7 @@ std::vector<Command> IngestCommands(const ExperimentDataset& dataset, int64_t se
     Command ingest = {"{dnd}", "ingest", "tum", "--out", dir + "/split", "--partition", "test"};
     if (!dataset.preset.empty()) {
       const std::string sequence = dir + "/synth/tum/" + dataset.preset + "_cam0";
-      Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
-                       dir + "/synth", "--format", "tum",      "--seed",       std::to_string(seed),
-                       "--quiet"};
-      json synth_flags = budget.data;
-      synth_flags.update(dataset.synth);
-      Append(synth, FlagsToArgs(synth_flags, dataset.name + ".synth"));
-      commands.push_back(synth);
+      commands.push_back(SynthCommand(dataset, seed, dir, budget, "tum"));
       Append(ingest, {"--input", sequence, "--camera", sequence + "/calibration.json", "--masks",
                       dir + "/synth/oracle/tum/" + dataset.preset + "_cam0/masks", "--mask-source",
                       "oracle"});
@@ -127,12 +134,7 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
     for (const auto& [key, path] : dataset.inputs) cell.config["inputs"][key] = InputStamp(path);
   } else {
     const std::string dir = CellDir(cell.name);
-    Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
-                     dir + "/synth", "--format", "kapture",  "--seed",       std::to_string(seed),
-                     "--quiet"};
-    json synth_flags = budget.data;
-    synth_flags.update(dataset.synth);
-    Append(synth, FlagsToArgs(synth_flags, dataset.name + ".synth"));
+    const Command synth = SynthCommand(dataset, seed, dir, budget, "kapture");
     Command ingest = {"{dnd}",
                       "ingest",
                       "kapture",
