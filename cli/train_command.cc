@@ -54,7 +54,10 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddInt("resnet", &o.resnet_layers, "RGB encoder: 34 (paper) or 18 (CPU runs).");
   parser.AddInt("base-channels", &o.base_channels, "Width of the first ResNet stage.");
   parser.AddString("init-weights", &o.init_weights,
-                   "ImageNet weights for the RGB encoder (model/bench/export_resnet_weights.py).");
+                   "Initial weights: a finished run folder RUN (every weight of RUN/model.pt, e.g. "
+                   "pretrained on other captures; the network must match, and RUN's depth range "
+                   "is the default) or an ImageNet weights file for the RGB encoder "
+                   "(model/bench/export_resnet_weights.py).");
   parser.AddDouble("min-depth", &o.min_depth_m,
                    "Smallest predictable depth in metres (-1: from the pack's data, "
                    "model/depth_range.h).");

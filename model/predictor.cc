@@ -12,6 +12,7 @@
 #include "model/batch.h"
 #include "model/losses.h"
 #include "model/network.h"
+#include "model/run_weights.h"
 #include "pack/pack_format.h"
 #include "model/trainer.h"
 #include "util/error.h"
@@ -81,23 +82,6 @@ torch::Tensor ResizeRgb(const torch::Tensor& rgb, int64_t height, int64_t width)
                                  .align_corners(false));
 }
 
-// The network of a run, from config.json's "network" object (`source` names the file in errors).
-NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std::string& source) {
-  const nlohmann::json& nj = RequireField(config, "network", source);
-  const std::string network_source = source + ": network";
-  NetworkOptions network;
-  network.resnet_layers = static_cast<int>(RequireInt(nj, "resnet_layers", network_source));
-  network.base_channels = static_cast<int>(RequireInt(nj, "base_channels", network_source));
-  network.use_depth_encoder = RequireBool(nj, "use_depth_encoder", network_source);
-  network.min_depth_m = RequireDouble(nj, "min_depth_m", network_source);
-  network.max_depth_m = RequireDouble(nj, "max_depth_m", network_source);
-  // Runs written before --sparse-input existed used the range scaling.
-  if (nj.contains("sparse_input")) {
-    network.sparse_input = RequireString(nj, "sparse_input", network_source);
-  }
-  return network;
-}
-
 }  // namespace
 
 void PredictOptions::Check() const {
@@ -135,12 +119,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const int64_t trained_w = RequireInt(config, "width", source);
   const int64_t trained_h = RequireInt(config, "height", source);
   DndNet net(network);
-  try {
-    torch::load(net, (run / "model.pt").string(), device);
-  } catch (const c10::Error& e) {
-    Fail((run / "model.pt").string(), ": cannot load the weights (", e.what_without_backtrace(),
-         ")");
-  }
+  LoadRunWeights(run, net, device);
   net->to(device);
   net->eval();
   torch::NoGradGuard no_grad;

@@ -21,6 +21,7 @@
 #include "model/losses.h"
 #include "model/network.h"
 #include "model/process_group.h"
+#include "model/run_weights.h"
 #include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -471,6 +472,21 @@ void CheckRanksAgree(DistributedGroup& group, DndNet& net) {
         "): the ranks' weights differ from rank 0's by up to ", difference);
 }
 
+// The output range: the flags where given, else that of an --init-weights run (its weights encode
+// it), else from the pack (model/depth_range.h).
+DepthRange ChooseTrainingDepthRange(const TrainOptions& options, const PackManifest& manifest) {
+  if (options.init_weights.empty() || !IsRunFolder(options.init_weights)) {
+    return ChooseDepthRange(options.min_depth_m, options.max_depth_m, manifest);
+  }
+  const NetworkOptions init = ReadRunNetworkOptions(options.init_weights);
+  DepthRange range =
+      ChooseDepthRange(options.min_depth_m > 0 ? options.min_depth_m : init.min_depth_m,
+                       options.max_depth_m > 0 ? options.max_depth_m : init.max_depth_m, manifest);
+  if (options.min_depth_m <= 0) range.min_source = "the --init-weights run";
+  if (options.max_depth_m <= 0) range.max_source = "the --init-weights run";
+  return range;
+}
+
 }  // namespace
 
 void TrainOptions::Check() const {
@@ -536,7 +552,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   }
   PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
-  const DepthRange range = ChooseDepthRange(options.min_depth_m, options.max_depth_m, m);
+  const DepthRange range = ChooseTrainingDepthRange(options, m);
   const Resolved resolved = Resolve(options, range);
   std::printf("depth range %.4g .. %.4g m (min: %s; max: %s)\n", range.min_depth_m,
               range.max_depth_m, range.min_source.c_str(), range.max_source.c_str());
@@ -561,7 +577,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   const fs::path run(options.run_dir);
   torch::manual_seed(static_cast<uint64_t>(options.seed));
   DndNet net(resolved.network);
-  if (!options.init_weights.empty()) LoadEncoderWeights(net->rgb_encoder, options.init_weights);
+  if (!options.init_weights.empty()) InitialiseWeights(options.init_weights, resolved.network, net);
   net->to(device);
   torch::optim::Adam optimizer(
       net->parameters(),

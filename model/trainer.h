@@ -79,7 +79,9 @@ struct TrainOptions {
   // RGB encoder: ResNet 34 (paper) or 18 (CPU runs); base width 64 (tests use less).
   int resnet_layers = 34;
   int base_channels = 64;
-  // ImageNet weights for the RGB encoder (model/network.h SaveEncoderWeights format).
+  // Initial weights: a finished run folder (every weight of its model.pt, model/run_weights.h;
+  // its depth range is the default of min/max_depth_m) or ImageNet weights for the RGB encoder
+  // (model/network.h SaveEncoderWeights format).
   std::string init_weights;
   // Output depth range in metres; -1 derives it from the pack (model/depth_range.h).
   double min_depth_m = -1;

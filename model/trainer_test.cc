@@ -29,24 +29,10 @@ nlohmann::json ReadJsonFile(const fs::path& path) {
   return ParseJsonText(ReadFileToString(path), path.string());
 }
 
-fs::path TestDir(const std::string& name) {
-  const fs::path dir = fs::path(DND_BINARY_DIR) / "model_trainer_test" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+fs::path TestDir(const std::string& name) { return FreshTestDir("model_trainer_test", name); }
 
 TrainOptions TinyOptions(const fs::path& pack, const fs::path& run) {
-  TrainOptions o;
-  o.pack_dir = pack.string();
-  o.run_dir = run.string();
-  o.resnet_layers = 18;
-  o.base_channels = 8;
-  o.epochs = 2;
-  o.batch = 2;
-  o.threads = 1;  // 2 threads on a shared 2-core machine is 10x slower (OpenMP waits)
-  o.max_depth_m = 10;
-  return o;
+  return TinyTrainOptions(pack, run);
 }
 
 // Options that predict with RUN = dir/run on dir/test_pack into dir/pred.

@@ -1,4 +1,5 @@
-// Small helpers for the model's tests: counting a file's lines, and a free loopback TCP port.
+// Small helpers for the model's tests: a fresh folder, tiny training options, counting a file's
+// lines, and a free loopback TCP port.
 #pragma once
 
 #include <arpa/inet.h>
@@ -11,7 +12,34 @@
 #include <fstream>
 #include <string>
 
+#include "model/trainer.h"
+
 namespace dnd {
+
+// An empty folder DND_BINARY_DIR/<suite>/<name> (removed first) for one test's files.
+inline std::filesystem::path FreshTestDir(const std::string& suite, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(DND_BINARY_DIR) / suite / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Options of a tiny, fast training run on `pack` into `run`: ResNet18 at base width 8, 2 epochs
+// of batch 2, 1 thread (2 threads on a shared 2-core machine is 10x slower: OpenMP waits), and
+// a 10 m depth ceiling.
+inline TrainOptions TinyTrainOptions(const std::filesystem::path& pack,
+                                     const std::filesystem::path& run) {
+  TrainOptions o;
+  o.pack_dir = pack.string();
+  o.run_dir = run.string();
+  o.resnet_layers = 18;
+  o.base_channels = 8;
+  o.epochs = 2;
+  o.batch = 2;
+  o.threads = 1;
+  o.max_depth_m = 10;
+  return o;
+}
 
 // The number of lines of `path` (0 when it does not exist).
 inline int64_t CountLines(const std::filesystem::path& path) {

@@ -1,0 +1,35 @@
+// Reading a trained run's network: its settings from config.json and its weights from model.pt,
+// for `dnd predict` and for `dnd train --init-weights RUN` (pretraining on other data).
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "model/network.h"
+
+namespace dnd {
+
+// The network of a run, from config.json's "network" object (`source` names the file in errors).
+NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std::string& source);
+
+// Reads RUN/config.json's network settings; throws dnd::Error when RUN is not a run folder.
+NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run);
+
+// Loads RUN/model.pt into `net` on `device`; throws dnd::Error naming the file when it is missing
+// or does not fit the network.
+void LoadRunWeights(const std::filesystem::path& run, DndNet& net, const torch::Device& device);
+
+// True when `path` is a run folder (config.json and model.pt), which `--init-weights` loads
+// whole; any other path is an encoder-weights archive (LoadEncoderWeights).
+bool IsRunFolder(const std::filesystem::path& path);
+
+// Initialises `net` (built with `network`) from `path`: every weight of a run folder's model.pt,
+// after checking that the run's encoder depth, width, depth encoder and sparse-input scaling
+// match `network` (each difference named in the error); otherwise the RGB encoder only, from an
+// encoder-weights archive.
+void InitialiseWeights(const std::filesystem::path& path, const NetworkOptions& network,
+                       DndNet& net);
+
+}  // namespace dnd
