@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace dnd {
 
@@ -28,18 +29,6 @@ void ForEachFitPixel(const DepthMap& pred, const DepthMap& gt, const KernelOptio
       if (valid && PredOk(pred.data[i])) fn(i);
     }
   }
-}
-
-double Median(std::vector<double>* values) {
-  const size_t n = values->size();
-  const size_t mid = n / 2;
-  std::nth_element(values->begin(), values->begin() + mid, values->end());
-  double median = (*values)[mid];
-  if (n % 2 == 0) {
-    const double below = *std::max_element(values->begin(), values->begin() + mid);
-    median = 0.5 * (median + below);
-  }
-  return median;
 }
 
 // Least squares y ~ s * x + t; false when degenerate.

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "util/error.h"
+#include "util/statistics.h"
 
 namespace dnd {
 namespace {
@@ -54,12 +55,7 @@ SparseAnchorStats AnchorDepthToSparse(const DepthMap& sparse, const SparseAnchor
   }
   stats.points = static_cast<int64_t>(ratios.size());
   if (ratios.empty()) return stats;
-  const size_t mid = ratios.size() / 2;
-  std::nth_element(ratios.begin(), ratios.begin() + mid, ratios.end());
-  double global = ratios[mid];
-  if (ratios.size() % 2 == 0) {
-    global = 0.5 * (global + *std::max_element(ratios.begin(), ratios.begin() + mid));
-  }
+  const double global = Median(&ratios);
   stats.global_factor = std::exp(global);
   if (options.mode == "global") {
     const float factor = static_cast<float>(stats.global_factor);
