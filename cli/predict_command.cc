@@ -115,7 +115,7 @@ int RunPredictCommand(const CommandArgs& args) {
   SparseAnchorOptions anchor;
   OptionParser parser(
       "dnd predict --model RUN --pack TEST_PACK --out PRED [--predict-size pack|train|full|WxH] "
-      "[--upsampling joint_bilateral|bilinear] [--sparse-anchor auto|none|global|local] [--device D]",
+      "[--upsampling joint_bilateral|bilinear] [--sparse-anchor auto|none|global|local|multiscale] [--device D]",
       "Predict depth for every frame of a test pack at the network size --predict-size, "
       "upsampled to the split's image size (guided by its RGB, or bilinearly), optionally anchored "
       "to each frame's sparse input; writes depth.npy and pred.json for `dnd eval`.");
@@ -137,16 +137,23 @@ int RunPredictCommand(const CommandArgs& args) {
                    "Joint bilateral spatial sigma in network pixels.");
   parser.AddDouble("upsample-sigma-colour", &sigma_colour,
                    "Joint bilateral colour sigma in 8-bit RGB units.");
-  parser.AddChoice("sparse-anchor", &anchor_mode, {"auto", "none", "global", "local"},
+  parser.AddChoice("sparse-anchor", &anchor_mode, {"auto", "none", "global", "local", "multiscale"},
                    "Multiply each prediction by its log ratio to the frame's sparse input, once "
-                   "per image (global: the median) or interpolated by a normalised Gaussian "
-                   "(local); none keeps the network's output; auto is none for runs trained "
+                   "per image (global: the median), interpolated by a normalised Gaussian "
+                   "(local), or by coarse-to-fine passes of it, each at half the last sigma "
+                   "(multiscale); none keeps the network's output; auto is none for runs trained "
                    "with --preset paper, local otherwise.");
   parser.AddDouble("sparse-anchor-sigma-px", &anchor.sigma_px,
-                   "Sigma of the local anchoring in split pixels (0: width / 32).");
+                   "Sigma of the local anchoring (multiscale: of its first pass) in split pixels "
+                   "(0: width / 32; multiscale width / 4).");
   parser.AddDouble("sparse-anchor-prior", &anchor.prior_points,
-                   "Weight of the image's global factor in the local anchoring, in sparse "
-                   "points.");
+                   "Weight of the image's global factor in the local anchoring (multiscale: its "
+                   "first pass), in sparse points.");
+  parser.AddDouble("sparse-anchor-finest-px", &anchor.finest_sigma_px,
+                   "multiscale: the smallest sigma, in split pixels (0: width / 128).");
+  parser.AddDouble("sparse-anchor-fine-prior", &anchor.fine_prior_points,
+                   "multiscale: the weight of no further change in the passes after the first, "
+                   "in sparse points.");
   parser.AddFlag("quiet", &quiet, "No progress display.");
   if (!parser.Parse(args)) return 0;
   if (quiet) Progress::SetQuiet(true);

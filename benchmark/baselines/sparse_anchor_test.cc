@@ -74,6 +74,39 @@ TEST(SparseAnchor, LocalFollowsEachPointNearItAndTheGlobalFactorFarAway) {
   EXPECT_NEAR(depth[15 * kW + 6], 2.0 * std::exp(w * std::log(2.0) / (w + prior)), 1e-4);
 }
 
+// The same two points, multiscale from sigma 2 px to 1 px with both priors 0.5 points. At a
+// point, the first pass takes (2/3) ln 2 of its log ratio ln 2 (as above); the 1 px pass then
+// takes 2/3 of the (1/3) ln 2 left: (2/3 + 2/9) ln 2 = (8/9) ln 2 in all, closer to the point
+// than one pass. Far from both points nothing changes (global median log ratio 0, then 0).
+TEST(SparseAnchor, MultiscaleAnchorsWhatTheCoarserPassLeft) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  sparse.at(5, 15) = 4.0f;
+  sparse.at(35, 15) = 1.0f;
+  std::vector<float> depth = Constant(2.0f);
+  SparseAnchorOptions options;
+  options.mode = "multiscale";
+  options.sigma_px = 2.0;
+  options.finest_sigma_px = 1.0;
+  options.fine_prior_points = 0.5;
+  AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_NEAR(depth[15 * kW + 5], 2.0 * std::pow(2.0, 8.0 / 9.0), 1e-4);
+  EXPECT_NEAR(depth[15 * kW + 35], 2.0 * std::pow(2.0, -8.0 / 9.0), 1e-4);
+  EXPECT_NEAR(depth[15 * kW + 20], 2.0, 1e-6);
+  EXPECT_NEAR(depth[2 * kW + 5], 2.0, 1e-6);
+  // A finest sigma above the first leaves one pass: local's answer.
+  depth = Constant(2.0f);
+  options.finest_sigma_px = 3.0;
+  AnchorDepthToSparse(sparse, options, depth.data());
+  EXPECT_NEAR(depth[15 * kW + 5], 2.0 * std::pow(2.0, 2.0 / 3.0), 1e-4);
+  options.sigma_px = 0;
+  options.finest_sigma_px = 0;
+  options.fine_prior_points = 0.1;
+  EXPECT_EQ(SparseAnchorName(options, 256),
+            "multiscale(sigma=64 px halving to 2 px, prior=0.5 points, then 0.1 points)");
+  options.fine_prior_points = 0;
+  EXPECT_THROW(options.Check(), Error);
+}
+
 TEST(SparseAnchor, BadOptionsAndNamesAreExplicit) {
   DepthMap sparse(kW, kH, 1, 0.0f);
   std::vector<float> depth = Constant(1.0f);
