@@ -24,6 +24,7 @@ struct IngestKaptureFlags {
   std::string test_time_range, stage = "all", shard, gt_occlusion = "surface";
   std::string gt_person = "cluster+fill", depth_time = "interpolate";
   double gt_skirt = 0.5, depth_time_margin = 0.05, gt_edge_jump = 0.1;
+  double gt_person_max_width_m = 1.0, gt_person_max_height_m = 2.2;
   int gt_edge_points = 2, gt_edge_radius_px = 1;
   double gt_edge_angle_deg = 10.0, gt_near_window_s = 0.1, depth_window_s = 0.1;
   double lidar_window_s = 0.3, max_pose_gap_s = 0.25, occlusion_tolerance = -1;
@@ -80,6 +81,8 @@ struct IngestKaptureFlags {
                "--gt-person must be cluster+fill, cluster or none, not '", gt_person, "'");
     o.gt.projection.person.enabled = gt_person != "none";
     o.gt.projection.person.fill = gt_person == "cluster+fill";
+    o.gt.projection.person.max_width_m = gt_person_max_width_m;
+    o.gt.projection.person.max_height_m = gt_person_max_height_m;
     o.gt.mesh.min_edge_angle_deg = gt_edge_angle_deg;
     o.gt.projection.near_window_s = gt_near_window_s;
     o.gt.projection.skirt_fraction = gt_skirt;
@@ -187,6 +190,12 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
   parser.AddChoice("gt-person", &f.gt_person, {"cluster+fill", "cluster", "none"},
                    "With --masks, keep on each person instance only its nearest depth cluster "
                    "of LiDAR points, and fill its empty pixels from its own surface.");
+  parser.AddDouble("gt-person-max-width", &f.gt_person_max_width_m,
+                   "--gt-person: widest a person is, metres; an instance's LiDAR points farther "
+                   "than focal * this / its widest row's pixels are not the person (0 = off).");
+  parser.AddDouble("gt-person-max-height", &f.gt_person_max_height_m,
+                   "--gt-person: tallest a person is, metres; the same bound from the rows its "
+                   "mask spans (0 = off).");
   parser.AddDouble("gt-near-window", &f.gt_near_window_s,
                    "Total window around the image time, seconds, within which LiDAR points count "
                    "on person pixels and outside which points in front of the near-time surface "

@@ -328,10 +328,14 @@ void TransientTest(Projection& p) {
 // it (the band), points at its depth are dropped.
 void PersonTests(Projection& p) {
   const InstanceMask& mask = *p.person_mask;
+  // Points beyond the depth the mask's size allows are not the person (PersonMaxDepths()).
+  const std::map<uint16_t, float> max_depths =
+      PersonMaxDepths(mask, p.camera.FocalX(), p.camera.FocalY(), p.options.person);
   std::vector<std::pair<uint16_t, float>> instance_depths;
   for (size_t i = 0; i < p.hits.size(); ++i) {
     const uint16_t id = mask.at(p.hits[i].x, p.hits[i].y);
-    if (p.kept[i] != 0 && id != 0 && p.IsNear(p.hits[i])) {
+    if (p.kept[i] != 0 && id != 0 && p.IsNear(p.hits[i]) &&
+        p.hits[i].z <= max_depths.at(id) * p.tolerance) {
       instance_depths.emplace_back(id, p.hits[i].z);
     }
   }

@@ -1,12 +1,15 @@
 // Tests of the record surfaces of the ground truth's occlusion test (issue 12), on scenes built
 // by hand: a person in front of a wall seen by a 2-degree ring LiDAR, a slanted floor, a depth
-// map with a step, and the real HDL-32E fixture (rings without a ring field).
+// map with a step, and the real HDL-32E fixture (rings without a ring field); and of the person
+// size bound: a person close in front of the camera whose mask holds more wall points (seen by a
+// LiDAR above the camera, over the person) than person points, and a person far away.
 #include "ingest/kapture/lidar_surface.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <set>
 
 #include "ingest/kapture/lidar_ground_truth.h"
@@ -60,6 +63,26 @@ Camera TestCamera() {
   camera.height = 480;
   camera.params = {512, 512, 320, 240};
   return camera;
+}
+
+// The world point at `depth_m` that the test camera sees at the centre of pixel (x, y).
+Eigen::Vector3f PointAtPixel(int x, int y, double depth_m) {
+  const double u = (x + 0.5 - 320) / 512, v = (y + 0.5 - 240) / 512;
+  return Eigen::Vector3f(static_cast<float>(depth_m), static_cast<float>(-u * depth_m),
+                         static_cast<float>(-v * depth_m));
+}
+
+// Instance `id` on the pixels x in [x0, x1), y in [y0, y1) of `mask`.
+void FillRectangle(InstanceMask* mask, uint16_t id, int x0, int x1, int y0, int y1) {
+  for (int y = y0; y < y1; ++y) {
+    for (int x = x0; x < x1; ++x) mask->at(x, y) = id;
+  }
+}
+
+GroundTruthProjectionOptions PlainOptions() {
+  GroundTruthProjectionOptions options;
+  options.occlusion_radius_px = 0;  // the surrounded test would see the person beside the wall
+  return options;
 }
 
 TEST(LidarSurface, RingsFromFieldOrElevationsGiveTheSameMesh) {
@@ -190,6 +213,68 @@ TEST(PersonGroundTruth, WallSeenThroughAMovingPersonIsDroppedAndThePersonFilled)
   EXPECT_GT(person.num_person_filled, 10 * plain_covered);
   EXPECT_GT(person_covered, total * 38 / 100);
   EXPECT_EQ(person.reason.at(320, 240) & (kGtReasonPoint | kGtReasonPersonFilled) ? 1 : 0, 1);
+}
+
+TEST(PersonGroundTruth, MaxDepthsFromTheWidestRowAndTheRowsSpanned) {
+  InstanceMask mask(640, 480, 1, 0);
+  FillRectangle(&mask, 1, 10, 110, 10, 60);  // 100 px wide, 50 rows
+  // Two legs of 10 px each, 200 rows: the gap between them does not count.
+  FillRectangle(&mask, 2, 300, 310, 200, 400);
+  FillRectangle(&mask, 2, 330, 340, 200, 400);
+  PersonGroundTruthOptions options;
+  const std::map<uint16_t, float> bounds = PersonMaxDepths(mask, 512, 512, options);
+  ASSERT_EQ(bounds.size(), 2u);
+  EXPECT_NEAR(bounds.at(1), 512 * options.max_width_m / 100, 1e-4);
+  EXPECT_NEAR(bounds.at(2), 512 * options.max_height_m / 200, 1e-4);
+  options.max_width_m = 0;
+  options.max_height_m = 0;
+  EXPECT_EQ(PersonMaxDepths(mask, 512, 512, options).at(1),
+            std::numeric_limits<float>::infinity());
+}
+
+TEST(PersonGroundTruth, WallPointsOnACloseWidePersonAreDroppedAndThePersonKept) {
+  // A person 1 m in front of the camera covers 300 x 200 px (at most 1.71 m away for a body
+  // 1 m wide); the LiDAR returned 5 points from the person and, over its shoulders, 60 from the
+  // wall at 6 m that land on the person's mask: 7.7 % person, below the 10 % cluster share.
+  InstanceMask mask(640, 480, 1, 0);
+  FillRectangle(&mask, 3, 170, 470, 140, 340);
+  WorldCloud lidar;
+  for (int k = 0; k < 5; ++k) lidar.points.push_back(PointAtPixel(180 + 10 * k, 150, 1.0));
+  for (int k = 0; k < 60; ++k) {
+    lidar.points.push_back(PointAtPixel(260 + 10 * (k % 20), 200 + 40 * (k / 20), 6.0));
+  }
+  const Camera camera = TestCamera();
+  const Rigid3d cam_from_world = CameraLookingAlongX();
+  GroundTruthProjectionOptions options = PlainOptions();
+  const GroundTruthImage bounded =
+      ProjectGroundTruth(Clouds{&lidar}, cam_from_world, camera, options, false, &mask);
+  EXPECT_NEAR(bounded.depth.at(180, 150), 1.0, 1e-3) << "the person's own point was dropped";
+  EXPECT_EQ(bounded.depth.at(260, 200), 0.0f) << "a wall point was kept on the person";
+  EXPECT_NE(bounded.reason.at(260, 200) & kGtReasonPersonDropped, 0);
+  EXPECT_EQ(bounded.num_person_dropped, 60);
+  // Without the bound the wall is the instance's cluster: what the bound is for.
+  options.person.max_width_m = 0;
+  options.person.max_height_m = 0;
+  const GroundTruthImage unbounded =
+      ProjectGroundTruth(Clouds{&lidar}, cam_from_world, camera, options, false, &mask);
+  EXPECT_EQ(unbounded.depth.at(180, 150), 0.0f);
+  EXPECT_NEAR(unbounded.depth.at(260, 200), 6.0, 1e-3);
+}
+
+TEST(PersonGroundTruth, PointsOfAFarNarrowPersonAreKept) {
+  // A person 6 m away covers 60 x 150 px (0.70 x 1.76 m, at most 7.5 m away for 2.2 m): its
+  // points are kept under the bound.
+  InstanceMask mask(640, 480, 1, 0);
+  FillRectangle(&mask, 4, 300, 360, 200, 350);
+  WorldCloud lidar;
+  for (int k = 0; k < 12; ++k) {
+    lidar.points.push_back(PointAtPixel(305 + 10 * (k % 6), 220 + 40 * (k / 6), 6.0));
+  }
+  const GroundTruthImage gt = ProjectGroundTruth(Clouds{&lidar}, CameraLookingAlongX(),
+                                                 TestCamera(), PlainOptions(), false, &mask);
+  EXPECT_EQ(gt.num_person_dropped, 0);
+  EXPECT_NEAR(gt.depth.at(305, 220), 6.0, 1e-3);
+  EXPECT_NEAR(gt.depth.at(355, 260), 6.0, 1e-3);
 }
 
 TEST(LidarSurface, SlantedFloorAccumulatedOverSweepsKeepsItsPoints) {

@@ -15,6 +15,8 @@ void PersonGroundTruthOptions::Check() const {
   dnd::Check(min_cluster_share >= 0 && min_cluster_share <= 1,
              "person ground truth: min cluster share must be in [0, 1]");
   dnd::Check(band_m >= 0 && band_m <= 2, "person ground truth: band must be in [0, 2] m");
+  dnd::Check(max_width_m >= 0 && max_height_m >= 0,
+             "person ground truth: person size bounds must be >= 0 m");
 }
 
 std::map<uint16_t, PersonDepthRange> NearestPersonClusters(
@@ -48,6 +50,43 @@ std::map<uint16_t, PersonDepthRange> NearestPersonClusters(
     begin = end;
   }
   return ranges;
+}
+
+std::map<uint16_t, float> PersonMaxDepths(const InstanceMask& mask, double focal_x_px,
+                                          double focal_y_px,
+                                          const PersonGroundTruthOptions& options) {
+  struct Extent {
+    int first_row = -1, last_row = -1, row = -1;
+    int64_t row_count = 0, widest = 0;
+  };
+  std::map<uint16_t, Extent> extents;
+  for (int y = 0; y < mask.height; ++y) {
+    for (int x = 0; x < mask.width; ++x) {
+      const uint16_t id = mask.at(x, y);
+      if (id == 0) continue;
+      Extent& e = extents[id];
+      if (e.first_row < 0) e.first_row = y;
+      e.last_row = y;
+      if (e.row != y) {
+        e.row = y;
+        e.row_count = 0;
+      }
+      e.widest = std::max(e.widest, ++e.row_count);
+    }
+  }
+  std::map<uint16_t, float> out;
+  for (const auto& [id, e] : extents) {
+    double depth = std::numeric_limits<double>::infinity();
+    if (options.max_width_m > 0) {
+      depth = std::min(depth, focal_x_px * options.max_width_m / static_cast<double>(e.widest));
+    }
+    if (options.max_height_m > 0) {
+      depth = std::min(depth, focal_y_px * options.max_height_m /
+                                  static_cast<double>(e.last_row - e.first_row + 1));
+    }
+    out[id] = static_cast<float>(depth);
+  }
+  return out;
 }
 
 NearestPersonMap ComputeNearestPerson(const InstanceMask& mask) {

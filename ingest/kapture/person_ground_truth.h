@@ -12,6 +12,12 @@
 // background pixels within band_m (at the instance's depth, in pixels f * band_m / depth) of an
 // instance, points whose depth falls in that instance's cluster range are dropped.
 //
+// Size bound: a person's mask cannot lie farther than the depth at which a body of at most
+// max_width_m x max_height_m would cover it (PersonMaxDepths()); the instance's points beyond
+// that depth take no part in the clustering and are dropped. A LiDAR mounted above the camera
+// sees over a person close in front onto the floor and walls beyond, which from the camera lie
+// on the person's mask and can outnumber the person's own returns there.
+//
 // Fill: person pixels without a kept point take the depth of the instance's own surface: the
 // record triangles (lidar_surface.h) whose three vertices are kept points of that instance's
 // cluster, rasterised onto that instance's pixels only.
@@ -38,6 +44,10 @@ struct PersonGroundTruthOptions {
   bool fill = true;
   // Width of the band beside each instance, metres at the instance's depth (0 = no band test).
   double band_m = 0.15;
+  // Size bound: widest and tallest extent of a person, metres (0 = no bound on that side).
+  // The widest row counts the instance's pixels in it (gaps between limbs do not count).
+  double max_width_m = 1.0;
+  double max_height_m = 2.2;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;
@@ -54,6 +64,14 @@ struct PersonDepthRange {
 std::map<uint16_t, PersonDepthRange> NearestPersonClusters(
     std::vector<std::pair<uint16_t, float>> instance_depths,
     const PersonGroundTruthOptions& options);
+
+// Returns, per instance of `mask`, the largest depth (metres) at which a person of at most
+// options.max_width_m x max_height_m covers it: min(focal_x_px * max_width_m / the instance's
+// pixel count in its widest row, focal_y_px * max_height_m / the rows it spans); infinity when
+// both bounds are off.
+std::map<uint16_t, float> PersonMaxDepths(const InstanceMask& mask, double focal_x_px,
+                                          double focal_y_px,
+                                          const PersonGroundTruthOptions& options);
 
 // For every pixel, the person instance whose mask is nearest (0 where there is none) and the
 // distance to it in pixels (chamfer 3-4 distance / 3; 0 on person pixels).
