@@ -76,6 +76,8 @@ json OptionsFingerprint(const KaptureIngestOptions& o) {
   j["gt_person"] = !o.gt.projection.person.enabled ? "none"
                    : o.gt.projection.person.fill  ? "cluster+fill"
                                                   : "cluster";
+  j["gt_person_max_width_m"] = o.gt.projection.person.max_width_m;
+  j["gt_person_max_height_m"] = o.gt.projection.person.max_height_m;
   j["mask_mode"] = static_cast<int>(o.mask_mode);
   j["mask_source"] = o.mask_source;
   j["max_width"] = o.max_width;
