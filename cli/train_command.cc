@@ -33,7 +33,7 @@ int RunTrainCommand(const CommandArgs& args) {
   int infer_runs = 5;
   bool quiet = false;
   OptionParser parser(
-      "dnd train --pack PACK --out RUN [--variant full] [--epochs N] [--batch B] [--device D] "
+      "dnd train --pack PACK --out RUN [--method dnd] [--variant full] [--epochs N] [--batch B] [--device D] "
       "[--seed S]",
       "Train the DnD network on a training pack (Adam, lr halved at half the epochs); writes "
       "config.json, log.csv, checkpoints and model.pt into RUN.");
@@ -43,6 +43,14 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddString(
       "out", &o.run_dir,
       "Run folder to write, or to resume with --resume (required but for --speed-test).");
+  parser.AddChoice("method", &o.method, {"dnd", "completion", "supervised_mono"},
+                   "What to train: dnd (the reference method), or a learned baseline trained with "
+                   "L1 on the pack's sparse depth: completion (RGB + sparse early fusion with "
+                   "normalized convolutions, DepthComple's stand-in) or supervised_mono (RGB "
+                   "only, metric; BTS's stand-in).");
+  parser.AddDouble("holdout-share", &o.holdout_share,
+                   "--method completion: share of each sample's sparse points held out of the "
+                   "input (seeded per sample and step); the loss covers all points.");
   parser.AddChoice("variant", &o.variant, {"full", "no-fsc", "no-nsc", "no-fsc-nsc", "ph-only"},
                    "The network variant (ablations of FSC and NSC).");
   parser.AddInt("epochs", &o.epochs, "Epochs (the paper: 20; lr halved at half).");

@@ -165,9 +165,62 @@ DndNetImpl::DndNetImpl(const NetworkOptions& options) : options_(options) {
     for (size_t i = 0; i < channels.size(); ++i) channels[i] += depth_channels[i];
   }
   decoder = register_module("decoder", DepthDecoder(channels, options.base_channels));
-  // Start every output at the geometric mean of the depth range (1.41 m for 0.1 .. 20 m)
-  // instead of sigmoid(0) = 0.5, which is 0.2 m: with Adam's bounded steps the full-resolution
-  // output, whose stage has the fewest channels, otherwise needs thousands of steps to leave it.
+  StartAtMidRange(decoder, options);
+}
+
+std::vector<torch::Tensor> DndNetImpl::forward(const torch::Tensor& rgb,
+                                               const torch::Tensor& sparse) {
+  dnd::Check(rgb.dim() == 4 && rgb.size(1) == 3 && rgb.size(2) % 32 == 0 && rgb.size(3) % 32 == 0 &&
+                 rgb.size(2) >= 64 && rgb.size(3) >= 64,
+             "the network takes RGB (B, 3, H, W) with H and W multiples of 32, at least 64, got ",
+             ShapeText(rgb));
+  std::vector<torch::Tensor> features = rgb_encoder->forward(NormalizeRgb(rgb));
+  if (depth_encoder) {
+    dnd::Check(sparse.defined() && sparse.dim() == 4 && sparse.size(1) == 1 &&
+                   sparse.size(0) == rgb.size(0) && sparse.size(2) == rgb.size(2) &&
+                   sparse.size(3) == rgb.size(3),
+               "the depth encoder takes sparse depth (B, 1, H, W) matching the RGB ",
+               ShapeText(rgb));
+    const torch::Tensor valid = (sparse > 0).to(rgb.scalar_type());
+    const torch::Tensor input = torch::cat({ScaleSparseDepth(sparse, options_), valid}, 1);
+    const std::vector<torch::Tensor> depth_features = depth_encoder->forward(input);
+    for (size_t i = 0; i < features.size(); ++i) {
+      features[i] = torch::cat({features[i], depth_features[i]}, 1);
+    }
+  }
+  return SigmoidsToInverseDepth(decoder->forward(features), options_);
+}
+
+torch::Tensor NormalizeRgb(const torch::Tensor& rgb) {
+  static const float kMean[3] = {0.485f, 0.456f, 0.406f};
+  static const float kStd[3] = {0.229f, 0.224f, 0.225f};
+  const torch::Tensor mean =
+      torch::from_blob(const_cast<float*>(kMean), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
+  const torch::Tensor std =
+      torch::from_blob(const_cast<float*>(kStd), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
+  return (rgb - mean) / std;
+}
+
+torch::Tensor ScaleSparseDepth(const torch::Tensor& sparse, const NetworkOptions& options) {
+  const torch::Tensor valid = (sparse > 0).to(sparse.scalar_type());
+  if (options.sparse_input == "log") {
+    return torch::log(torch::clamp_min(sparse, 1e-3)) * valid / std::log(100.0);
+  }
+  return sparse * valid / static_cast<float>(options.max_depth_m);
+}
+
+std::vector<torch::Tensor> SigmoidsToInverseDepth(std::vector<torch::Tensor> sigmoids,
+                                                  const NetworkOptions& options) {
+  const double min_inv = 1.0 / options.max_depth_m;
+  const double max_inv = 1.0 / options.min_depth_m;
+  for (torch::Tensor& s : sigmoids) s = min_inv + (max_inv - min_inv) * s;
+  return sigmoids;
+}
+
+void StartAtMidRange(DepthDecoder& decoder, const NetworkOptions& options) {
+  // The geometric mean of the depth range (1.41 m for 0.1 .. 20 m) instead of sigmoid(0) = 0.5,
+  // which is 0.2 m: with Adam's bounded steps the full-resolution output, whose stage has the
+  // fewest channels, otherwise needs thousands of steps to leave it.
   const double min_inv = 1.0 / options.max_depth_m;
   const double max_inv = 1.0 / options.min_depth_m;
   const double start =
@@ -178,43 +231,8 @@ DndNetImpl::DndNetImpl(const NetworkOptions& options) : options_(options) {
   }
 }
 
-std::vector<torch::Tensor> DndNetImpl::forward(const torch::Tensor& rgb,
-                                               const torch::Tensor& sparse) {
-  dnd::Check(rgb.dim() == 4 && rgb.size(1) == 3 && rgb.size(2) % 32 == 0 && rgb.size(3) % 32 == 0 &&
-                 rgb.size(2) >= 64 && rgb.size(3) >= 64,
-             "the network takes RGB (B, 3, H, W) with H and W multiples of 32, at least 64, got ",
-             ShapeText(rgb));
-  static const float kMean[3] = {0.485f, 0.456f, 0.406f};
-  static const float kStd[3] = {0.229f, 0.224f, 0.225f};
-  const torch::Tensor mean =
-      torch::from_blob(const_cast<float*>(kMean), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
-  const torch::Tensor std =
-      torch::from_blob(const_cast<float*>(kStd), {1, 3, 1, 1}).to(rgb.device(), rgb.scalar_type());
-  std::vector<torch::Tensor> features = rgb_encoder->forward((rgb - mean) / std);
-  if (depth_encoder) {
-    dnd::Check(sparse.defined() && sparse.dim() == 4 && sparse.size(1) == 1 &&
-                   sparse.size(0) == rgb.size(0) && sparse.size(2) == rgb.size(2) &&
-                   sparse.size(3) == rgb.size(3),
-               "the depth encoder takes sparse depth (B, 1, H, W) matching the RGB ",
-               ShapeText(rgb));
-    const torch::Tensor valid = (sparse > 0).to(rgb.scalar_type());
-    torch::Tensor scaled;
-    if (options_.sparse_input == "log") {
-      scaled = torch::log(torch::clamp_min(sparse, 1e-3)) * valid / std::log(100.0);
-    } else {
-      scaled = sparse * valid / static_cast<float>(options_.max_depth_m);
-    }
-    const torch::Tensor input = torch::cat({scaled, valid}, 1);
-    const std::vector<torch::Tensor> depth_features = depth_encoder->forward(input);
-    for (size_t i = 0; i < features.size(); ++i) {
-      features[i] = torch::cat({features[i], depth_features[i]}, 1);
-    }
-  }
-  std::vector<torch::Tensor> sigmoids = decoder->forward(features);
-  const double min_inv = 1.0 / options_.max_depth_m;
-  const double max_inv = 1.0 / options_.min_depth_m;
-  for (torch::Tensor& s : sigmoids) s = min_inv + (max_inv - min_inv) * s;
-  return sigmoids;
+nn::Sequential ResNetStage(int in, int out, int blocks, int stride) {
+  return ResLayer(in, out, blocks, stride);
 }
 
 void SaveEncoderWeights(ResNetEncoder& encoder, const std::filesystem::path& path) {

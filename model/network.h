@@ -105,6 +105,24 @@ struct DndNetImpl : torch::nn::Module {
 };
 TORCH_MODULE(DndNet);
 
+// Returns RGB in [0, 1] (B, 3, H, W) normalised with ImageNet's mean and standard deviation.
+torch::Tensor NormalizeRgb(const torch::Tensor& rgb);
+
+// Returns sparse depth (metres, 0 = none) as a depth input sees it (options.sparse_input: range
+// or log), 0 where there is no point.
+torch::Tensor ScaleSparseDepth(const torch::Tensor& sparse, const NetworkOptions& options);
+
+// Maps the decoder's sigmoids to inverse depth (1/m) in [1/max_depth_m, 1/min_depth_m].
+std::vector<torch::Tensor> SigmoidsToInverseDepth(std::vector<torch::Tensor> sigmoids,
+                                                  const NetworkOptions& options);
+
+// Sets the decoder's output biases so that every output starts at the geometric mean of the
+// depth range.
+void StartAtMidRange(DepthDecoder& decoder, const NetworkOptions& options);
+
+// Returns a ResNet stage: `blocks` basic blocks from `in` to `out` channels, the first strided.
+torch::nn::Sequential ResNetStage(int in, int out, int blocks, int stride);
+
 // Writes the RGB encoder's parameters and buffers to a LibTorch archive (keys are torchvision's
 // names with "." replaced by "__"; model/bench/export_resnet_weights.py writes ImageNet weights
 // in this form).

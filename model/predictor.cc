@@ -9,6 +9,7 @@
 #include <cstring>
 #include <thread>
 
+#include "model/baseline_networks.h"
 #include "model/batch.h"
 #include "model/losses.h"
 #include "model/network.h"
@@ -127,6 +128,9 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const NetworkOptions network = NetworkOptionsFromConfig(config, source);
   const std::string kind = RequireString(config, "kind", source);
   const std::string variant = RequireString(config, "variant", source);
+  // Runs written before --method existed are DnD's.
+  const std::string method =
+      config.contains("method") ? RequireString(config, "method", source) : std::string("dnd");
 
   const PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
@@ -134,15 +138,15 @@ PredictSummary RunPrediction(const PredictOptions& options) {
         " pack; `dnd predict` needs a test pack (dnd pack --partition test)");
   const int64_t trained_w = RequireInt(config, "width", source);
   const int64_t trained_h = RequireInt(config, "height", source);
-  DndNet net(network);
+  DepthNetwork net = MakeDepthNetwork(method, network);
   try {
-    torch::load(net, (run / "model.pt").string(), device);
+    torch::load(net.module, (run / "model.pt").string(), device);
   } catch (const c10::Error& e) {
     Fail((run / "model.pt").string(), ": cannot load the weights (", e.what_without_backtrace(),
          ")");
   }
-  net->to(device);
-  net->eval();
+  net.module->to(device);
+  net.module->eval();
   torch::NoGradGuard no_grad;
 
   const std::vector<int64_t> centres = pack.CentreIndices();
@@ -192,7 +196,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
       rgb = ResizeRgb(rgb, net_h, net_w);
       sparse = ResizeSparse(sparse, net_h, net_w);
     }
-    const torch::Tensor inv = net->forward(rgb, sparse)[0];
+    const torch::Tensor inv = net.forward(rgb, sparse)[0];
     float* slice = stack.MutableAs<float>() + c * out_h * out_w;
     if (guided) {
       const torch::Tensor low = inv.to(torch::kCPU).contiguous();
@@ -228,7 +232,8 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   nlohmann::ordered_json json;
   json["kind"] = kind;
   json["format"] = "npy";
-  json["method"] = "dnd-" + variant;
+  json["method"] = method == "dnd" ? "dnd-" + variant : method;
+  json["training_method"] = method;
   json["file"] = "depth.npy";
   json["frame_ids"] = nlohmann::ordered_json::array();
   for (int64_t i : centres) json["frame_ids"].push_back(m.frame_ids[i]);

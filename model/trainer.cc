@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "model/baseline_networks.h"
 #include "model/batch.h"
 #include "model/depth_range.h"
 #include "model/distributed_env.h"
@@ -49,10 +50,15 @@ struct Resolved {
   bool fsc_both = false;
   FlowGradient fsc_gradient = FlowGradient::kAfterWarp;
   bool channels_last = false;
+  // completion: the share of sparse points held out of the input (0: the input is all points).
+  double holdout_share = 0;
 };
 
 // The SampleSeed stream of NSC's sampling (FSC's coin: kFlowShapeCoinStream).
 constexpr uint64_t kNscSamplingStream = 2;
+
+// What a run trains, for messages: the variant of dnd, or the baseline's method.
+std::string RunName(const TrainOptions& o) { return o.method == "dnd" ? o.variant : o.method; }
 
 // Returns the options with --preset applied (printing each setting it changed).
 TrainOptions ApplyPreset(const TrainOptions& given) {
@@ -99,6 +105,11 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
     r.network.use_depth_encoder = false;
     r.weights.depth = 0;
   }
+  if (options.method != "dnd") {  // the baselines: L_d alone
+    r.weights = LossWeights{1.0, 0, 0, 0, 0};
+    r.network.use_depth_encoder = options.method == "completion";
+    r.holdout_share = options.method == "completion" ? options.holdout_share : 0;
+  }
   r.gravity = options.nsc_mode == "gravity";
   r.threshold_deg =
       options.nsc_threshold_deg >= 0 ? options.nsc_threshold_deg : (r.gravity ? 8.0 : 15.0);
@@ -121,8 +132,10 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   auto num = [&](const char* key, double value) { json[key] = value; };
   auto integer = [&](const char* key, int64_t value) { json[key] = value; };
   str("pack", o.pack_dir);
+  str("method", o.method);
+  if (o.method == "completion") num("holdout_share", o.holdout_share);
   str("variant", o.variant);
-  str("kind", o.variant == "ph-only" ? "relative_depth" : "metric_depth");
+  str("kind", o.method == "dnd" && o.variant == "ph-only" ? "relative_depth" : "metric_depth");
   integer("epochs", o.epochs);
   integer("batch", o.batch);
   str("device", o.device);
@@ -176,7 +189,7 @@ LossTerm Combine(const LossTerm& a, const LossTerm& b) {
 
 // The step's losses; every random choice (FSC's coin, NSC's sampling) comes from SampleSeed of
 // (run_seed, step, the sample's frame).
-StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_t run_seed,
+StepLosses ComputeLosses(DepthNetwork& net, const Batch& b, const Resolved& r, uint64_t run_seed,
                          int64_t step) {
   const int64_t n = b.rgb.size(0);
   const int64_t h = b.rgb.size(2);
@@ -198,12 +211,17 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     }
   }
   torch::Tensor rgb_in = torch::cat(rgb_parts);
+  if (r.holdout_share > 0) {  // completion: hide a seeded share of the points from the input
+    std::vector<uint64_t> seeds;
+    for (int64_t frame : b.frames) seeds.push_back(SampleSeed(run_seed, step, frame, kHoldoutStream));
+    sparse_parts[0] = HoldOutSparse(b.sparse, r.holdout_share, seeds).input;
+  }
   torch::Tensor sparse_in = torch::cat(sparse_parts);
   if (r.channels_last) {
     rgb_in = rgb_in.contiguous(at::MemoryFormat::ChannelsLast);
     sparse_in = sparse_in.contiguous(at::MemoryFormat::ChannelsLast);
   }
-  const std::vector<torch::Tensor> outputs = net->forward(rgb_in, sparse_in);
+  const std::vector<torch::Tensor> outputs = net.forward(rgb_in, sparse_in);
   std::vector<torch::Tensor> inv;
   for (const torch::Tensor& o : outputs) inv.push_back(o.narrow(0, 0, n));
   const torch::Tensor depth0 = 1.0 / UpsampleTo(inv[0], h, w);
@@ -291,11 +309,11 @@ fs::path CheckpointOptimizerPath(const fs::path& run, int64_t step) {
 // Writes the weights and the optimizer under names that carry the step, then commits them by
 // renaming checkpoint_state.json into place, then removes the older checkpoints' files. A kill
 // at any moment leaves a state file whose step names two complete files of one checkpoint.
-void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimizer, int epoch,
-                    int64_t step) {
+void SaveCheckpoint(const fs::path& run, const DepthNetwork& net, torch::optim::Adam& optimizer,
+                    int epoch, int64_t step) {
   const fs::path model = CheckpointModelPath(run, step);
   const fs::path optimizer_path = CheckpointOptimizerPath(run, step);
-  SaveAtomically(model, [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(model, [&](const std::string& p) { torch::save(net.module, p); });
   SaveAtomically(optimizer_path, [&](const std::string& p) { torch::save(optimizer, p); });
   WriteFileAtomic(run / "checkpoint_state.json",
                   StrCat("{\"epoch\":", epoch, ",\"step\":", step, "}\n"));
@@ -310,9 +328,9 @@ void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimi
 }
 
 // Puts the network's 4-D weights (the convolutions') in channels-last memory format, in place.
-void ToChannelsLast(DndNet& net) {
+void ToChannelsLast(torch::nn::Module& net) {
   torch::NoGradGuard no_grad;
-  for (torch::Tensor& p : net->parameters()) {
+  for (torch::Tensor& p : net.parameters()) {
     if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
   }
 }
@@ -326,7 +344,7 @@ void SetThreads(int threads) {
 // With --resume: loads the weights, the optimizer and the epoch / step of the run's last
 // checkpoint, when there is one (a run killed before its first checkpoint starts over); throws
 // dnd::Error when the checkpoint cannot be read.
-void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndNet& net,
+void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DepthNetwork& net,
                           torch::optim::Adam& optimizer, int* start_epoch, int64_t* step) {
   const fs::path state_path = run / "checkpoint_state.json";
   if (!fs::exists(state_path)) {
@@ -346,7 +364,7 @@ void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndN
       model = run / "checkpoint_model.pt";  // a run folder written before the step in the names
       optimizer_path = run / "checkpoint_optimizer.pt";
     }
-    torch::load(net, model.string(), device);
+    torch::load(net.module, model.string(), device);
     torch::load(optimizer, optimizer_path.string(), device);
   } catch (const c10::Error& e) {
     Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
@@ -370,15 +388,15 @@ std::unique_ptr<DistributedGroup> ConnectIfDistributed(const TrainOptions& optio
 }
 
 // The network's parameters and buffers (BatchNorm's running statistics), in registration order.
-std::vector<torch::Tensor> ParametersAndBuffers(DndNet& net) {
-  std::vector<torch::Tensor> tensors = net->parameters();
-  for (const torch::Tensor& b : net->buffers()) tensors.push_back(b);
+std::vector<torch::Tensor> ParametersAndBuffers(torch::nn::Module& net) {
+  std::vector<torch::Tensor> tensors = net.parameters();
+  for (const torch::Tensor& b : net.buffers()) tensors.push_back(b);
   return tensors;
 }
 
 // Checks that every rank resumes from the same epoch and step as rank 0 (they read RUN's
 // checkpoint themselves), then gives every rank rank 0's weights.
-void JoinGroup(DistributedGroup& group, DndNet& net, int start_epoch, int64_t step) {
+void JoinGroup(DistributedGroup& group, torch::nn::Module& net, int start_epoch, int64_t step) {
   const torch::Tensor position =
       torch::tensor({static_cast<double>(start_epoch), static_cast<double>(step)});
   Check(group.MaxDifferenceFromRankZero({position}) == 0, "distributed (", group.Describe(),
@@ -397,7 +415,7 @@ void WriteRunFiles(const TrainOptions& options, const Resolved& resolved, const 
   provenance.AddInputHash("split", m.split_dir, m.split_sha256);
   provenance.versions["libtorch"] = TORCH_VERSION;
   provenance.notes.push_back(StrCat("centres ", centres, ", with a neighbour ", with_neighbour,
-                                    ", variant ", options.variant));
+                                    ", ", RunName(options)));
   if (options.distributed) {
     provenance.notes.push_back(StrCat("distributed: ", world_size, " ranks (", options.backend,
                                       "), batch ", options.batch, " per rank"));
@@ -463,8 +481,8 @@ void MeanOverRanks(DistributedGroup& group, StepLosses* losses, double* total, b
 
 // Prints how far this rank's parameters are from rank 0's (0: the same weights) and fails when
 // they differ (BatchNorm's running statistics are per rank and not compared).
-void CheckRanksAgree(DistributedGroup& group, DndNet& net) {
-  const double difference = group.MaxDifferenceFromRankZero(net->parameters());
+void CheckRanksAgree(DistributedGroup& group, torch::nn::Module& net) {
+  const double difference = group.MaxDifferenceFromRankZero(net.parameters());
   std::printf("distributed (%s): max |weight - rank 0's| = %.3g\n", group.Describe().c_str(),
               difference);
   Check(difference <= 1e-6, "distributed (", group.Describe(),
@@ -484,6 +502,15 @@ void TrainOptions::Check() const {
              "--fsc-neighbours must be one or both, got '", fsc_neighbours, "'");
   FlowGradientFromName(fsc_gradient);
   dnd::Check(!run_dir.empty(), "--out is required");
+  dnd::Check(method == "dnd" || method == "completion" || method == "supervised_mono",
+             "--method must be dnd, completion or supervised_mono, got '", method, "'");
+  dnd::Check(method == "dnd" || (variant == "full" && preset == "none"), "--method ", method,
+             ": --variant and --preset are DnD's (leave them at full and none)");
+  dnd::Check(method != "completion" || init_weights.empty(),
+             "--method completion: --init-weights loads a ResNet's first layer, which the "
+             "completion network replaces");
+  dnd::Check(holdout_share >= 0 && holdout_share < 1, "--holdout-share must be in [0, 1), got ",
+             holdout_share);
   dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
                  variant == "no-fsc-nsc" || variant == "ph-only",
              "--variant must be full, no-fsc, no-nsc, no-fsc-nsc or ph-only, got '", variant, "'");
@@ -560,18 +587,18 @@ TrainSummary RunTraining(const TrainOptions& given) {
 
   const fs::path run(options.run_dir);
   torch::manual_seed(static_cast<uint64_t>(options.seed));
-  DndNet net(resolved.network);
-  if (!options.init_weights.empty()) LoadEncoderWeights(net->rgb_encoder, options.init_weights);
-  net->to(device);
+  DepthNetwork net = MakeDepthNetwork(options.method, resolved.network);
+  if (!options.init_weights.empty()) LoadEncoderWeights(net.rgb_encoder, options.init_weights);
+  net.module->to(device);
   torch::optim::Adam optimizer(
-      net->parameters(),
+      net.module->parameters(),
       torch::optim::AdamOptions(options.learning_rate).betas(std::make_tuple(0.9, 0.999)));
 
   int start_epoch = 0;
   int64_t step = 0;
   if (options.resume) ResumeFromCheckpoint(run, device, net, optimizer, &start_epoch, &step);
-  if (group) JoinGroup(*group, net, start_epoch, step);
-  if (options.channels_last) ToChannelsLast(net);
+  if (group) JoinGroup(*group, *net.module, start_epoch, step);
+  if (options.channels_last) ToChannelsLast(*net.module);
   if (rank == 0)
     WriteRunFiles(options, resolved, range, m, world_size, centres.size(), with_neighbour);
   std::ofstream log;
@@ -583,16 +610,17 @@ TrainSummary RunTraining(const TrainOptions& given) {
   int64_t total_steps = steps_per_epoch * (options.epochs - start_epoch);
   if (options.max_steps >= 0) total_steps = std::min(total_steps, options.max_steps - step);
   total_steps = std::max<int64_t>(0, total_steps);
-  Progress progress(StrCat("train ", options.variant, " (images)"),
+  Progress progress(StrCat("train ", RunName(options), " (images)"),
                     total_steps * batch * world_size);
   const auto start = std::chrono::steady_clock::now();
   TrainSummary summary;
   summary.epochs_done = start_epoch;
   int64_t images = 0;
   bool stop = total_steps == 0;
-  net->train();
+  net.module->train();
   if (options.freeze_batchnorm) {
-    for (const std::shared_ptr<torch::nn::Module>& module : net->modules(/*include_self=*/false)) {
+    for (const std::shared_ptr<torch::nn::Module>& module :
+         net.module->modules(/*include_self=*/false)) {
       if (module->as<torch::nn::BatchNorm2d>() != nullptr) module->eval();
     }
   }
@@ -617,7 +645,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
       StepLosses losses =
           ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed), step);
       losses.total.backward();
-      if (group) group->AverageGradients(net->parameters());
+      if (group) group->AverageGradients(net.module->parameters());
       optimizer.step();
       ++step;
       images += b.rgb.size(0) * world_size;
@@ -662,11 +690,11 @@ TrainSummary RunTraining(const TrainOptions& given) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.steps = step;
   summary.images_per_s = seconds > 0 ? images / seconds : 0;
-  if (group) CheckRanksAgree(*group, net);
+  if (group) CheckRanksAgree(*group, *net.module);
   if (rank != 0) return summary;
-  SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net.module, p); });
   std::printf("trained %s: %lld steps, %d epochs, %.2f images/s, last loss %.6g -> %s\n",
-              options.variant.c_str(), static_cast<long long>(step), summary.epochs_done,
+              RunName(options).c_str(), static_cast<long long>(step), summary.epochs_done,
               summary.images_per_s, summary.last_total_loss, run.string().c_str());
   return summary;
 }
@@ -681,7 +709,7 @@ std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
   net->to(device);
   const at::MemoryFormat format =
       o.channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
-  if (o.channels_last) ToChannelsLast(net);
+  if (o.channels_last) ToChannelsLast(*net);
   torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-4));
   const torch::Tensor rgb =
       torch::rand({o.batch, 3, o.height, o.width}).to(device).contiguous(format);

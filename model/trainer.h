@@ -2,7 +2,9 @@
 // fast).
 //
 // A run folder RUN holds:
-//   config.json          every TrainOptions value plus the effective network and loss settings
+//   config.json          every TrainOptions value ("method": dnd | completion |
+//                        supervised_mono, which `dnd predict` builds) plus the effective
+//                        network and loss settings
 //                        ("network": {resnet_layers, base_channels, use_depth_encoder,
 //                        min_depth_m, max_depth_m}), "depth_range": {"min_source",
 //                        "max_source"} (where the range came from: a flag, the pack's data, or
@@ -35,8 +37,10 @@
 //   depth.npy            float32 (N, H, W): predicted z-depth in metres at the split's image
 //                        resolution (upsampled from the network's size as "upsampling" says)
 //   pred.json            {"kind": "metric_depth" | "relative_depth" (ph-only: median-scaled by
-//                        `dnd eval`), "format": "npy", "method": "dnd-<variant>", "file":
-//                        "depth.npy", "frame_ids": [N ids, slice order of depth.npy],
+//                        `dnd eval`), "format": "npy", "method": "dnd-<variant>" (or the
+//                        run's --method: "completion", "supervised_mono"), "training_method":
+//                        the run's --method, "file": "depth.npy", "frame_ids": [N ids, slice
+//                        order of depth.npy],
 //                        "split_hash" and "split_sha256": SplitHash() of the split the test pack
 //                        was made from, "width", "height", "variant", "model": RUN,
 //                        "depth_range_m": [min, max] of the network's output,
@@ -69,7 +73,14 @@ struct LossWeights {
 struct TrainOptions {
   std::string pack_dir;
   std::string run_dir;
-  // full | no-fsc | no-nsc | no-fsc-nsc | ph-only.
+  // dnd (the reference method) | completion | supervised_mono: the learned baselines of
+  // model/baseline_networks.h, trained with L1 on the pack's sparse depth alone (the loss
+  // weights, --variant and --preset are DnD's and refused or unused for them).
+  std::string method = "dnd";
+  // completion: the share of each sample's sparse points held out of the network's input
+  // (seeded per sample and step); the loss covers every point, held out or not.
+  double holdout_share = 0.5;
+  // full | no-fsc | no-nsc | no-fsc-nsc | ph-only (dnd only).
   std::string variant = "full";
   int epochs = 20;
   int batch = 4;
