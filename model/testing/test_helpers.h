@@ -1,4 +1,5 @@
-// Small helpers for the model's tests: counting a file's lines, and a free loopback TCP port.
+// Small helpers for the model's tests: a fresh test folder, counting a file's lines, and a free
+// loopback TCP port.
 #pragma once
 
 #include <arpa/inet.h>
@@ -12,6 +13,14 @@
 #include <string>
 
 namespace dnd {
+
+// An empty folder BUILD/<suite>/<name> for one test (removed and made again).
+inline std::filesystem::path FreshTestDir(const std::string& suite, const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(DND_BINARY_DIR) / suite / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
 
 // The number of lines of `path` (0 when it does not exist).
 inline int64_t CountLines(const std::filesystem::path& path) {
