@@ -336,7 +336,13 @@ ExperimentMethod ParseMethod(const json& object, const std::string& where, const
     m.seeds = {0};
   } else if (m.kind == "dnd") {
     m.seeds = GetSeeds(object, at);
-    m.train = GetFlags(object, "train", at);
+    // `dnd train --method` (dnd | completion | supervised_mono) is the method's own choice.
+    json train = object.value("train", json::object());
+    const bool has_method = train.is_object() && train.contains("method");
+    Check(!has_method || train.at("method").is_string(), at, ": train.method must be a string");
+    if (has_method) train.erase("method");
+    m.train = GetFlags(json{{"train", train}}, "train", at);
+    if (has_method) m.train["method"] = object.at("train").at("method");
     m.predict = GetFlags(object, "predict", at);
     for (const char* key : {"baseline", "pred"}) refuse(key);
   } else if (m.kind == "external") {

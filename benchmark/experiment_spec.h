@@ -51,6 +51,8 @@
 //                   seeds   dnd: [training seeds] (default [1]); spread is over data and
 //                           training seeds
 //                   baseline / train / predict / eval  {flag: value} flags of that command
+//                           (train may set "method": completion | supervised_mono, the
+//                           learned baselines of `dnd train --method`)
 //                           (strings, numbers, or true for a bare flag); the runner's own
 //                           flags (--out, --split, --pack, --model, --pred, --max-minutes...)
 //                           are refused

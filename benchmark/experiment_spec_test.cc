@@ -6,6 +6,7 @@
 
 #include "benchmark/experiment_plan.h"
 #include "util/error.h"
+#include "util/file_util.h"
 
 namespace dnd {
 namespace {
@@ -44,7 +45,7 @@ TEST(ExperimentSpec, ShippedExperimentsParseAndPlan) {
     }
   }
   const ExperimentSpec table1 = ReadExperimentSpec(ResolveExperimentFile("table1"));
-  EXPECT_EQ(table1.methods.size(), 6u);
+  EXPECT_EQ(table1.methods.size(), 8u);
   EXPECT_EQ(table1.datasets.size(), 2u);
 }
 
@@ -211,6 +212,22 @@ TEST(ExperimentSpec, FlagsToArgs) {
   EXPECT_EQ(FlagsToArgs(flags, "t"),
             (std::vector<std::string>{"--a", "x y", "--b", "2", "--c", "--e", "0.5"}));
   EXPECT_THROW(FlagsToArgs(nlohmann::json{{"a", nlohmann::json::array()}}, "t"), Error);
+}
+
+// A dnd method's train.method (the learned baselines) reaches `dnd train --method`.
+TEST(ExperimentSpec, Table1TrainsTheLearnedBaselinesWithTheirMethod) {
+  const ExperimentSpec table1 = ReadExperimentSpec(ResolveExperimentFile("table1"));
+  const ExperimentPlan table1_plan = PlanExperiment(table1, "smoke");
+  for (const char* method : {"completion", "supervised_mono"}) {
+    const PlannedCell* cell = table1_plan.Find(std::string("metro.s1.") + method + ".t1");
+    ASSERT_NE(cell, nullptr) << method;
+    EXPECT_NE(Line(cell->commands[0]).find(std::string(" --method ") + method),
+              std::string::npos)
+        << Line(cell->commands[0]);
+  }
+  nlohmann::json bad = nlohmann::json::parse(ReadFileToString(ResolveExperimentFile("table1")));
+  bad["methods"][4]["train"]["method"] = 3;
+  EXPECT_THROW(ParseExperimentSpec(bad, "t.json", "/tmp"), Error);
 }
 
 }  // namespace
