@@ -9,6 +9,7 @@
 #include <cstring>
 #include <thread>
 
+#include "model/baseline_networks.h"
 #include "model/batch.h"
 #include "model/losses.h"
 #include "model/network.h"
@@ -111,6 +112,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   const NetworkOptions network = NetworkOptionsFromConfig(config, source);
   const std::string kind = RequireString(config, "kind", source);
   const std::string variant = RequireString(config, "variant", source);
+  const std::string method = RunMethodFromConfig(config, source);
 
   const PackData pack = ReadPack(options.pack_dir);
   const PackManifest& m = pack.manifest;
@@ -118,10 +120,10 @@ PredictSummary RunPrediction(const PredictOptions& options) {
         " pack; `dnd predict` needs a test pack (dnd pack --partition test)");
   const int64_t trained_w = RequireInt(config, "width", source);
   const int64_t trained_h = RequireInt(config, "height", source);
-  DndNet net(network);
-  LoadRunWeights(run, net, device);
-  net->to(device);
-  net->eval();
+  DepthNetwork net = MakeDepthNetwork(method, network);
+  LoadRunWeights(run, net.module, device);
+  net.module->to(device);
+  net.module->eval();
   torch::NoGradGuard no_grad;
 
   const std::vector<int64_t> centres = pack.CentreIndices();
@@ -171,7 +173,7 @@ PredictSummary RunPrediction(const PredictOptions& options) {
       rgb = ResizeRgb(rgb, net_h, net_w);
       sparse = ResizeSparse(sparse, net_h, net_w);
     }
-    const torch::Tensor inv = net->forward(rgb, sparse)[0];
+    const torch::Tensor inv = net.forward(rgb, sparse)[0];
     float* slice = stack.MutableAs<float>() + c * out_h * out_w;
     if (guided) {
       const torch::Tensor low = inv.to(torch::kCPU).contiguous();
@@ -207,7 +209,8 @@ PredictSummary RunPrediction(const PredictOptions& options) {
   nlohmann::ordered_json json;
   json["kind"] = kind;
   json["format"] = "npy";
-  json["method"] = "dnd-" + variant;
+  json["method"] = method == "dnd" ? "dnd-" + variant : method;
+  json["training_method"] = method;
   json["file"] = "depth.npy";
   json["frame_ids"] = nlohmann::ordered_json::array();
   for (int64_t i : centres) json["frame_ids"].push_back(m.frame_ids[i]);

@@ -33,11 +33,18 @@ NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run) {
   return NetworkOptionsFromConfig(ParseJsonText(ReadFileToString(config_path), source), source);
 }
 
-void LoadRunWeights(const std::filesystem::path& run, DndNet& net, const torch::Device& device) {
+std::string RunMethodFromConfig(const nlohmann::json& config, const std::string& source) {
+  return config.contains("method") ? RequireString(config, "method", source) : std::string("dnd");
+}
+
+void LoadRunWeights(const std::filesystem::path& run,
+                    const std::shared_ptr<torch::nn::Module>& module, const torch::Device& device) {
   const std::filesystem::path model = run / "model.pt";
   Check(std::filesystem::exists(model), model.string(), ": missing (the run has not finished)");
   try {
-    torch::load(net, model.string(), device);
+    torch::serialize::InputArchive archive;
+    archive.load_from(model.string(), device);
+    module->load(archive);
   } catch (const c10::Error& e) {
     Fail(model.string(), ": cannot load the weights (", e.what_without_backtrace(), ")");
   }
@@ -48,19 +55,25 @@ bool IsRunFolder(const std::filesystem::path& path) {
          std::filesystem::exists(path / "model.pt");
 }
 
-void InitialiseWeights(const std::filesystem::path& path, const NetworkOptions& network,
-                       DndNet& net) {
+void InitialiseWeights(const std::filesystem::path& path, const std::string& method,
+                       const NetworkOptions& network, DepthNetwork& net) {
   if (!IsRunFolder(path)) {
     Check(!std::filesystem::is_directory(path), path.string(),
           ": --init-weights names a folder that is not a finished run (config.json and model.pt)");
-    LoadEncoderWeights(net->rgb_encoder, path);
+    Check(!net.rgb_encoder.is_empty(), path.string(), ": --method ", method,
+          " has no ImageNet-shaped RGB encoder to load an encoder-weights file into");
+    LoadEncoderWeights(net.rgb_encoder, path);
     return;
   }
   const NetworkOptions run = ReadRunNetworkOptions(path);
+  const std::string config_path = (path / "config.json").string();
+  const std::string run_method = RunMethodFromConfig(
+      ParseJsonText(ReadFileToString(path / "config.json"), config_path), config_path);
   std::string differences;
   auto differ = [&](bool same, const std::string& what) {
     if (!same) differences += (differences.empty() ? "" : "; ") + what;
   };
+  differ(run_method == method, StrCat("--method ", run_method, " there, ", method, " here"));
   differ(run.resnet_layers == network.resnet_layers,
          StrCat("ResNet", run.resnet_layers, " there, ResNet", network.resnet_layers, " here"));
   differ(run.base_channels == network.base_channels,
@@ -72,7 +85,7 @@ void InitialiseWeights(const std::filesystem::path& path, const NetworkOptions& 
          StrCat("--sparse-input ", run.sparse_input, " there, ", network.sparse_input, " here"));
   Check(differences.empty(), path.string(), ": --init-weights run has another network (",
         differences, ")");
-  LoadRunWeights(path, net, torch::Device(torch::kCPU));
+  LoadRunWeights(path, net.module, torch::Device(torch::kCPU));
   if (run.min_depth_m != network.min_depth_m || run.max_depth_m != network.max_depth_m) {
     std::printf(
         "note: --init-weights %s was trained for %.4g .. %.4g m, this run maps to %.4g .. %.4g m\n",

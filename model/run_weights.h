@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "model/baseline_networks.h"
 #include "model/network.h"
 
 namespace dnd {
@@ -17,19 +18,23 @@ NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std:
 // Reads RUN/config.json's network settings; throws dnd::Error when RUN is not a run folder.
 NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run);
 
-// Loads RUN/model.pt into `net` on `device`; throws dnd::Error naming the file when it is missing
-// or does not fit the network.
-void LoadRunWeights(const std::filesystem::path& run, DndNet& net, const torch::Device& device);
+// The method of a run's config.json ("dnd" for runs written before --method existed).
+std::string RunMethodFromConfig(const nlohmann::json& config, const std::string& source);
+
+// Loads RUN/model.pt into `module` on `device`; throws dnd::Error naming the file when it is
+// missing or does not fit the network.
+void LoadRunWeights(const std::filesystem::path& run,
+                    const std::shared_ptr<torch::nn::Module>& module, const torch::Device& device);
 
 // True when `path` is a run folder (config.json and model.pt), which `--init-weights` loads
 // whole; any other path is an encoder-weights archive (LoadEncoderWeights).
 bool IsRunFolder(const std::filesystem::path& path);
 
-// Initialises `net` (built with `network`) from `path`: every weight of a run folder's model.pt,
-// after checking that the run's encoder depth, width, depth encoder and sparse-input scaling
-// match `network` (each difference named in the error); otherwise the RGB encoder only, from an
-// encoder-weights archive.
-void InitialiseWeights(const std::filesystem::path& path, const NetworkOptions& network,
-                       DndNet& net);
+// Initialises `net` (the `method` network built with `network`) from `path`: every weight of a
+// run folder's model.pt, after checking that the run's method, encoder depth, width, depth
+// encoder and sparse-input scaling match (each difference named in the error); otherwise the
+// RGB encoder only, from an encoder-weights archive (refused for a network without one).
+void InitialiseWeights(const std::filesystem::path& path, const std::string& method,
+                       const NetworkOptions& network, DepthNetwork& net);
 
 }  // namespace dnd

@@ -31,8 +31,8 @@ TrainOptions TinyOptions(const fs::path& pack, const fs::path& run) {
 double MaxWeightDifference(const fs::path& a, const fs::path& b) {
   DndNet net_a(ReadRunNetworkOptions(a));
   DndNet net_b(ReadRunNetworkOptions(b));
-  LoadRunWeights(a, net_a, torch::Device(torch::kCPU));
-  LoadRunWeights(b, net_b, torch::Device(torch::kCPU));
+  LoadRunWeights(a, net_a.ptr(), torch::Device(torch::kCPU));
+  LoadRunWeights(b, net_b.ptr(), torch::Device(torch::kCPU));
   const auto pa = net_a->named_parameters();
   const auto pb = net_b->named_parameters();
   double worst = 0;

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "model/baseline_networks.h"
 #include "model/batch.h"
 #include "model/depth_range.h"
 #include "model/distributed_env.h"
@@ -22,6 +23,7 @@
 #include "model/network.h"
 #include "model/process_group.h"
 #include "model/run_weights.h"
+#include "model/torch_setup.h"
 #include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
@@ -50,10 +52,15 @@ struct Resolved {
   bool fsc_both = false;
   FlowGradient fsc_gradient = FlowGradient::kAfterWarp;
   bool channels_last = false;
+  // completion: the share of sparse points held out of the input (0: the input is all points).
+  double holdout_share = 0;
 };
 
 // The SampleSeed stream of NSC's sampling (FSC's coin: kFlowShapeCoinStream).
 constexpr uint64_t kNscSamplingStream = 2;
+
+// What a run trains, for messages: the variant of dnd, or the baseline's method.
+std::string RunName(const TrainOptions& o) { return o.method == "dnd" ? o.variant : o.method; }
 
 // Returns the options with --preset applied (printing each setting it changed).
 TrainOptions ApplyPreset(const TrainOptions& given) {
@@ -100,6 +107,11 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
     r.network.use_depth_encoder = false;
     r.weights.depth = 0;
   }
+  if (options.method != "dnd") {  // the baselines: L_d alone
+    r.weights = LossWeights{1.0, 0, 0, 0, 0};
+    r.network.use_depth_encoder = options.method == "completion";
+    r.holdout_share = options.method == "completion" ? options.holdout_share : 0;
+  }
   r.gravity = options.nsc_mode == "gravity";
   r.threshold_deg =
       options.nsc_threshold_deg >= 0 ? options.nsc_threshold_deg : (r.gravity ? 8.0 : 15.0);
@@ -122,8 +134,10 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   auto num = [&](const char* key, double value) { json[key] = value; };
   auto integer = [&](const char* key, int64_t value) { json[key] = value; };
   str("pack", o.pack_dir);
+  str("method", o.method);
+  if (o.method == "completion") num("holdout_share", o.holdout_share);
   str("variant", o.variant);
-  str("kind", o.variant == "ph-only" ? "relative_depth" : "metric_depth");
+  str("kind", o.method == "dnd" && o.variant == "ph-only" ? "relative_depth" : "metric_depth");
   integer("epochs", o.epochs);
   integer("batch", o.batch);
   str("device", o.device);
@@ -177,7 +191,7 @@ LossTerm Combine(const LossTerm& a, const LossTerm& b) {
 
 // The step's losses; every random choice (FSC's coin, NSC's sampling) comes from SampleSeed of
 // (run_seed, step, the sample's frame).
-StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_t run_seed,
+StepLosses ComputeLosses(DepthNetwork& net, const Batch& b, const Resolved& r, uint64_t run_seed,
                          int64_t step) {
   const int64_t n = b.rgb.size(0);
   const int64_t h = b.rgb.size(2);
@@ -199,12 +213,17 @@ StepLosses ComputeLosses(DndNet& net, const Batch& b, const Resolved& r, uint64_
     }
   }
   torch::Tensor rgb_in = torch::cat(rgb_parts);
+  if (r.holdout_share > 0) {  // completion: hide a seeded share of the points from the input
+    std::vector<uint64_t> seeds;
+    for (int64_t frame : b.frames) seeds.push_back(SampleSeed(run_seed, step, frame, kHoldoutStream));
+    sparse_parts[0] = HoldOutSparse(b.sparse, r.holdout_share, seeds).input;
+  }
   torch::Tensor sparse_in = torch::cat(sparse_parts);
   if (r.channels_last) {
     rgb_in = rgb_in.contiguous(at::MemoryFormat::ChannelsLast);
     sparse_in = sparse_in.contiguous(at::MemoryFormat::ChannelsLast);
   }
-  const std::vector<torch::Tensor> outputs = net->forward(rgb_in, sparse_in);
+  const std::vector<torch::Tensor> outputs = net.forward(rgb_in, sparse_in);
   std::vector<torch::Tensor> inv;
   for (const torch::Tensor& o : outputs) inv.push_back(o.narrow(0, 0, n));
   const torch::Tensor depth0 = 1.0 / UpsampleTo(inv[0], h, w);
@@ -292,11 +311,11 @@ fs::path CheckpointOptimizerPath(const fs::path& run, int64_t step) {
 // Writes the weights and the optimizer under names that carry the step, then commits them by
 // renaming checkpoint_state.json into place, then removes the older checkpoints' files. A kill
 // at any moment leaves a state file whose step names two complete files of one checkpoint.
-void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimizer, int epoch,
-                    int64_t step) {
+void SaveCheckpoint(const fs::path& run, const DepthNetwork& net, torch::optim::Adam& optimizer,
+                    int epoch, int64_t step) {
   const fs::path model = CheckpointModelPath(run, step);
   const fs::path optimizer_path = CheckpointOptimizerPath(run, step);
-  SaveAtomically(model, [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(model, [&](const std::string& p) { torch::save(net.module, p); });
   SaveAtomically(optimizer_path, [&](const std::string& p) { torch::save(optimizer, p); });
   WriteFileAtomic(run / "checkpoint_state.json",
                   StrCat("{\"epoch\":", epoch, ",\"step\":", step, "}\n"));
@@ -310,24 +329,10 @@ void SaveCheckpoint(const fs::path& run, DndNet& net, torch::optim::Adam& optimi
   }
 }
 
-// Puts the network's 4-D weights (the convolutions') in channels-last memory format, in place.
-void ToChannelsLast(DndNet& net) {
-  torch::NoGradGuard no_grad;
-  for (torch::Tensor& p : net->parameters()) {
-    if (p.dim() == 4) p.set_data(p.contiguous(at::MemoryFormat::ChannelsLast));
-  }
-}
-
-void SetThreads(int threads) {
-  const int n =
-      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  torch::set_num_threads(n);
-}
-
 // With --resume: loads the weights, the optimizer and the epoch / step of the run's last
 // checkpoint, when there is one (a run killed before its first checkpoint starts over); throws
 // dnd::Error when the checkpoint cannot be read.
-void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndNet& net,
+void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DepthNetwork& net,
                           torch::optim::Adam& optimizer, int* start_epoch, int64_t* step) {
   const fs::path state_path = run / "checkpoint_state.json";
   if (!fs::exists(state_path)) {
@@ -347,7 +352,7 @@ void ResumeFromCheckpoint(const fs::path& run, const torch::Device& device, DndN
       model = run / "checkpoint_model.pt";  // a run folder written before the step in the names
       optimizer_path = run / "checkpoint_optimizer.pt";
     }
-    torch::load(net, model.string(), device);
+    torch::load(net.module, model.string(), device);
     torch::load(optimizer, optimizer_path.string(), device);
   } catch (const c10::Error& e) {
     Fail(run.string(), ": cannot resume from the checkpoint (", e.what_without_backtrace(), ")");
@@ -371,15 +376,15 @@ std::unique_ptr<DistributedGroup> ConnectIfDistributed(const TrainOptions& optio
 }
 
 // The network's parameters and buffers (BatchNorm's running statistics), in registration order.
-std::vector<torch::Tensor> ParametersAndBuffers(DndNet& net) {
-  std::vector<torch::Tensor> tensors = net->parameters();
-  for (const torch::Tensor& b : net->buffers()) tensors.push_back(b);
+std::vector<torch::Tensor> ParametersAndBuffers(torch::nn::Module& net) {
+  std::vector<torch::Tensor> tensors = net.parameters();
+  for (const torch::Tensor& b : net.buffers()) tensors.push_back(b);
   return tensors;
 }
 
 // Checks that every rank resumes from the same epoch and step as rank 0 (they read RUN's
 // checkpoint themselves), then gives every rank rank 0's weights.
-void JoinGroup(DistributedGroup& group, DndNet& net, int start_epoch, int64_t step) {
+void JoinGroup(DistributedGroup& group, torch::nn::Module& net, int start_epoch, int64_t step) {
   const torch::Tensor position =
       torch::tensor({static_cast<double>(start_epoch), static_cast<double>(step)});
   Check(group.MaxDifferenceFromRankZero({position}) == 0, "distributed (", group.Describe(),
@@ -398,7 +403,7 @@ void WriteRunFiles(const TrainOptions& options, const Resolved& resolved, const 
   provenance.AddInputHash("split", m.split_dir, m.split_sha256);
   provenance.versions["libtorch"] = TORCH_VERSION;
   provenance.notes.push_back(StrCat("centres ", centres, ", with a neighbour ", with_neighbour,
-                                    ", variant ", options.variant));
+                                    ", ", RunName(options)));
   if (options.distributed) {
     provenance.notes.push_back(StrCat("distributed: ", world_size, " ranks (", options.backend,
                                       "), batch ", options.batch, " per rank"));
@@ -464,8 +469,8 @@ void MeanOverRanks(DistributedGroup& group, StepLosses* losses, double* total, b
 
 // Prints how far this rank's parameters are from rank 0's (0: the same weights) and fails when
 // they differ (BatchNorm's running statistics are per rank and not compared).
-void CheckRanksAgree(DistributedGroup& group, DndNet& net) {
-  const double difference = group.MaxDifferenceFromRankZero(net->parameters());
+void CheckRanksAgree(DistributedGroup& group, torch::nn::Module& net) {
+  const double difference = group.MaxDifferenceFromRankZero(net.parameters());
   std::printf("distributed (%s): max |weight - rank 0's| = %.3g\n", group.Describe().c_str(),
               difference);
   Check(difference <= 1e-6, "distributed (", group.Describe(),
@@ -500,6 +505,15 @@ void TrainOptions::Check() const {
              "--fsc-neighbours must be one or both, got '", fsc_neighbours, "'");
   FlowGradientFromName(fsc_gradient);
   dnd::Check(!run_dir.empty(), "--out is required");
+  dnd::Check(method == "dnd" || method == "completion" || method == "supervised_mono",
+             "--method must be dnd, completion or supervised_mono, got '", method, "'");
+  dnd::Check(method == "dnd" || (variant == "full" && preset == "none"), "--method ", method,
+             ": --variant and --preset are DnD's (leave them at full and none)");
+  dnd::Check(method != "completion" || init_weights.empty() || IsRunFolder(init_weights),
+             "--method completion: --init-weights takes a completion run's folder; an encoder "
+             "file loads a ResNet's first layer, which the completion network replaces");
+  dnd::Check(holdout_share >= 0 && holdout_share < 1, "--holdout-share must be in [0, 1), got ",
+             holdout_share);
   dnd::Check(variant == "full" || variant == "no-fsc" || variant == "no-nsc" ||
                  variant == "no-fsc-nsc" || variant == "ph-only",
              "--variant must be full, no-fsc, no-nsc, no-fsc-nsc or ph-only, got '", variant, "'");
@@ -534,7 +548,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
   given.Check();
   const TrainOptions options = ApplyPreset(given);
   torch::Device device = ParseDevice(options.device);
-  SetThreads(options.threads);
+  SetTorchThreads(options.threads);
   const std::unique_ptr<DistributedGroup> group = ConnectIfDistributed(options);
   // With --distributed, --device cuda (no index) is the GPU of this rank's local rank.
   if (group && device.is_cuda() && !device.has_index()) {
@@ -576,18 +590,20 @@ TrainSummary RunTraining(const TrainOptions& given) {
 
   const fs::path run(options.run_dir);
   torch::manual_seed(static_cast<uint64_t>(options.seed));
-  DndNet net(resolved.network);
-  if (!options.init_weights.empty()) InitialiseWeights(options.init_weights, resolved.network, net);
-  net->to(device);
+  DepthNetwork net = MakeDepthNetwork(options.method, resolved.network);
+  if (!options.init_weights.empty()) {
+    InitialiseWeights(options.init_weights, options.method, resolved.network, net);
+  }
+  net.module->to(device);
   torch::optim::Adam optimizer(
-      net->parameters(),
+      net.module->parameters(),
       torch::optim::AdamOptions(options.learning_rate).betas(std::make_tuple(0.9, 0.999)));
 
   int start_epoch = 0;
   int64_t step = 0;
   if (options.resume) ResumeFromCheckpoint(run, device, net, optimizer, &start_epoch, &step);
-  if (group) JoinGroup(*group, net, start_epoch, step);
-  if (options.channels_last) ToChannelsLast(net);
+  if (group) JoinGroup(*group, *net.module, start_epoch, step);
+  if (options.channels_last) ToChannelsLast(*net.module);
   if (rank == 0)
     WriteRunFiles(options, resolved, range, m, world_size, centres.size(), with_neighbour);
   std::ofstream log;
@@ -599,16 +615,17 @@ TrainSummary RunTraining(const TrainOptions& given) {
   int64_t total_steps = steps_per_epoch * (options.epochs - start_epoch);
   if (options.max_steps >= 0) total_steps = std::min(total_steps, options.max_steps - step);
   total_steps = std::max<int64_t>(0, total_steps);
-  Progress progress(StrCat("train ", options.variant, " (images)"),
+  Progress progress(StrCat("train ", RunName(options), " (images)"),
                     total_steps * batch * world_size);
   const auto start = std::chrono::steady_clock::now();
   TrainSummary summary;
   summary.epochs_done = start_epoch;
   int64_t images = 0;
   bool stop = total_steps == 0;
-  net->train();
+  net.module->train();
   if (options.freeze_batchnorm) {
-    for (const std::shared_ptr<torch::nn::Module>& module : net->modules(/*include_self=*/false)) {
+    for (const std::shared_ptr<torch::nn::Module>& module :
+         net.module->modules(/*include_self=*/false)) {
       if (module->as<torch::nn::BatchNorm2d>() != nullptr) module->eval();
     }
   }
@@ -633,7 +650,7 @@ TrainSummary RunTraining(const TrainOptions& given) {
       StepLosses losses =
           ComputeLosses(net, b, resolved, static_cast<uint64_t>(options.seed), step);
       losses.total.backward();
-      if (group) group->AverageGradients(net->parameters());
+      if (group) group->AverageGradients(net.module->parameters());
       optimizer.step();
       ++step;
       images += b.rgb.size(0) * world_size;
@@ -678,108 +695,13 @@ TrainSummary RunTraining(const TrainOptions& given) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   summary.steps = step;
   summary.images_per_s = seconds > 0 ? images / seconds : 0;
-  if (group) CheckRanksAgree(*group, net);
+  if (group) CheckRanksAgree(*group, *net.module);
   if (rank != 0) return summary;
-  SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net, p); });
+  SaveAtomically(run / "model.pt", [&](const std::string& p) { torch::save(net.module, p); });
   std::printf("trained %s: %lld steps, %d epochs, %.2f images/s, last loss %.6g -> %s\n",
-              options.variant.c_str(), static_cast<long long>(step), summary.epochs_done,
+              RunName(options).c_str(), static_cast<long long>(step), summary.epochs_done,
               summary.images_per_s, summary.last_total_loss, run.string().c_str());
   return summary;
-}
-
-std::pair<double, double> RunSpeedTest(const SpeedTestOptions& o) {
-  const torch::Device device = ParseDevice(o.device);
-  SetThreads(o.threads);
-  torch::manual_seed(0);
-  NetworkOptions options;
-  options.resnet_layers = o.resnet_layers;
-  DndNet net(options);
-  net->to(device);
-  const at::MemoryFormat format =
-      o.channels_last ? at::MemoryFormat::ChannelsLast : at::MemoryFormat::Contiguous;
-  if (o.channels_last) ToChannelsLast(net);
-  torch::optim::Adam optimizer(net->parameters(), torch::optim::AdamOptions(1e-4));
-  const torch::Tensor rgb =
-      torch::rand({o.batch, 3, o.height, o.width}).to(device).contiguous(format);
-  const torch::Tensor sparse =
-      (torch::rand({o.batch, 1, o.height, o.width}) * 10 *
-       (torch::rand({o.batch, 1, o.height, o.width}) < 0.01).to(torch::kFloat))
-          .to(device)
-          .contiguous(format);
-  using Clock = std::chrono::steady_clock;
-  auto since = [](Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  };
-  auto sync = [&] {
-    if (device.is_cuda()) torch::cuda::synchronize();
-  };
-  // One step; returns the seconds of forward + loss, backward and the Adam update.
-  auto train_step = [&]() -> std::array<double, 3> {
-    Clock::time_point t = Clock::now();
-    optimizer.zero_grad();
-    const std::vector<torch::Tensor> inv = net->forward(rgb, sparse);
-    torch::Tensor loss = torch::zeros({}, rgb.options());
-    for (const torch::Tensor& s : inv) {
-      loss = loss + SparseDepthLoss(1.0 / UpsampleTo(s, o.height, o.width), sparse).Mean();
-    }
-    sync();
-    const double forward_s = since(t);
-    t = Clock::now();
-    loss.backward();
-    sync();
-    const double backward_s = since(t);
-    t = Clock::now();
-    optimizer.step();
-    sync();
-    return {forward_s, backward_s, since(t)};
-  };
-  // The median step time (not the mean) so that a busy machine's occasional stalls do not
-  // decide the figure; speed.py measures the same way.
-  auto median_seconds = [](std::vector<double> seconds) {
-    std::sort(seconds.begin(), seconds.end());
-    const size_t n = seconds.size();
-    return n % 2 == 1 ? seconds[n / 2] : 0.5 * (seconds[n / 2 - 1] + seconds[n / 2]);
-  };
-  net->train();
-  train_step();  // warm-up
-  std::vector<double> step_seconds;
-  std::array<std::vector<double>, 3> phase_seconds;
-  for (int i = 0; i < o.steps; ++i) {
-    const std::array<double, 3> phases = train_step();
-    step_seconds.push_back(phases[0] + phases[1] + phases[2]);
-    for (int k = 0; k < 3; ++k) phase_seconds[k].push_back(phases[k]);
-  }
-  const double images_per_s = o.batch / median_seconds(step_seconds);
-
-  net->eval();
-  torch::NoGradGuard no_grad;
-  const torch::Tensor rgb1 =
-      torch::rand({1, 3, o.infer_height, o.infer_width}).to(device).contiguous(format);
-  const torch::Tensor sparse1 =
-      torch::zeros({1, 1, o.infer_height, o.infer_width}).to(device).contiguous(format);
-  net->forward(rgb1, sparse1);
-  if (device.is_cuda()) torch::cuda::synchronize();
-  std::vector<double> infer_seconds;
-  for (int i = 0; i < o.infer_runs; ++i) {
-    const Clock::time_point start = Clock::now();
-    const torch::Tensor depth = 1.0 / net->forward(rgb1, sparse1)[0];
-    sync();
-    infer_seconds.push_back(since(start));
-  }
-  const double infer_ms = 1000.0 * median_seconds(infer_seconds);
-  int64_t parameters = 0;
-  for (const torch::Tensor& p : net->parameters()) parameters += p.numel();
-  std::printf(
-      "speed (C++ LibTorch %s, %s, %d threads, %lld parameters, %s): ResNet%d train %dx%d batch "
-      "%d: %.3f images/s (median of %d steps); inference %dx%d batch 1: %.1f ms/image (median of "
-      "%d runs)\n",
-      TORCH_VERSION, o.device.c_str(), torch::get_num_threads(), static_cast<long long>(parameters),
-      o.channels_last ? "channels-last" : "contiguous", o.resnet_layers, o.width, o.height, o.batch,
-      images_per_s, o.steps, o.infer_width, o.infer_height, infer_ms, o.infer_runs);
-  std::printf("  median ms per train step: forward+loss %.1f, backward %.1f, adam %.1f\n",
-              1000 * median_seconds(phase_seconds[0]), 1000 * median_seconds(phase_seconds[1]),
-              1000 * median_seconds(phase_seconds[2]));
-  return {images_per_s, infer_ms};
 }
 
 }  // namespace dnd
