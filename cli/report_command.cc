@@ -18,7 +18,7 @@ int RunReportCommand(const CommandArgs& args) {
   std::string split_dir, results, preds, out, title = "dnd evaluation", reference;
   int examples = 3, worst = 20, threads = 0;
   std::string grid_frames, experiment;
-  bool no_frame_pages = false;
+  bool no_frame_pages = false, no_3d = false;
   OptionParser parser(
       "dnd report (--experiment DIR | --split SPLIT --results A.json,B.json [--preds PA,PB]) "
       "--out REPORT",
@@ -46,6 +46,9 @@ int RunReportCommand(const CommandArgs& args) {
                    "File of frame ids for the grid instead (one per line, as the report's "
                    "qualitative_frames.txt).");
   parser.AddFlag("no-frame-pages", &no_frame_pages, "Skip the per-frame drill-down pages.");
+  parser.AddFlag("no-3d", &no_3d,
+                 "Skip the grid frames' point clouds (.vtp) and 3D views (VTK; rendered on "
+                 "$DISPLAY, else on an Xvfb started for the report).");
   parser.AddInt("worst", &worst, "Worst frames per method linked from the index.");
   parser.AddInt("threads", &threads, "Threads over frames (0: all cores).");
   parser.AddString("reference", &reference,
@@ -53,8 +56,8 @@ int RunReportCommand(const CommandArgs& args) {
   if (!parser.Parse(args)) return 0;
 #ifdef DND_REPORT_EXPERIMENT
   if (!experiment.empty()) {
-    Check(split_dir.empty() && results.empty() && preds.empty() && grid_frames.empty(),
-          "report: --experiment excludes --split, --results, --preds and --grid-frames");
+    Check(split_dir.empty() && results.empty() && preds.empty() && grid_frames.empty() && !no_3d,
+          "report: --experiment excludes --split, --results, --preds, --grid-frames and --no-3d");
     ExperimentReportOptions options;
     options.title = title == "dnd evaluation" ? "" : title;
     options.reference = reference;
@@ -93,6 +96,7 @@ int RunReportCommand(const CommandArgs& args) {
   options.reference = reference;
   options.grid_frames_file = grid_frames;
   options.frame_pages = !no_frame_pages;
+  options.views_3d = !no_3d;
   options.worst_frames = worst;
   options.threads = threads;
   WriteEvaluationReport(ReadSplit(split_dir), methods, options, out);

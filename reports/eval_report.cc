@@ -27,6 +27,7 @@ void EvaluationReportOptions::Check() const {
   dnd::Check(num_examples >= 0 && num_examples <= 50, "report: num_examples must be in [0, 50]");
   dnd::Check(worst_frames >= 0, "report: worst_frames must be >= 0");
   dnd::Check(threads >= 0, "report: threads must be >= 0");
+  if (views_3d) view_3d_options.Check();
   dnd::Check(grid_frames_file.empty() || std::filesystem::exists(grid_frames_file),
              "report: ", grid_frames_file, ": no such file");
 }
@@ -160,18 +161,6 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
     figure_methods.push_back(
         {&results[m], methods[m].prediction_path.empty() ? nullptr : &sources.back()});
   }
-  std::map<std::string, std::string> pages;
-  if (options.frame_pages) {
-    FramePageOptions page_options;
-    page_options.threads = options.threads;
-    page_options.title = options.title;
-    pages = WriteFramePages(split, results, figure_methods, page_options, out_dir);
-    report.AddHtml("<a id=\"worst\"></a>");
-    report.AddHeading("Worst " + std::to_string(options.worst_frames) +
-                      " frames per method (F+B Abs Rel; each links to its page)");
-    report.AddHtml(WorstFramesHtml(results, pages, static_cast<size_t>(options.worst_frames)));
-  }
-
   // The qualitative grid: the frames of the given list, else those with the largest spread.
   std::vector<FrameSpread> rows;
   if (!options.grid_frames_file.empty()) {
@@ -183,13 +172,38 @@ void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& 
   } else {
     rows = LargestSpreadFrames(results, static_cast<size_t>(options.num_examples));
   }
+  // Their 3D views, linked from the grid and from their frame pages.
+  ExampleViews3d views_3d;
+  if (options.views_3d) {
+    std::vector<std::string> ids;
+    for (const FrameSpread& row : rows) ids.push_back(row.frame_id);
+    views_3d = WriteExampleViews3d(split, ids, figure_methods, options.view_3d_options, out_dir);
+  }
+  std::map<std::string, std::string> pages;
+  if (options.frame_pages) {
+    FramePageOptions page_options;
+    page_options.views_3d = &views_3d.frames;
+    page_options.threads = options.threads;
+    page_options.title = options.title;
+    pages = WriteFramePages(split, results, figure_methods, page_options, out_dir);
+    report.AddHtml("<a id=\"worst\"></a>");
+    report.AddHeading("Worst " + std::to_string(options.worst_frames) +
+                      " frames per method (F+B Abs Rel; each links to its page)");
+    report.AddHtml(WorstFramesHtml(results, pages, static_cast<size_t>(options.worst_frames)));
+  }
+
   report.AddHtml("<a id=\"examples\"></a>");
   if (!rows.empty()) {
     report.AddHeading(
         "Qualitative grid: frames with the largest spread between methods (listed "
         "in qualitative_frames.txt; jet: near = red, far = blue; grey = no value)");
   }
-  AddQualitativeGrid(split, rows, figure_methods, out_dir, &report);
+  if (!rows.empty() && !options.views_3d) {
+    report.AddParagraph("3D views: not written (--no-3d).");
+  } else if (!views_3d.note.empty()) {
+    report.AddParagraph(views_3d.note);
+  }
+  AddQualitativeGrid(split, rows, figure_methods, views_3d.frames, out_dir, &report);
   Provenance provenance = Provenance::ForCurrentProcess();
   for (size_t m = 0; m < methods.size(); ++m) {
     provenance.AddInputFile("result_" + std::to_string(m), methods[m].result_path);

@@ -7,6 +7,8 @@
 //   audit.html                 the split's audit_gt.json / audit_sparse.json, when there
 //   examples/<id>_<what>.png   the qualitative grid at full size: rgb (person outlines in
 //                              white), sparse, gt, per method m<k> and its error map m<k>_err
+//   examples/<id>_*.vtp, _m<k>_3d.png  the grid frames' point clouds and 3D views
+//                              (reports/point_cloud_view.h)
 //   qualitative_frames.txt     the grid's frames (reports/qualitative_grid.h)
 //   frames/<id>.html, .jpg     a drill-down page and composite per frame (reports/frame_pages.h)
 //   provenance.json
@@ -18,6 +20,7 @@
 
 #include "core/split.h"
 #include "metrics/evaluate.h"
+#include "reports/point_cloud_view.h"
 
 namespace dnd {
 
@@ -39,6 +42,9 @@ struct EvaluationReportOptions {
   // Write a drill-down page per frame, and link each method's worst frames from the index.
   bool frame_pages = true;
   int worst_frames = 20;
+  // Back-project the grid's frames to point clouds (.vtp) and render them in 3D (PNG).
+  bool views_3d = true;
+  PointCloudViewOptions view_3d_options;
   // Worker threads over frames (0: hardware concurrency).
   int threads = 0;
   // Free-form lines shown under the title (e.g. the demo's stage times).

@@ -106,7 +106,18 @@ TEST(EvalReport, IndexHasTablesPlotsAndPairedDifferencesAndEscapesEverything) {
        ++it, ++images) {
     EXPECT_TRUE(fs::exists(dir / "report" / (*it)[1].str())) << (*it)[1];
   }
-  EXPECT_EQ(images, 3 * (3 + 2 * 3));
+  // Each grid row is followed by its 3D views (one per method) and links to 4 point clouds;
+  // where no display could be had, one line says why and only the clouds are there.
+  const int views_3d = Count(html, "_3d.png\" alt=");
+  if (html.find("3D views not rendered: ") == std::string::npos) {
+    EXPECT_EQ(views_3d, 3 * 3);
+  } else {
+    EXPECT_EQ(views_3d, 0);
+  }
+  EXPECT_EQ(images, 3 * (3 + 2 * 3) + views_3d);
+  EXPECT_EQ(Count(html, ".vtp\">"), 3 * 4);
+  const std::string first_row = SafeFileNames({listed[1].substr(0, listed[1].find('\t'))})[0];
+  EXPECT_TRUE(fs::exists(dir / "report" / "examples" / (first_row + "_gt.vtp")));
   // Drill-down: a page and a composite per frame, the worst 20 (here all 8) per method linked
   // from the index, prev/next links between pages, the frame id escaped.
   EXPECT_EQ(Count(html, "<a href=\"frames/"), 3 * 8);
@@ -117,6 +128,10 @@ TEST(EvalReport, IndexHasTablesPlotsAndPairedDifferencesAndEscapesEverything) {
   EXPECT_EQ(Count(page, "<table class=\"sortable\">"), 3);
   EXPECT_EQ(page.find("<script>alert"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir / "report" / "frames" / "f__1_.jpg"));
+  // The grid's frames link their 3D views and clouds from their pages.
+  const std::string row_page = ReadFileToString(dir / "report" / "frames" / (first_row + ".html"));
+  EXPECT_NE(row_page.find("href=\"../examples/" + first_row + "_gt.vtp\""), std::string::npos);
+  EXPECT_EQ(Count(row_page, "_3d.png\" alt="), views_3d / 3);
   const auto [w, h] = ReadImageSize(dir / "report" / "frames" / "f__1_.jpg");
   EXPECT_EQ(w, 4 * 128);  // 4 tiles of 128x96 per row (64x48 frames grow to the tile)
   EXPECT_EQ(h, 3 * 96);   // rgb/sparse/gt, then two methods per row
@@ -129,9 +144,12 @@ TEST(EvalReport, GridFramesFromAFile) {
   EvaluationReportOptions options;
   options.grid_frames_file = (dir / "rows.txt").string();
   options.frame_pages = false;
+  options.views_3d = false;
   WriteEvaluationReport(ReadSplit(dir / "split"), methods, options, dir / "report");
   const std::string html = ReadFileToString(dir / "report" / "index.html");
   EXPECT_TRUE(fs::exists(dir / "report" / "examples" / "f3_rgb.png"));
+  EXPECT_NE(html.find("3D views: not written (--no-3d)."), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "report" / "examples" / "f3_gt.vtp"));
   EXPECT_NE(html.find("frame not_a_frame is not in the split"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "report" / "frames"));
   options.grid_frames_file = (dir / "missing.txt").string();

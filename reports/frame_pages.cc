@@ -164,12 +164,38 @@ std::map<std::string, std::string> WriteFramePages(const Split& split,
                  "</figcaption></figure>");
     page.AddHtml("<div class=\"row\">" + DepthColorBarSvg(figures.range_m[0], figures.range_m[1]) +
                  ErrorColorBarSvg(kMaxError) + "</div>");
+    if (options.views_3d != nullptr) {
+      const auto views = options.views_3d->find(frame.id);
+      if (views != options.views_3d->end()) {
+        page.AddHeading("3D views (prediction left, ground truth right; .vtp for ParaView)");
+        page.AddHtml(Views3dHtml(views->second, "../"));
+      }
+    }
     AddFrameTables(frame.id, results, &page);
     page.Write(out_dir / "frames" / (names[k] + ".html"));
     progress.Advance();
   });
   progress.Finish();
   return pages;
+}
+
+std::string Views3dHtml(const FrameViews3d& views, const std::string& prefix) {
+  std::string html = "<div class=\"row\">";
+  for (const auto& [path, caption] : views.images) {
+    html += "<figure><a href=\"" + HtmlReport::Escape(prefix + path) + "\"><img class=\"view3d\" src=\"" +
+            HtmlReport::Escape(prefix + path) + "\" alt=\"" + HtmlReport::Escape(caption) +
+            "\"></a><figcaption>" + HtmlReport::Escape(caption) + "</figcaption></figure>";
+  }
+  html += "</div>";
+  if (!views.clouds.empty()) {
+    html += "<p class=\"clouds\">point clouds (.vtp):";
+    for (const std::string& cloud : views.clouds) {
+      html += " <a href=\"" + HtmlReport::Escape(prefix + cloud) + "\">" +
+              HtmlReport::Escape(fs::path(cloud).filename().string()) + "</a>";
+    }
+    html += "</p>";
+  }
+  return html;
 }
 
 std::string WorstFramesHtml(const std::vector<EvaluationResult>& results,

@@ -1,7 +1,7 @@
 // The report's per-frame drill-down pages: for every evaluated frame, frames/<name>.html with
 // every method's F+B, F and B metrics, one composite image frames/<name>.jpg (tiles of at most
 // 128x96: rgb, sparse, ground truth, then each method's prediction and error map, labelled),
-// the frame's colour bars, and links to the previous and next frame and the index.
+// the frame's colour bars, its 3D views when it has some, and links to the previous and next frame and the index.
 #pragma once
 
 #include <filesystem>
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "reports/frame_views.h"
+#include "reports/point_cloud_view.h"
 
 namespace dnd {
 
@@ -24,7 +25,13 @@ struct FramePageOptions {
   int threads = 0;
   // Title prefix of every page.
   std::string title = "dnd evaluation";
+  // The 3D views of some frames (WriteExampleViews3d()), shown on their pages; may be null.
+  const std::map<std::string, FrameViews3d>* views_3d = nullptr;
 };
+
+// Returns the HTML of one frame's 3D views: the PNGs and links to the .vtp files, with paths
+// relative to the report folder prefixed by `prefix` (e.g. "../" from frames/).
+std::string Views3dHtml(const FrameViews3d& views, const std::string& prefix);
 
 // Writes the pages of every frame that a result evaluated (split order) into out_dir/frames/;
 // returns frame id -> page path relative to out_dir.

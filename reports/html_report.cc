@@ -169,7 +169,7 @@ std::string HtmlReport::Html() const {
          "footer{margin-top:3em;font-size:0.8em;color:#777}\n"
          "table.sortable th{cursor:pointer}.ci{display:block;font-size:0.75em;color:#666}"
          ".best{font-weight:bold}td.paper{color:#555;font-style:italic;background:#fafafa}div.scroll{overflow-x:auto}.better{background:#d8f0d8}.worse{background:#f6d6d6}"
-         "td{white-space:nowrap}nav a{margin-right:1.2em}img.composite{width:auto}"
+         "td{white-space:nowrap}nav a{margin-right:1.2em}img.composite{width:auto}img.view3d{width:560px;image-rendering:auto}"
          ".plots{display:flex;flex-wrap:wrap;gap:10px}svg.plot{border:1px solid #eee}\n"
          "</style>\n</head>\n<body>\n" +
          body_ + (sortable_ ? SortScript() : std::string()) + "<footer>dnd " +

@@ -7,6 +7,7 @@
 
 #include "core_io/image_io.h"
 #include "reports/colormap.h"
+#include "reports/frame_pages.h"
 #include "reports/svg_plot.h"
 #include "util/file_util.h"
 
@@ -42,8 +43,9 @@ std::vector<FrameSpread> LargestSpreadFrames(const std::vector<EvaluationResult>
 }
 
 void AddQualitativeGrid(const Split& split, const std::vector<FrameSpread>& rows,
-                        const std::vector<FigureMethod>& methods, const fs::path& out_dir,
-                        HtmlReport* report) {
+                        const std::vector<FigureMethod>& methods,
+                        const std::map<std::string, FrameViews3d>& views_3d,
+                        const fs::path& out_dir, HtmlReport* report) {
   constexpr double kMaxError = 0.3;
   std::string list = "# frame_id\tspread of per-image F+B Abs Rel between methods\n";
   std::map<std::string, size_t> index;
@@ -92,6 +94,8 @@ void AddQualitativeGrid(const Split& split, const std::vector<FrameSpread>& rows
     report->AddImageRow(images);
     report->AddHtml("<div class=\"row\">" + DepthColorBarSvg(lo, hi) + ErrorColorBarSvg(kMaxError) +
                     "</div>");
+    const auto views = views_3d.find(frame.id);
+    if (views != views_3d.end()) report->AddHtml(Views3dHtml(views->second, ""));
   }
   WriteFileAtomic(out_dir / "qualitative_frames.txt", list);
 }

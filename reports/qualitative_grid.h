@@ -8,11 +8,13 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "reports/frame_views.h"
 #include "reports/html_report.h"
+#include "reports/point_cloud_view.h"
 
 namespace dnd {
 
@@ -29,10 +31,12 @@ std::vector<FrameSpread> LargestSpreadFrames(const std::vector<EvaluationResult>
                                              size_t count);
 
 // Writes the grid's images for `rows` into out_dir/examples/, the list into
-// out_dir/qualitative_frames.txt, and adds the grid to `report`. Frames not in the split are
-// skipped with a note.
+// out_dir/qualitative_frames.txt, and adds the grid to `report`, each row followed by its 3D
+// views from `views_3d` (by frame id; may be empty). Frames not in the split are skipped with
+// a note.
 void AddQualitativeGrid(const Split& split, const std::vector<FrameSpread>& rows,
                         const std::vector<FigureMethod>& methods,
+                        const std::map<std::string, FrameViews3d>& views_3d,
                         const std::filesystem::path& out_dir, HtmlReport* report);
 
 }  // namespace dnd
