@@ -1,6 +1,7 @@
 // `dnd bench report`: the time and folder size of `dnd report` for a generated split (synthetic
 // rooms with people, sparse points) and the classical fills as methods: the four baselines on
 // the split's sparse input and on a denser sample (N methods, 8 by default).
+#include <stdlib.h>
 #include <time.h>
 
 #include <chrono>
@@ -35,6 +36,11 @@ double Since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+double LoadAverage() {
+  double load[1] = {-1};
+  return getloadavg(load, 1) == 1 ? load[0] : -1;
+}
+
 uint64_t FolderBytes(const fs::path& dir) {
   uint64_t bytes = 0;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
@@ -48,7 +54,7 @@ uint64_t FolderBytes(const fs::path& dir) {
 int RunReportBench(const std::vector<std::string>& args) {
   int frames = 835, methods = 8, width = 1024, height = 768, threads = 2, points = 1000;
   std::string work;
-  bool reuse = false;
+  bool reuse = false, no_frame_pages = false, no_3d = false;
   OptionParser parser("dnd bench report --work DIR [options]",
                       "Generate a split and the classical fills as methods, evaluate them, then "
                       "time `dnd report` and measure its folder.");
@@ -60,6 +66,9 @@ int RunReportBench(const std::vector<std::string>& args) {
   parser.AddInt("points", &points, "Sparse points per frame.");
   parser.AddInt("threads", &threads, "Threads for every stage.");
   parser.AddFlag("reuse", &reuse, "Reuse the split, predictions and results already in --work.");
+  parser.AddFlag("no-frame-pages", &no_frame_pages,
+                 "Report without drill-down pages (to time them by difference).");
+  parser.AddFlag("no-3d", &no_3d, "Report without 3D views (to time them by difference).");
   if (!parser.Parse(args)) return 0;
   Check(frames >= 1 && methods >= 1 && methods <= 8 && width >= 16 && height >= 16 && points >= 1 &&
             threads >= 1,
@@ -125,16 +134,26 @@ int RunReportBench(const std::vector<std::string>& args) {
   EvaluationReportOptions options;
   options.threads = threads;
   options.title = "dnd bench report";
+  options.frame_pages = !no_frame_pages;
+  options.views_3d = !no_3d;
   fs::remove_all(dir / "report");
+  const double load_start = LoadAverage();
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = ProcessCpuSeconds();
-  WriteEvaluationReport(ReadSplit(dir / "split"), report_methods, options, dir / "report");
+  const Split split = ReadSplit(dir / "split");
+  WriteEvaluationReport(split, report_methods, options, dir / "report");
   const double wall = Since(start), cpu = ProcessCpuSeconds() - cpu_start;
+  // With --reuse, the split's size.
+  frames = static_cast<int>(split.frames.size());
+  if (!split.frames.empty()) {
+    width = split.frames[0].camera.width;
+    height = split.frames[0].camera.height;
+  }
   const uint64_t bytes = FolderBytes(dir / "report");
   std::printf(
       "dnd report: %d frames x %d methods at %dx%d, %d threads: %.1f s wall, %.1f CPU-s; "
-      "folder %.1f MB\n",
-      frames, methods, width, height, threads, wall, cpu, bytes / 1e6);
+      "folder %.1f MB; load average %.1f -> %.1f\n",
+      frames, methods, width, height, threads, wall, cpu, bytes / 1e6, load_start, LoadAverage());
   return 0;
 }
 

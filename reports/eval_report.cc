@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
+#include <mutex>
+
+#include <malloc.h>
 
 #include "core_io/depth_io.h"
 #include "core_io/image_io.h"
@@ -65,11 +68,24 @@ void AddConventionsAndProvenance(const std::vector<EvaluationResult>& results,
   report->AddPreformatted(text);
 }
 
+// The figures decode and drop a dozen multi-megabyte maps per frame. With glibc's defaults each
+// was mapped and unmapped (or trimmed off the heap) and faulted in again on every frame, which
+// took about half the report's CPU time (README "Reports"); these thresholds keep the pages in
+// the heap for reuse. Process-wide, set once; the heap then keeps up to 256 MiB of free memory.
+void KeepLargeBuffersInHeap() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  });
+}
+
 }  // namespace
 
 void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& methods,
                            const EvaluationReportOptions& options, const fs::path& out_dir) {
   options.Check();
+  KeepLargeBuffersInHeap();
   std::vector<EvaluationResult> results;
   for (const ReportMethod& method : methods) {
     results.push_back(ReadResult(method.result_path));

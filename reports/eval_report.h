@@ -57,7 +57,8 @@ struct EvaluationReportOptions {
 };
 
 // Writes the report for `methods` evaluated on `split` into `out_dir`. Throws dnd::Error when a
-// RESULT cannot be read or was made on another split (hash mismatch).
+// RESULT cannot be read or was made on another split (hash mismatch). Sets glibc's mmap and trim
+// thresholds of the process to 32 and 256 MiB (the figures' maps then reuse heap pages).
 void WriteEvaluationReport(const Split& split, const std::vector<ReportMethod>& methods,
                            const EvaluationReportOptions& options,
                            const std::filesystem::path& out_dir);
