@@ -33,6 +33,7 @@ struct IngestKaptureFlags {
   int colmap_max_image_size = 0, min_track_length = 3, sift_first_octave = 0;
   double min_tri_angle_deg = 2.0;
   double test_last_share = 0.0;
+  int test_every = 0;
   std::string world_up_from;
   int64_t max_frames = 0;
   bool quiet = false, colmap_verbose = false, keep_dynamic_points = false;
@@ -124,6 +125,7 @@ struct IngestKaptureFlags {
                  "--test-last-share must be in (0, 1)");
       o.test_time_range = LastShareOfImageTimes(input, test_last_share);
     }
+    o.test_every = test_every;
     o.num_threads = threads;
     o.max_frames_per_sensor = max_frames;
     o.stage = stage;
@@ -256,6 +258,9 @@ int RunIngestKaptureCommand(const CommandArgs& args) {
                    "START,END raw timestamps (inclusive) that are test.");
   parser.AddDouble("test-last-share", &f.test_last_share,
                    "The last share (0..1) of the distinct image times is test (0: not used).");
+  parser.AddInt("test-every", &f.test_every,
+                "Every N-th distinct image time is test (k % N == N / 2), all cameras of it: "
+                "queries inside the mapped walk (0: not used).");
   parser.AddInt("threads", &f.threads, "Worker threads.");
   parser.AddInt("frames-per-camera", &f.max_frames,
                 "Only the first N frames of each camera (0 = all).");

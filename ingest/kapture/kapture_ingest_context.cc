@@ -5,6 +5,7 @@
 
 #include "core_io/depth_io.h"
 #include "ingest/kapture/kapture_ingest.h"
+#include "ingest/kapture/kapture_time_share.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/parallel_for.h"
@@ -121,6 +122,11 @@ IngestContext::IngestContext(const KaptureIngestOptions& options_in)
   });
 
   if (!options.test_list.empty()) test_names = ReadListFile(options.test_list);
+  if (options.test_every > 0) {
+    std::vector<int64_t> times;
+    for (const KaptureRecord& record : capture.records_camera) times.push_back(record.timestamp);
+    test_times = EveryNthImageTime(times, options.test_every);
+  }
 
   // Ground truth source.
   gt_options = options.gt;
@@ -162,6 +168,7 @@ Partition IngestContext::PartitionOf(const Candidate& c) const {
       options.test_sequences.end()) {
     return Partition::kTest;
   }
+  if (test_times.count(c.record->timestamp) != 0) return Partition::kTest;
   if (options.test_time_range && c.record->timestamp >= options.test_time_range->first &&
       c.record->timestamp <= options.test_time_range->second) {
     return Partition::kTest;

@@ -54,6 +54,8 @@ struct IngestContext {
   // Processing order: positions -> candidate index (time order across sensors).
   std::vector<size_t> order;
   std::set<std::string> test_names;
+  // The image times of --test-every.
+  std::set<int64_t> test_times;
   GroundTruthSourceOptions gt_options;
   std::string gt_source;
   std::unique_ptr<GroundTruthSource> ground_truth;

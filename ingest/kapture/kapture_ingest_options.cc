@@ -31,6 +31,7 @@ void KaptureIngestOptions::Check() const {
              "--min-tri-angle must be in [0, 90) degrees");
   dnd::Check(max_width >= 0, "--max-width must be >= 0");
   dnd::Check(num_threads >= 1 && num_threads <= 256, "--threads must be in [1, 256]");
+  dnd::Check(test_every == 0 || test_every >= 2, "--test-every must be 0 (off) or >= 2");
   dnd::Check(max_frames_per_sensor >= 0, "--frames-per-camera must be >= 0");
   if (world_up) dnd::Check(world_up->norm() > 0, "--world-up must be a non-zero vector");
   gt.Check();

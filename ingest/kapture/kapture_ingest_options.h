@@ -64,6 +64,9 @@ struct KaptureIngestOptions {
   std::filesystem::path test_list;
   std::vector<std::string> test_sequences;
   std::optional<std::pair<int64_t, int64_t>> test_time_range;
+  // Every N-th distinct image time is test (times k with k % N == N / 2, all cameras of that
+  // time together; 0: not used): queries inside the mapped walk, map images on both sides.
+  int test_every = 0;
   int num_threads = 2;
   // Keep only the first N frames of each sensor (0 = all), for quick runs.
   int64_t max_frames_per_sensor = 0;

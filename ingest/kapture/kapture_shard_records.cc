@@ -101,6 +101,7 @@ json OptionsFingerprint(const KaptureIngestOptions& o) {
   j["test_time_range"] = o.test_time_range
                              ? json::array({o.test_time_range->first, o.test_time_range->second})
                              : json(nullptr);
+  j["test_every"] = o.test_every;
   j["max_frames_per_sensor"] = o.max_frames_per_sensor;
   return j;
 }

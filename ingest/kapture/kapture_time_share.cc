@@ -25,4 +25,15 @@ std::pair<int64_t, int64_t> LastShareOfImageTimes(const std::filesystem::path& k
   return {times[first], times.back()};
 }
 
+std::set<int64_t> EveryNthImageTime(std::vector<int64_t> times, int n) {
+  if (n < 2) Fail("every n-th image time: n must be >= 2, got ", n);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  std::set<int64_t> chosen;
+  for (size_t k = 0; k < times.size(); ++k) {
+    if (static_cast<int>(k % n) == n / 2) chosen.insert(times[k]);
+  }
+  return chosen;
+}
+
 }  // namespace dnd

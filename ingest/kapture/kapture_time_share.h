@@ -1,10 +1,12 @@
-// The test partition "the last share of a capture's time", as the demo and `dnd experiment` cut
-// their synthetic captures.
+// The test partitions "the last share of a capture's time", as the demo and `dnd experiment` cut
+// their synthetic captures, and "every n-th image time" (queries inside the mapped walk).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <set>
 #include <utility>
+#include <vector>
 
 namespace dnd {
 
@@ -13,5 +15,9 @@ namespace dnd {
 // has fewer than two image times or `share` is out of range.
 std::pair<int64_t, int64_t> LastShareOfImageTimes(const std::filesystem::path& kapture_dir,
                                                   double share);
+
+// Returns every `n`-th (n >= 2) of the distinct `times`, sorted: those of index k with
+// k % n == n / 2, so the first and last times are never chosen (`--test-every`).
+std::set<int64_t> EveryNthImageTime(std::vector<int64_t> times, int n);
 
 }  // namespace dnd
