@@ -29,6 +29,9 @@ int RunPackCommand(const CommandArgs& args) {
   parser.AddInt("limit-frames", &o.max_frames, "Keep at most N centre frames, evenly spaced.");
   parser.AddAlias("max-frames", "limit-frames");
   parser.AddChoice("partition", &o.partition, {"train", "test"}, "The frames to pack.");
+  parser.AddFlag("skip-without-sparse", &o.skip_without_sparse,
+                 "Leave out the frames without sparse input (e.g. queries that failed to localize: "
+                 "no prediction, counted as missing by dnd eval --allow-missing).");
   parser.AddInt("frames-per-shard", &o.frames_per_shard, "Frames per .npy shard.");
   parser.AddFlag("no-flow", &no_flow, "Write zero flow instead of computing DIS flow.");
   parser.AddString(
@@ -58,14 +61,15 @@ int RunPackCommand(const CommandArgs& args) {
   std::printf(
       "packed %s: %lld centres, %lld context frames, %lld neighbours (refused test-derived %lld, "
       "without pose %lld), %lld sparse points (%lld merged), frames without sparse %lld, "
-      "without mask %lld -> %s\n",
+      "without mask %lld, left out without sparse %lld -> %s\n",
       o.partition.c_str(), static_cast<long long>(s.centres),
       static_cast<long long>(s.context_frames), static_cast<long long>(s.neighbours_used),
       static_cast<long long>(s.neighbours_refused_test),
       static_cast<long long>(s.neighbours_without_pose), static_cast<long long>(s.sparse_points),
       static_cast<long long>(s.sparse_points_merged),
       static_cast<long long>(s.frames_without_sparse),
-      static_cast<long long>(s.frames_without_mask), o.out_dir.c_str());
+      static_cast<long long>(s.frames_without_mask),
+      static_cast<long long>(s.centres_skipped_without_sparse), o.out_dir.c_str());
   std::printf(
       "depth range: split gt_valid_range_m [%g, %g]; sparse depths p1 %.3g, p50 %.3g, p99 %.3g, "
       "max %.3g m (%lld points)\n",

@@ -95,9 +95,19 @@ PackPlan PlanPack(const Split& split, const PackOptions& options, PackSummary* s
   const Partition wanted = train ? Partition::kTrain : Partition::kTest;
   std::vector<size_t> all_centres;
   for (size_t i = 0; i < split.frames.size(); ++i) {
-    if (split.frames[i].partition == wanted) all_centres.push_back(i);
+    if (split.frames[i].partition != wanted) continue;
+    const FrameRecord& frame = split.frames[i];
+    const bool has_sparse = options.sparse_variant.empty()
+                                ? !frame.sparse.empty()
+                                : frame.sparse_variants.count(options.sparse_variant) > 0;
+    if (options.skip_without_sparse && !has_sparse) {
+      ++summary->centres_skipped_without_sparse;
+      continue;
+    }
+    all_centres.push_back(i);
   }
-  Check(!all_centres.empty(), options.split_dir, ": no ", options.partition, " frames to pack");
+  Check(!all_centres.empty(), options.split_dir, ": no ", options.partition, " frames to pack",
+        options.skip_without_sparse ? " with sparse input" : "");
   PackPlan plan;
   plan.centres = all_centres;
   if (options.max_frames > 0 && static_cast<int64_t>(all_centres.size()) > options.max_frames) {

@@ -36,6 +36,10 @@ struct PackOptions {
   std::string sparse_variant;
   // Centre frames to keep, evenly spaced over the split's order (-1: all).
   int64_t max_frames = -1;
+  // Leave out the centre frames without the sparse input (a query that failed to localize has
+  // no --sparse-variant file: no prediction, so `dnd eval --allow-missing` counts it as missing);
+  // false packs them with no points.
+  bool skip_without_sparse = false;
   // "train": train frames as centres with train-derived neighbours; "test": test frames only.
   std::string partition = "train";
   // Frames per .npy shard.
@@ -59,6 +63,8 @@ struct PackSummary {
   // Neighbours dropped because a pose is missing.
   int64_t neighbours_without_pose = 0;
   int64_t frames_without_sparse = 0;
+  // Centre frames left out for want of sparse input (skip_without_sparse).
+  int64_t centres_skipped_without_sparse = 0;
   int64_t frames_without_mask = 0;
   int64_t sparse_points = 0;
   // Source samples that fell into an already-taken pixel and were farther from its centre.
