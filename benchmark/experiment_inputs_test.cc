@@ -1,8 +1,10 @@
 // Datasets of kinds tum and nyu, their skip messages, --data paths and sweep points with eval
-// flags (mask_noise).
+// flags (mask_noise), and the localization experiment's localize and sparsify cells.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
+#include <set>
 
 #include "benchmark/experiment_plan.h"
 #include "benchmark/experiment_spec.h"
@@ -160,6 +162,77 @@ TEST(ExperimentInputs, SweepPointEvalFlagsReachEveryMethodsEval) {
   nlohmann::json j = spec.source;
   j["methods"][0]["eval"] = {{"mask-morph", "erode:1"}};
   EXPECT_THROW(ParseExperimentSpec(j, "t.json", "/tmp"), Error);
+}
+
+}  // namespace
+}  // namespace dnd
+
+namespace dnd {
+namespace {
+
+TEST(ExperimentInputs, LocalizationCellsFeedTheirVariantsAndTheMethodsOnThem) {
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("localization"));
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  const PlannedCell* data = plan.Find("data.metro.s1");
+  ASSERT_NE(data, nullptr);
+  const std::vector<std::string> ingest = CommandOf(*data, "ingest", "kapture");
+  EXPECT_TRUE(Has(ingest, {"--map-images", "train"}));
+  EXPECT_TRUE(Has(ingest, {"--test-every", "4"}));
+  EXPECT_FALSE(Has(ingest, {"--test-last-share"}));
+  EXPECT_EQ(data->commands.size(), 2u);  // the variants need the poses: not in the data cell
+  const PlannedCell* colmap = plan.Find("localize.metro.s1.colmap");
+  ASSERT_NE(colmap, nullptr);
+  EXPECT_EQ(colmap->dependencies, std::vector<std::string>{"data.metro.s1"});
+  EXPECT_TRUE(Has(CommandOf(*colmap, "localize", "--split"), {"--method", "colmap"}));
+  const PlannedCell* sparsify = plan.Find("sparsify.metro.s1.known_pnp");
+  ASSERT_NE(sparsify, nullptr);
+  EXPECT_EQ(sparsify->dependencies,
+            (std::vector<std::string>{"data.metro.s1", "localize.metro.s1.pnp"}));
+  const std::vector<std::string>& words = sparsify->commands.at(0);
+  EXPECT_TRUE(Has(words, {"--poses", "{out}/cells/localize.metro.s1.pnp/loc/poses.jsonl"}));
+  EXPECT_TRUE(Has(words, {"--pose-source", "known"}));
+  // Methods on a localized variant depend on its cell; DnD leaves the failed queries out.
+  const PlannedCell* fill = plan.Find("metro.s1.ip_basic-localized_colmap");
+  ASSERT_NE(fill, nullptr);
+  EXPECT_NE(std::find(fill->dependencies.begin(), fill->dependencies.end(),
+                      "sparsify.metro.s1.localized_colmap"),
+            fill->dependencies.end());
+  EXPECT_TRUE(Has(CommandOf(*fill, "eval", "--split"), {"--allow-missing"}));
+  const PlannedCell* dnd = plan.Find("metro.s1.dnd_full-localized_colmap.t1");
+  ASSERT_NE(dnd, nullptr);
+  EXPECT_TRUE(Has(CommandOf(*dnd, "pack", "--split"), {"--skip-without-sparse"}));
+  // Every cell comes after the cells it needs.
+  std::set<std::string> seen;
+  for (const PlannedCell& cell : plan.cells) {
+    for (const std::string& dependency : cell.dependencies) {
+      EXPECT_EQ(seen.count(dependency), 1u) << cell.name << " before " << dependency;
+    }
+    seen.insert(cell.name);
+  }
+}
+
+TEST(ExperimentInputs, LocalizationFieldsAreChecked) {
+  nlohmann::json dataset = {{"name", "m"},
+                            {"kind", "synth"},
+                            {"preset", "metro"},
+                            {"localize", {{{"name", "c"}, {"localize", {{"method", "colmap"}}}}}}};
+  // The map must not hold the queries.
+  EXPECT_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"), Error);
+  dataset["ingest"] = {{"map-images", "train"}};
+  EXPECT_NO_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"));
+  dataset["sparse_variants"] = {
+      {{"name", "v"}, {"poses_from", "other"}, {"sparsify", {{"from-model", true}}}}};
+  EXPECT_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"), Error);
+  dataset["sparse_variants"][0]["poses_from"] = "c";
+  EXPECT_NO_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"));
+  dataset["localize"][0]["localize"]["out"] = "x";
+  EXPECT_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"), Error);
+  dataset["localize"][0]["localize"].erase("out");
+  // test_share 0 only with a partition of the ingest's.
+  dataset["test_share"] = 0;
+  EXPECT_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"), Error);
+  dataset["ingest"]["test-every"] = 3;
+  EXPECT_NO_THROW(ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp"));
 }
 
 }  // namespace

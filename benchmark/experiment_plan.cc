@@ -144,14 +144,17 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
                       dir + "/synth/oracle/kapture/masks",
                       "--out",
                       dir + "/split",
-                      "--test-last-share",
-                      std::to_string(dataset.test_share),
                       "--world-up-from",
                       dir + "/synth/oracle/scene.json",
                       "--quiet"};
+    // test_share 0: the ingest flags give the partition (e.g. test-every).
+    if (dataset.test_share > 0) {
+      Append(ingest, {"--test-last-share", std::to_string(dataset.test_share)});
+    }
     Append(ingest, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
     cell.commands = {synth, ingest};
     for (const auto& [variant, flags] : dataset.sparse_variants) {
+      if (dataset.variant_poses_from.count(variant) == 1) continue;  // a sparsify cell's
       Command sparsify = {"{dnd}",        "sparsify",         "--split",
                           dir + "/split", "--sparse-variant", variant};
       Append(sparsify, FlagsToArgs(flags, dataset.name + ".sparse_variants." + variant));
@@ -198,6 +201,64 @@ PlannedCell NewCell(const std::string& name, const char* kind, const std::string
   cell.method = method;
   cell.data_seed = data_seed;
   cell.train_seed = train_seed;
+  return cell;
+}
+
+std::string LocalizeCellName(const ExperimentDataset& dataset, int64_t seed,
+                             const std::string& localization) {
+  return "localize." + dataset.name + SeedSuffix(dataset, seed) + "." + localization;
+}
+
+std::string SparsifyCellName(const ExperimentDataset& dataset, int64_t seed,
+                             const std::string& variant) {
+  return "sparsify." + dataset.name + SeedSuffix(dataset, seed) + "." + variant;
+}
+
+// `dnd localize` of the data cell's test frames into DIR/loc.
+PlannedCell LocalizeCell(const ExperimentDataset& dataset, int64_t seed,
+                         const std::string& localization, const FlagMap& flags) {
+  PlannedCell cell = NewCell(LocalizeCellName(dataset, seed, localization), "localize",
+                             dataset.name, localization, seed, 0);
+  cell.dependencies = {DataCellName(dataset, seed)};
+  // The vocabulary tree is cached in the cell (not beside the data cell's map).
+  Command localize = {"{dnd}",
+                      "localize",
+                      "--split",
+                      SplitOf(dataset, seed),
+                      "--out",
+                      CellDir(cell.name) + "/loc",
+                      "--vocab-cache",
+                      CellDir(cell.name) + "/vocab_tree_cache"};
+  Append(localize, FlagsToArgs(flags, dataset.name + ".localize." + localization));
+  cell.commands = {localize};
+  cell.config["kind"] = "localize";
+  cell.config["commands"] = cell.commands;
+  return cell;
+}
+
+// `dnd sparsify` of a variant made from a localization's poses. It adds the variant to the data
+// cell's split in place (--overwrite: a recomputed cell replaces it); its own folder holds only
+// the log.
+PlannedCell SparsifyCell(const ExperimentDataset& dataset, int64_t seed, const std::string& variant,
+                         const FlagMap& flags) {
+  const std::string localize_cell =
+      LocalizeCellName(dataset, seed, dataset.variant_poses_from.at(variant));
+  PlannedCell cell =
+      NewCell(SparsifyCellName(dataset, seed, variant), "sparsify", dataset.name, variant, seed, 0);
+  cell.dependencies = {DataCellName(dataset, seed), localize_cell};
+  Command sparsify = {"{dnd}",
+                      "sparsify",
+                      "--split",
+                      SplitOf(dataset, seed),
+                      "--sparse-variant",
+                      variant,
+                      "--poses",
+                      CellDir(localize_cell) + "/loc/poses.jsonl",
+                      "--overwrite"};
+  Append(sparsify, FlagsToArgs(flags, dataset.name + ".sparse_variants." + variant));
+  cell.commands = {sparsify};
+  cell.config["kind"] = "sparsify";
+  cell.config["commands"] = cell.commands;
   return cell;
 }
 
@@ -295,6 +356,11 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
   PlannedCell cell = NewCell(MethodCellName(spec, dataset, data_seed, method, train_seed), "method",
                              dataset.name, method.name, data_seed, train_seed);
   cell.dependencies = {DataCellName(dataset, data_seed)};
+  // A variant from a localization's poses: only the localized queries have it.
+  const bool localized_variant = dataset.variant_poses_from.count(method.sparse_variant) == 1;
+  if (localized_variant) {
+    cell.dependencies.push_back(SparsifyCellName(dataset, data_seed, method.sparse_variant));
+  }
   const std::string dir = CellDir(cell.name);
   const std::string split = SplitOf(dataset, data_seed);
   std::string pred;
@@ -330,6 +396,8 @@ PlannedCell MethodCell(const ExperimentSpec& spec, const ExperimentDataset& data
                         "--quiet",
                         "--sparse-variant",
                         method.sparse_variant};
+        // Queries that failed to localize have no input: no prediction, counted by eval.
+        if (localized_variant) test.push_back("--skip-without-sparse");
         json test_flags = budget.pack;
         test_flags.erase("limit-frames");
         Append(test, FlagsToArgs(test_flags, "budget.pack"));
@@ -408,6 +476,14 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
     if (!dataset.skipped.empty()) continue;
     for (int64_t seed : dataset.seeds) {
       plan.cells.push_back(DataCell(dataset, seed, budget));
+      for (const auto& [localization, flags] : dataset.localizations) {
+        plan.cells.push_back(LocalizeCell(dataset, seed, localization, flags));
+      }
+      for (const auto& [variant, flags] : dataset.sparse_variants) {
+        if (dataset.variant_poses_from.count(variant) == 1) {
+          plan.cells.push_back(SparsifyCell(dataset, seed, variant, flags));
+        }
+      }
       if (any_dnd) plan.cells.push_back(PackCell(dataset, seed, budget));
     }
   }

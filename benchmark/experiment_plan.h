@@ -8,6 +8,17 @@
 //                                 --partition test` into split/; kind nyu: `dnd ingest nyu
 //                                 --labeled` into split/ (test: the official 654) and `dnd
 //                                 ingest nyu --raw --step 10` into train_split/ (the train pack's)
+//   localize.<dataset>[.s<seed>].<localization>
+//                                 the dataset's `localize` entries: `dnd localize` of the test
+//                                 frames into loc/ (poses.jsonl, summary.json: the recall table)
+//   sparsify.<dataset>[.s<seed>].<variant>
+//                                 sparse variants with poses_from: `dnd sparsify --poses
+//                                 <localize cell>/loc/poses.jsonl --overwrite`, which adds the
+//                                 variant to the data cell's split in place (a split is one
+//                                 folder; the cells that use the variant depend on this cell).
+//                                 Method cells on such a variant pack the test partition with
+//                                 --skip-without-sparse: failed queries get no prediction and
+//                                 `dnd eval` (give it allow-missing) counts them as missing
 //   pack.<dataset>[.s<seed>]      `dnd pack` of the train and test partitions into train/, test/
 //                                 (only when a dnd method exists)
 //   <dataset>[.s<seed>].<method>[.t<train seed>]
@@ -43,7 +54,7 @@ namespace dnd {
 // One cell of a plan.
 struct PlannedCell {
   std::string name;
-  // data | pack | train | pred | method | compare
+  // data | localize | sparsify | pack | train | pred | method | compare
   std::string kind;
   std::string dataset;
   std::string method;

@@ -131,6 +131,20 @@ TableInput CollectExperimentTable(const ExperimentSpec& spec, const ExperimentPl
   input.protocol = spec.protocols[protocol];
   input.skipped = plan.skipped;
   for (const PlannedCell& cell : plan.cells) {
+    if (cell.kind == "localize") {
+      const fs::path summary = cells_dir / cell.name / "loc" / "summary.json";
+      if (done.count(cell.name) == 0 || !fs::is_regular_file(summary)) {
+        input.missing.push_back(cell.name);
+        continue;
+      }
+      LocalizationRow row = ReadLocalizationRow(summary);
+      row.cell = cell.name;
+      row.dataset = cell.dataset;
+      row.name = cell.method;
+      row.data_seed = cell.data_seed;
+      input.localization.push_back(std::move(row));
+      continue;
+    }
     if (cell.kind != "method") continue;
     const fs::path result = cells_dir / cell.name / cell.result_files[protocol];
     if (done.count(cell.name) == 0 || !fs::is_regular_file(result)) {

@@ -111,32 +111,69 @@ FlagMap GetFlags(const json& object, const char* key, const std::string& where,
   return flags;
 }
 
-// A dataset's sparse_variants: [{name, sparsify: {flag: value}}] of `dnd sparsify`.
-std::vector<std::pair<std::string, FlagMap>> GetSparseVariants(const json& object,
-                                                               const std::string& where) {
-  std::vector<std::pair<std::string, FlagMap>> variants;
-  if (!object.contains("sparse_variants")) return variants;
-  const json& list = object.at("sparse_variants");
-  Check(list.is_array(), where, ": 'sparse_variants' must be an array");
+// Reads the list `key` of `object`: [{name, <flags_key>: {flag: value}, <more_keys>}] with
+// unique names and the flags of `command` in `allowed` (the runner sets the others).
+std::vector<std::pair<std::string, FlagMap>> GetNamedFlagList(
+    const json& object, const char* key, const char* flags_key,
+    const std::set<std::string>& more_keys, const std::set<std::string>& allowed,
+    const char* command, const std::string& where) {
+  std::vector<std::pair<std::string, FlagMap>> items;
+  if (!object.contains(key)) return items;
+  const json& list = object.at(key);
+  Check(list.is_array(), where, ": '", key, "' must be an array");
+  std::set<std::string> item_keys = more_keys;
+  item_keys.insert({"name", flags_key});
+  std::set<std::string> names;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string at = where + ": " + key + "[" + std::to_string(i) + "]";
+    CheckKeys(list[i], item_keys, at);
+    const std::string name = CheckedName(list[i], at);
+    Check(names.insert(name).second, at, ": '", name, "' appears twice");
+    const json flags = list[i].contains(flags_key) ? list[i].at(flags_key) : json::object();
+    Check(flags.is_object(), at, ": '", flags_key, "' must be a JSON object of {flag: value}");
+    for (const auto& [flag, value] : flags.items()) {
+      Check(allowed.count(flag) == 1, at, ": ", command, " flag '", flag,
+            "' is not allowed (--split and the outputs are set by the runner)");
+    }
+    FlagsToArgs(flags, at);  // checks the value types
+    items.push_back({name, flags});
+  }
+  return items;
+}
+
+// A dataset's sparse_variants: [{name, sparsify: {flag: value}, poses_from}] of `dnd sparsify`.
+// Variants with "poses_from" (a localization's name) are entered into `poses_from_of`.
+std::vector<std::pair<std::string, FlagMap>> GetSparseVariants(
+    const json& object, const std::string& where,
+    std::map<std::string, std::string>* poses_from_of) {
   static const std::set<std::string> allowed = {
       "from",        "uniform",    "seed",  "from-model", "colmap-model", "poses",
       "pose-source", "rotate-deg", "top-k", "partition",  "format",       "scale"};
-  std::set<std::string> names;
-  for (size_t i = 0; i < list.size(); ++i) {
+  const std::vector<std::pair<std::string, FlagMap>> variants = GetNamedFlagList(
+      object, "sparse_variants", "sparsify", {"poses_from"}, allowed, "sparsify", where);
+  for (size_t i = 0; i < variants.size(); ++i) {
     const std::string at = where + ": sparse_variants[" + std::to_string(i) + "]";
-    CheckKeys(list[i], {"name", "sparsify"}, at);
-    const std::string name = CheckedName(list[i], at);
-    Check(names.insert(name).second, at, ": variant '", name, "' appears twice");
-    const json flags = list[i].contains("sparsify") ? list[i].at("sparsify") : json::object();
-    Check(flags.is_object(), at, ": 'sparsify' must be a JSON object of {flag: value}");
-    for (const auto& [flag, value] : flags.items()) {
-      Check(allowed.count(flag) == 1, at, ": sparsify flag '", flag,
-            "' is not allowed (--split and --sparse-variant are set by the runner)");
-    }
-    FlagsToArgs(flags, at);  // checks the value types
-    variants.push_back({name, flags});
+    const std::string poses_from =
+        GetString(object.at("sparse_variants")[i], "poses_from", at, "");
+    if (poses_from.empty()) continue;
+    const FlagMap& flags = variants[i].second;
+    Check(flags.contains("from-model") && !flags.contains("poses") &&
+              !flags.contains("rotate-deg"),
+          at, ": 'poses_from' needs \"from-model\": true and no 'poses' or 'rotate-deg' (the ",
+          "runner passes the localization's poses)");
+    (*poses_from_of)[variants[i].first] = poses_from;
   }
   return variants;
+}
+
+// A dataset's localize: [{name, localize: {flag: value}}] of `dnd localize` (--vocab-cache is
+// the runner's: the cell's own folder).
+std::vector<std::pair<std::string, FlagMap>> GetLocalizations(const json& object,
+                                                              const std::string& where) {
+  static const std::set<std::string> allowed = {
+      "method",      "top-k",     "vocab-words", "bow-words", "max-features",
+      "min-inliers", "ransac-px", "threads",     "colmap-binary"};
+  return GetNamedFlagList(object, "localize", "localize", {}, allowed, "localize", where);
 }
 
 ExperimentSweep ParseSweep(const json& object, const std::string& where) {
@@ -237,7 +274,8 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
   CheckKeys(
       object,
       {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
-       "paper_dataset", "sparse_variants", "masks", "labelled", "splits", "raw", "raw_ingest"},
+       "paper_dataset", "sparse_variants", "localize", "masks", "labelled", "splits", "raw",
+       "raw_ingest"},
       where);
   ExperimentDataset d;
   d.name = CheckedName(object, where);
@@ -258,23 +296,40 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
       Check(object.at("test_share").is_number(), at, ": 'test_share' must be a number");
       d.test_share = object.at("test_share").get<double>();
     }
-    Check(d.test_share > 0 && d.test_share < 1, at, ": 'test_share' must be in (0, 1)");
     d.synth = GetFlags(object, "synth", at);
     d.ingest = GetFlags(object, "ingest", at);
-    d.sparse_variants = GetSparseVariants(object, at);
+    bool ingest_partition = false;
+    for (const char* flag : {"test-every", "test-list", "test-sequences"}) {
+      ingest_partition = ingest_partition || d.ingest.contains(flag);
+    }
+    Check((d.test_share > 0 && d.test_share < 1) || (d.test_share == 0 && ingest_partition), at,
+          ": 'test_share' must be in (0, 1), or 0 with a partition in 'ingest' (test-every, "
+          "test-list, test-sequences)");
+    d.sparse_variants = GetSparseVariants(object, at, &d.variant_poses_from);
+    d.localizations = GetLocalizations(object, at);
+    Check(d.localizations.empty() || d.ingest.value("map-images", std::string()) == "train", at,
+          ": 'localize' needs \"ingest\": {\"map-images\": \"train\"} (the map must not hold "
+          "the queries)");
+    for (const auto& [variant, localization] : d.variant_poses_from) {
+      bool known = false;
+      for (const auto& entry : d.localizations) known = known || entry.first == localization;
+      Check(known, at, ": sparse variant '", variant, "' takes its poses from localization '",
+            localization, "', which 'localize' does not declare");
+    }
     refuse({"path", "masks", "labelled", "splits", "raw", "raw_ingest"});
   } else if (d.kind == "split") {
     const std::string path = GetString(object, "path", at, "", true);
     d.split_path = fs::absolute(dir / path).lexically_normal();
     d.seeds = {0};
     for (const char* key : {"preset", "seeds", "test_share", "synth", "ingest", "sparse_variants",
-                            "masks", "labelled", "splits", "raw", "raw_ingest"}) {
+                            "localize", "masks", "labelled", "splits", "raw", "raw_ingest"}) {
       Check(!object.contains(key), at, ": '", key,
             "' is not for kind split (a given split is never rewritten)");
     }
   } else if (d.kind == "tum") {
     d.ingest = GetFlags(object, "ingest", at);
-    refuse({"test_share", "sparse_variants", "labelled", "splits", "raw", "raw_ingest"});
+    refuse({"test_share", "sparse_variants", "localize", "labelled", "splits", "raw",
+            "raw_ingest"});
     std::vector<std::string> skipped;
     if (object.contains("preset")) {
       d.preset = GetString(object, "preset", at, "", true);
@@ -293,7 +348,8 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
   } else if (d.kind == "nyu") {
     d.ingest = GetFlags(object, "ingest", at);
     d.raw_ingest = GetFlags(object, "raw_ingest", at);
-    refuse({"preset", "seeds", "test_share", "synth", "sparse_variants", "masks", "path"});
+    refuse({"preset", "seeds", "test_share", "synth", "sparse_variants", "localize", "masks",
+            "path"});
     d.seeds = {0};
     std::vector<std::string> skipped;
     ReadInputPath(object, "labelled", "nyu_depth_v2_labeled.mat", true, dir, at, &d, &skipped);

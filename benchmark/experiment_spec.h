@@ -32,7 +32,9 @@
 //                   be given on the command line (`dnd experiment run --data DATASET.KEY=PATH`).
 //                   preset  synth: the generator preset (metro | store)
 //                   seeds   synth: [generator seeds], one data cell each (default [1])
-//                   test_share  synth: the last share of the capture's time that is test (0.3)
+//                   test_share  synth: the last share of the capture's time that is test (0.3);
+//                           0: the partition is an ingest flag (test-every, test-list,
+//                           test-sequences)
 //                   synth   synth: {flag: value} more `dnd synth` flags (e.g. crowd)
 //                   ingest  synth: {flag: value} more `dnd ingest kapture` flags
 //                   path    split: the split folder; tum: the sequence folder (relative to the
@@ -75,8 +77,14 @@
 //   crowd_split   optional crowd density (share of person pixels, e.g. 0.12): the report adds
 //                 every method's table on the frames at or above it and on the rest
 // Datasets of kind synth may also give
-//   sparse_variants  [{name, sparsify: {flag: value}}]: `dnd sparsify` runs on the split in the
-//                 data cell after the ingest (--split and --sparse-variant set by the runner)
+//   sparse_variants  [{name, sparsify: {flag: value}, poses_from}]: `dnd sparsify` runs on the
+//                 split in the data cell after the ingest (--split and --sparse-variant set by
+//                 the runner); with poses_from (the name of one of the dataset's localizations,
+//                 and "from-model": true) it runs in a cell of its own after that localization,
+//                 with --poses LOC/poses.jsonl
+//   localize      [{name, localize: {flag: value}}]: `dnd localize` of the test frames against
+//                 the map (the ingest needs "map-images": "train"), one cell each; its recall
+//                 bins (LOC/summary.json) are a table of their own
 // Unknown keys are errors (a typo must not silently fall back to a default).
 #pragma once
 
@@ -119,6 +127,12 @@ struct ExperimentDataset {
   std::filesystem::path split_path;  // kind split, absolute
   // kind synth: sparse variants the data cell adds with `dnd sparsify` (name, flags).
   std::vector<std::pair<std::string, FlagMap>> sparse_variants;
+  // kind synth: the variants made from a localization's poses (variant -> localization name);
+  // each is made in its own cell after that localization instead of in the data cell.
+  std::map<std::string, std::string> variant_poses_from;
+  // kind synth: localizations of the test frames against the train frames' map, one cell each
+  // (name, `dnd localize` flags).
+  std::vector<std::pair<std::string, FlagMap>> localizations;
   // kinds tum and nyu: the input paths by key (path, masks, labelled, splits, raw), absolute.
   std::map<std::string, std::filesystem::path> inputs;
   FlagMap raw_ingest = nlohmann::json::object();

@@ -243,6 +243,7 @@ std::string FormatExperimentMarkdown(const TableInput& input) {
       text += "\n";
     }
   }
+  text += FormatLocalizationMarkdown(input.localization);
   if (!input.missing.empty()) {
     text += "\nCells without a result (not run or failed): ";
     for (size_t i = 0; i < input.missing.size(); ++i) {
@@ -298,6 +299,11 @@ std::string FormatExperimentCsv(const TableInput& input) {
       text += "," + column + "," + column + "_ci_low," + column + "_ci_high";
     }
   }
+  const bool localization = !input.localization.empty();
+  const size_t extra = localization ? LocalizationCsvColumns().size() : 0;
+  if (localization) {
+    for (const std::string& column : LocalizationCsvColumns()) text += "," + column;
+  }
   text += "\n";
   for (const TableCell& cell : input.cells) {
     const ExperimentMethod* method = spec.FindMethod(cell.method);
@@ -313,6 +319,16 @@ std::string FormatExperimentCsv(const TableInput& input) {
                 CsvNumber(summary.ci_high.*field.member);
       }
     }
+    text += std::string(extra, ',') + "\n";
+  }
+  const size_t metric_columns = static_cast<size_t>(kNumRegions) * MetricFields().size() * 3;
+  for (const LocalizationRow& row : input.localization) {
+    text += CsvField(spec.name) + "," + input.budget + "," + input.protocol + "," +
+            CsvField(row.dataset) + "," + CsvField("localize." + row.name) + "," +
+            CsvField("Localization: " + row.name + " (" + row.method + ")") + "," +
+            std::to_string(row.data_seed) + ",0," + CsvField(row.cell) +
+            std::string(metric_columns, ',');
+    for (const std::string& value : LocalizationCsvValues(row)) text += "," + value;
     text += "\n";
   }
   return text;

@@ -12,6 +12,7 @@
 // data_seed, train_seed, cell, then for each region FB, F, B and each metric of MetricFields()
 // three columns <region>_<metric>, <region>_<metric>_ci_low, <region>_<metric>_ci_high (the
 // bootstrap interval of RESULT.json), values with 17 significant digits, empty when undefined.
+// An experiment with localizations also has their table and rows (experiment_localization.h).
 #pragma once
 
 #include <filesystem>
@@ -20,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "benchmark/experiment_localization.h"
 #include "benchmark/experiment_spec.h"
 #include "metrics/eval_result.h"
 
@@ -64,6 +66,8 @@ struct TableInput {
   std::vector<std::string> missing;
   // Datasets the plan left out, one line each (ExperimentPlan::skipped): named in a note.
   std::vector<std::string> skipped;
+  // The finished localization cells (experiment_localization.h).
+  std::vector<LocalizationRow> localization;
 };
 
 // One metric and region over a row's cells: the mean of the cells' per-image means, their

@@ -107,6 +107,47 @@ TEST(ExperimentTable, CsvHasOneRowPerCellWithIntervals) {
   EXPECT_EQ(std::stod(column("FB_abs_rel_ci_high")), 0.1 + 0.01);
 }
 
+TEST(ExperimentTable, LocalizationRowsAndColumnsInCsvAndMarkdown) {
+  const ExperimentSpec spec = Spec();
+  TableInput input = Input(spec);
+  LocalizationRow row;
+  row.cell = "localize.metro.s1.colmap";
+  row.dataset = "metro";
+  row.name = "colmap";
+  row.method = "colmap";
+  row.data_seed = 1;
+  row.queries = 60;
+  row.localized = 57;
+  row.recall = {0.9, 0.925, 0.95, 0.5, 0.9, 0.95};
+  row.seconds_per_query = 1.5;
+  input.localization = {row};
+  const std::vector<std::string> lines = SplitAndTrim(FormatExperimentCsv(input), '\n');
+  ASSERT_EQ(lines.size(), 6u);  // header, 3 cells, the localization, trailing empty
+  const std::vector<std::string> header = SplitAndTrim(lines[0], ',');
+  const std::vector<std::string> cell = SplitAndTrim(lines[1], ',');
+  const std::vector<std::string> loc = SplitAndTrim(lines[4], ',');
+  ASSERT_EQ(header.size(), cell.size());
+  ASSERT_EQ(header.size(), loc.size());
+  auto column = [&](const std::vector<std::string>& fields, const std::string& name) {
+    for (size_t i = 0; i < header.size(); ++i) {
+      if (header[i] == name) return fields[i];
+    }
+    return std::string("absent");
+  };
+  EXPECT_EQ(column(loc, "method"), "localize.colmap");
+  EXPECT_EQ(column(loc, "localized"), "57");
+  EXPECT_EQ(std::stod(column(loc, "recall_kapture_0.25m_2deg")), 0.9);
+  EXPECT_EQ(std::stod(column(loc, "recall_naver_0.1m_1deg")), 0.5);
+  EXPECT_EQ(column(loc, "FB_abs_rel"), "");
+  EXPECT_EQ(column(cell, "recall_kapture_0.25m_2deg"), "");
+  const std::string markdown = FormatExperimentMarkdown(input);
+  EXPECT_NE(markdown.find("| metro s1 | colmap | 57 / 60 | 90.0 % | 92.5 % | 95.0 % |"),
+            std::string::npos)
+      << markdown;
+  // Without localizations the CSV has no such columns.
+  EXPECT_EQ(FormatExperimentCsv(Input(spec)).find("recall_"), std::string::npos);
+}
+
 TEST(ExperimentTable, PaperRowsOfTable1AreTheShippedOnes) {
   const std::vector<PaperTableRow> rows = PaperRowsOfExperiment(DefaultPaperValuesDir(), "table1");
   bool found = false;
