@@ -19,6 +19,11 @@ extern char** environ;
 namespace dnd {
 
 RenderDisplay::RenderDisplay(const RenderDisplayOptions& options) {
+  const char* off = std::getenv("DND_NO_GL_RENDER");
+  if (off != nullptr && off[0] != '\0' && std::string(off) != "0") {
+    why_not_ = "rendering turned off by DND_NO_GL_RENDER";
+    return;
+  }
   const char* env = std::getenv("DISPLAY");
   if (env != nullptr && env[0] != '\0') {
     if (Open(nullptr)) {

@@ -1,7 +1,10 @@
 // An X display for VTK's offscreen rendering (Debian's VTK 9.1 renders through GLX only: no
 // OSMesa, no EGL). The display in $DISPLAY when one answers with GLX; otherwise a private
 // `Xvfb` (scripts/install-deps.sh installs it) started for this object's lifetime. VTK aborts
-// the process when it opens no display itself, so it is always handed this one.
+// the process when it opens no display itself, so it is always handed this one. A non-empty
+// DND_NO_GL_RENDER other than "0" turns rendering off (why_not() says so): the sanitizer CI
+// build sets it, because Mesa's GL driver leaks a few bytes from a module it unloads, which
+// LeakSanitizer can neither name nor suppress.
 #pragma once
 
 #include <string>
