@@ -203,17 +203,32 @@ TEST(PointCloudView, StageWritesCloudsAndViewsOrSaysWhyNot) {
     EXPECT_TRUE(f1.images.empty());
   }
 
-  // Without a display and without Xvfb: the clouds, no PNG, and one line saying why.
+  // Without a display and without Xvfb: the clouds, no PNG, and one line saying why (with
+  // DND_NO_GL_RENDER, as the sanitizer CI run sets it, that is the reason given).
   const char* saved = std::getenv("DISPLAY");
   const std::string saved_display = saved != nullptr ? saved : "";
+  const char* saved_off = std::getenv("DND_NO_GL_RENDER");
+  const std::string saved_off_value = saved_off != nullptr ? saved_off : "";
   unsetenv("DISPLAY");
+  unsetenv("DND_NO_GL_RENDER");
   options.display.start_xvfb = false;
   const ExampleViews3d headless =
       WriteExampleViews3d(split, {"f0"}, methods, options, dir / "headless");
+  setenv("DND_NO_GL_RENDER", "1", 1);
+  const ExampleViews3d turned_off =
+      WriteExampleViews3d(split, {"f0"}, methods, options, dir / "turned_off");
   if (saved != nullptr) setenv("DISPLAY", saved_display.c_str(), 1);
+  if (saved_off != nullptr) {
+    setenv("DND_NO_GL_RENDER", saved_off_value.c_str(), 1);
+  } else {
+    unsetenv("DND_NO_GL_RENDER");
+  }
   EXPECT_EQ(headless.note,
             "3D views not rendered: no X display (DISPLAY is unset); the .vtp point clouds are "
             "written");
+  EXPECT_EQ(turned_off.note,
+            "3D views not rendered: rendering turned off by DND_NO_GL_RENDER; the .vtp point "
+            "clouds are written");
   ASSERT_EQ(headless.frames.at("f0").clouds.size(), 2u);
   EXPECT_TRUE(headless.frames.at("f0").images.empty());
   EXPECT_TRUE(fs::exists(dir / "headless" / "examples" / "f0_m0.vtp"));
