@@ -105,10 +105,8 @@ PredictSummary RunPrediction(const PredictOptions& options) {
                              ? options.threads
                              : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
   const fs::path run(options.model_dir);
-  const fs::path config_path = run / "config.json";
-  Check(fs::exists(config_path), run.string(), ": not a run folder (no config.json)");
-  const std::string source = config_path.string();
-  const nlohmann::json config = ParseJsonText(ReadFileToString(config_path), source);
+  const std::string source = (run / "config.json").string();
+  const nlohmann::json config = ReadRunConfig(run);
   const NetworkOptions network = NetworkOptionsFromConfig(config, source);
   const std::string kind = RequireString(config, "kind", source);
   const std::string variant = RequireString(config, "variant", source);

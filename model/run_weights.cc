@@ -26,11 +26,14 @@ NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std:
   return network;
 }
 
-NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run) {
+nlohmann::json ReadRunConfig(const std::filesystem::path& run) {
   const std::filesystem::path config_path = run / "config.json";
   Check(std::filesystem::exists(config_path), run.string(), ": not a run folder (no config.json)");
-  const std::string source = config_path.string();
-  return NetworkOptionsFromConfig(ParseJsonText(ReadFileToString(config_path), source), source);
+  return ParseJsonText(ReadFileToString(config_path), config_path.string());
+}
+
+NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run) {
+  return NetworkOptionsFromConfig(ReadRunConfig(run), (run / "config.json").string());
 }
 
 std::string RunMethodFromConfig(const nlohmann::json& config, const std::string& source) {
@@ -65,10 +68,10 @@ void InitialiseWeights(const std::filesystem::path& path, const std::string& met
     LoadEncoderWeights(net.rgb_encoder, path);
     return;
   }
-  const NetworkOptions run = ReadRunNetworkOptions(path);
-  const std::string config_path = (path / "config.json").string();
-  const std::string run_method = RunMethodFromConfig(
-      ParseJsonText(ReadFileToString(path / "config.json"), config_path), config_path);
+  const nlohmann::json config = ReadRunConfig(path);
+  const std::string source = (path / "config.json").string();
+  const NetworkOptions run = NetworkOptionsFromConfig(config, source);
+  const std::string run_method = RunMethodFromConfig(config, source);
   std::string differences;
   auto differ = [&](bool same, const std::string& what) {
     if (!same) differences += (differences.empty() ? "" : "; ") + what;

@@ -15,6 +15,9 @@ namespace dnd {
 // The network of a run, from config.json's "network" object (`source` names the file in errors).
 NetworkOptions NetworkOptionsFromConfig(const nlohmann::json& config, const std::string& source);
 
+// Reads RUN/config.json; throws dnd::Error when RUN is not a run folder or the file is not JSON.
+nlohmann::json ReadRunConfig(const std::filesystem::path& run);
+
 // Reads RUN/config.json's network settings; throws dnd::Error when RUN is not a run folder.
 NetworkOptions ReadRunNetworkOptions(const std::filesystem::path& run);
 
