@@ -146,6 +146,9 @@ class KillResume : public testing::Test {
   struct Command {
     std::string name;
     std::vector<std::string> args;
+    // A temporary of a file the command owns (relative to its output; pid 1's, which is alive):
+    // planted before each rerun, which must remove it. Empty: none.
+    std::string planted_temporary;
   };
 
   // Starts `dnd args` (output in parent/log.txt), sends it SIGKILL after `delay_s` and returns
@@ -216,9 +219,18 @@ class KillResume : public testing::Test {
         const RunResult validate = RunDnd({"validate", e.path().string()}, root_);
         EXPECT_NE(validate.exit_code, 0) << e.path() << " (a temporary folder) validates";
       }
+      const fs::path planted = out / command.planted_temporary;
+      if (!command.planted_temporary.empty() && fs::is_directory(planted.parent_path())) {
+        WriteFileAtomic(planted, "a killed run's temporary");
+      }
       const RunResult rerun = RunDnd(WithOut(command.args, out), root_);
       EXPECT_EQ(rerun.exit_code, 0) << rerun.err;
       if (rerun.exit_code != 0) continue;
+      // No temporary file is left inside the output: the rerun removed those of its own files.
+      for (const fs::directory_entry& e : fs::recursive_directory_iterator(out)) {
+        EXPECT_FALSE(IsTemporaryName(e.path().filename().string()))
+            << e.path() << " (a temporary) is left after the rerun";
+      }
       // The rerun removed the temporary folders and the lock that the killed run left beside
       // the output (dnd pack's), and the locks inside it (the ingest stages').
       for (const fs::directory_entry& e : fs::recursive_directory_iterator(parent)) {
@@ -313,10 +325,9 @@ class KillResume : public testing::Test {
   // Kills `args` (a training) `kills` times, each after a seeded number of logged steps in
   // [1, last_kill_step], checks that the rerun finishes like the reference (`check`), and counts
   // the kills that left a checkpoint. Returns how many runs were killed before they finished.
-  static int KillAndRerun(const std::string& name, const std::vector<std::string>& args,
-                          int kills, int64_t last_kill_step,
-                          const std::function<void(const fs::path&)>& check, std::mt19937* rng,
-                          int* left_checkpoint) {
+  static int KillAndRerun(const std::string& name, const std::vector<std::string>& args, int kills,
+                          int64_t last_kill_step, const std::function<void(const fs::path&)>& check,
+                          std::mt19937* rng, int* left_checkpoint) {
     std::uniform_int_distribution<int64_t> when(1, last_kill_step);
     int killed = 0;
     for (int k = 0; k < kills; ++k) {
@@ -329,7 +340,8 @@ class KillResume : public testing::Test {
       const fs::path out = parent / "out";
       if (StartAndKillAfterSteps(WithOut(args, out), parent, out, k, after_steps)) ++killed;
       if (fs::exists(out / "checkpoint_state.json")) {
-        std::printf("    left checkpoint %s", ReadFileToString(out / "checkpoint_state.json").c_str());
+        std::printf("    left checkpoint %s",
+                    ReadFileToString(out / "checkpoint_state.json").c_str());
         ++*left_checkpoint;
       }
       const RunResult rerun = RunDnd(WithOut(args, out), root_);
@@ -365,7 +377,8 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
   std::mt19937 rng(17);
   int killed = 0, points = 0;
   // --stage all.
-  killed += KillAndResume({"ingest_all", Ingest({})}, 4, kNothing, kNothing, &rng);
+  killed += KillAndResume({"ingest_all", Ingest({}), "gt_reason/cam0_000000.tmp-1-0-0.png"}, 4,
+                          kNothing, kNothing, &rng);
   points += 4;
   // --stage model, then the frames of both shards and the merge.
   const auto frames_and_merge = [](const fs::path& out) {
@@ -373,8 +386,9 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
     RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
     RunIngestStage({"--stage", "merge"}, out);
   };
-  killed += KillAndResume({"ingest_model", Ingest({"--stage", "model"})}, 4, kNothing,
-                          frames_and_merge, &rng);
+  killed +=
+      KillAndResume({"ingest_model", Ingest({"--stage", "model"}), "rgb/cam0_000000.tmp-1-0-0.png"},
+                    4, kNothing, frames_and_merge, &rng);
   points += 4;
   // --stage frames --shard 0/2 after the model stage, then shard 1/2 and the merge.
   const auto model = [](const fs::path& out) { RunIngestStage({"--stage", "model"}, out); };
@@ -382,8 +396,9 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
     RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
     RunIngestStage({"--stage", "merge"}, out);
   };
-  killed += KillAndResume({"ingest_shard", Ingest({"--stage", "frames", "--shard", "0/2"})}, 4,
-                          model, shard1_and_merge, &rng);
+  killed += KillAndResume({"ingest_shard", Ingest({"--stage", "frames", "--shard", "0/2"}),
+                           "gt/cam0_000000.tmp-1-0-0.png"},
+                          4, model, shard1_and_merge, &rng);
   points += 4;
   // --stage merge after every shard.
   const auto model_and_frames = [](const fs::path& out) {
@@ -391,14 +406,15 @@ TEST_F(KillResume, IngestAllStagesAndPackResumeAfterSigkill) {
     RunIngestStage({"--stage", "frames", "--shard", "0/2"}, out);
     RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
   };
-  killed += KillAndResume({"ingest_merge", Ingest({"--stage", "merge"})}, 4, model_and_frames,
-                          kNothing, &rng);
+  killed += KillAndResume({"ingest_merge", Ingest({"--stage", "merge"}), "split.tmp-1-0-0.json"}, 4,
+                          model_and_frames, kNothing, &rng);
   points += 4;
   // dnd pack of the reference split's training frames (with DIS flow: the slow part).
   const std::string split = (root_ / "ref_ingest_all").string();
   killed += KillAndResume({"pack",
                            {"pack", "--split", split, "--out", "{out}", "--size", "96x64",
-                            "--partition", "train", "--quiet"}},
+                            "--partition", "train", "--quiet"},
+                           ""},
                           4, kNothing, kNothing, &rng);
   points += 4;
   std::printf("kill points: %d, killed before finishing: %d\n", points, killed);
@@ -416,12 +432,13 @@ TEST_F(KillResume, ASecondRunOfAShardOrPackRefusesAndAStaleLockIsTakenOver) {
   const std::string me = std::to_string(getpid()) + " " + HostName() + "\n";
   const fs::path shard_lock = out / "shards" / "shard_0_of_2.lock";
   WriteFileAtomic(shard_lock, me);
-  const RunResult refused = RunDnd(WithOut(Ingest({"--stage", "frames", "--shard", "0/2"}), out),
-                                   root_);
+  const RunResult refused =
+      RunDnd(WithOut(Ingest({"--stage", "frames", "--shard", "0/2"}), out), root_);
   EXPECT_EQ(refused.exit_code, 1);
-  EXPECT_EQ(refused.err.substr(refused.err.find("error: ")), "error: " + shard_lock.string() + ": ingest shard 0/2 is held by pid " +
-                             std::to_string(getpid()) + " on host " + HostName() +
-                             " (remove the lock file if that process is gone)\n");
+  EXPECT_EQ(refused.err.substr(refused.err.find("error: ")),
+            "error: " + shard_lock.string() + ": ingest shard 0/2 is held by pid " +
+                std::to_string(getpid()) + " on host " + HostName() +
+                " (remove the lock file if that process is gone)\n");
   EXPECT_FALSE(fs::exists(out / "shards" / "shard_0_of_2.json"));
   RunIngestStage({"--stage", "frames", "--shard", "1/2"}, out);
   // A lock whose process is gone (pid beyond pid_max) is taken over.
@@ -432,9 +449,9 @@ TEST_F(KillResume, ASecondRunOfAShardOrPackRefusesAndAStaleLockIsTakenOver) {
   EXPECT_EQ(RunDnd({"validate", out.string()}, root_).exit_code, 0);
   // dnd pack: <out>.lock beside the pack.
   const fs::path pack = root_ / "locks" / "pack";
-  const std::vector<std::string> pack_args = {"pack",   "--split",     out.string(), "--out",
-                                              pack.string(), "--size", "96x64",      "--no-flow",
-                                              "--quiet"};
+  const std::vector<std::string> pack_args = {"pack",  "--split",     out.string(),
+                                              "--out", pack.string(), "--size",
+                                              "96x64", "--no-flow",   "--quiet"};
   WriteFileAtomic(pack.string() + ".lock", me);
   const RunResult pack_refused = RunDnd(pack_args, root_);
   EXPECT_EQ(pack_refused.exit_code, 1);
@@ -457,9 +474,10 @@ TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
   // and after one (the rerun resumes from step 5 or 10).
   const int64_t max_steps = 13;
   const std::vector<std::string> train = {
-      "train", "--pack", pack.string(), "--out", "{out}", "--resume", "--epochs", "3", "--batch",
-      "2", "--max-steps", std::to_string(max_steps), "--resnet", "18", "--base-channels", "8",
-      "--max-depth", "10", "--threads", "1", "--workers", "1", "--quiet"};
+      "train",     "--pack", pack.string(),     "--out", "{out}",       "--resume",
+      "--epochs",  "3",      "--batch",         "2",     "--max-steps", std::to_string(max_steps),
+      "--resnet",  "18",     "--base-channels", "8",     "--max-depth", "10",
+      "--threads", "1",      "--workers",       "1",     "--quiet"};
   const fs::path ref = root_ / "ref_train";
   fs::remove_all(ref);
   const auto start = std::chrono::steady_clock::now();
@@ -483,8 +501,8 @@ TEST_F(KillResume, TrainResumesFromItsLastCheckpointAfterSigkill) {
   int left_checkpoint = 0;
   // Kill points after 1 .. 11 logged steps: before the first checkpoint (step 5) and after it.
   const int killed = KillAndRerun("train", train, 4, max_steps - 2, check, &rng, &left_checkpoint);
-  std::printf("train kill points: 4, killed before finishing: %d, after a checkpoint: %d\n",
-              killed, left_checkpoint);
+  std::printf("train kill points: 4, killed before finishing: %d, after a checkpoint: %d\n", killed,
+              left_checkpoint);
   EXPECT_GE(killed, 3);
   EXPECT_GE(left_checkpoint, 1) << "no kill came after a checkpoint: resuming was not tested";
 }

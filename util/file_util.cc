@@ -52,8 +52,14 @@ fs::path TemporarySiblingPath(const fs::path& path) {
 }
 
 bool IsTemporaryName(const std::string& file_name) {
-  static const std::regex pattern(".*\\.tmp-[0-9]+-[0-9]+-[0-9]+(\\.[^.]*)?");
-  return std::regex_match(file_name, pattern);
+  return TemporaryTarget(file_name).has_value();
+}
+
+std::optional<std::string> TemporaryTarget(const std::string& file_name) {
+  static const std::regex pattern("(.*)\\.tmp-[0-9]+-[0-9]+-[0-9]+((\\.[^.]*)?)");
+  std::smatch match;
+  if (!std::regex_match(file_name, match, pattern)) return std::nullopt;
+  return match[1].str() + match[2].str();
 }
 
 void WriteFileAtomic(const fs::path& path, const std::string& bytes) {

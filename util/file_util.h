@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,10 @@ std::filesystem::path TemporarySiblingPath(const std::filesystem::path& path);
 // True when `file_name` has the form TemporarySiblingPath gives: "<stem>.tmp-PID-T-N<ext>",
 // the temporary of a write that may not have finished.
 bool IsTemporaryName(const std::string& file_name);
+
+// Returns the name that the temporary `file_name` was to be renamed to ("a.png" for
+// "a.tmp-12-3-4.png"), or nullopt when `file_name` is not a temporary's name.
+std::optional<std::string> TemporaryTarget(const std::string& file_name);
 
 // Writes `bytes` to `path` atomically: a temporary sibling is written, flushed and renamed.
 // An interrupted run leaves at most a "*.tmp-*" file, never a truncated `path`.

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "util/error.h"
+#include "util/file_util.h"
 #include "util/string_util.h"
 
 namespace dnd {
@@ -97,9 +98,8 @@ UnitLock::UnitLock(fs::path lock_path, std::string unit)
       took_over_stale_ = true;
     }
     const std::string mine = std::to_string(getpid()) + " " + HostName() + "\n";
-    const bool written = ftruncate(fd, 0) == 0 &&
-                         pwrite(fd, mine.data(), mine.size(), 0) ==
-                             static_cast<ssize_t>(mine.size());
+    const bool written = ftruncate(fd, 0) == 0 && pwrite(fd, mine.data(), mine.size(), 0) ==
+                                                      static_cast<ssize_t>(mine.size());
     if (!written) {
       unlink(path_.c_str());
       close(fd);
@@ -141,6 +141,23 @@ int RemoveStaleTemporaries(const fs::path& path) {
   }
   int removed = 0;
   for (const fs::path& p : stale) {
+    std::error_code ignored;
+    if (fs::remove_all(p, ignored) > 0) ++removed;
+  }
+  return removed;
+}
+
+int RemoveOwnedTemporaries(const fs::path& dir,
+                           const std::function<bool(const std::string& target)>& owned) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return 0;
+  std::vector<fs::path> found;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::optional<std::string> target = TemporaryTarget(e.path().filename().string());
+    if (target && owned(*target)) found.push_back(e.path());
+  }
+  int removed = 0;
+  for (const fs::path& p : found) {
     std::error_code ignored;
     if (fs::remove_all(p, ignored) > 0) ++removed;
   }

@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 namespace dnd {
@@ -53,5 +54,12 @@ bool ProcessAlive(int64_t pid);
 // removed. Call it only while holding the unit's lock for `path` (a temporary of another host
 // cannot be told from a dead one).
 int RemoveStaleTemporaries(const std::filesystem::path& path);
+
+// Removes the temporaries directly inside folder `dir` ("<stem>.tmp-PID-T-N<ext>", whatever
+// the PID) whose target name "<stem><ext>" `owned` accepts; returns how many were removed (0
+// when `dir` does not exist). For the files of a unit whose lock the caller holds: no other
+// process writes them, so a temporary of one is a killed run's, on any host.
+int RemoveOwnedTemporaries(const std::filesystem::path& dir,
+                           const std::function<bool(const std::string& target)>& owned);
 
 }  // namespace dnd

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "util/error.h"
@@ -143,6 +144,27 @@ TEST(UnitLock, RemovesTheTemporariesOfDeadProcessesOnly) {
   for (const char* name : {"out", "a.tmp", "a.tmp-12", "a.tmp-x-1-2", "tmp-1-2-3", "a.json"}) {
     EXPECT_FALSE(IsTemporaryName(name)) << name;
   }
+}
+
+TEST(UnitLock, RemovesTheOwnedTemporariesWhateverTheirProcess) {
+  const fs::path dir = TestDir("owned_temporaries");
+  const std::string alive = std::to_string(getpid());
+  WriteFileAtomic(dir / ("f1.tmp-" + alive + "-3-0.png"), "x");  // even a live pid's
+  WriteFileAtomic(dir / "f1.tmp-999999-3-1.png", "x");
+  WriteFileAtomic(dir / "a.b.tmp-999999-3-2.json", "x");  // a dotted stem
+  WriteFileAtomic(dir / "f2.tmp-999999-3-3.png", "x");    // not owned
+  WriteFileAtomic(dir / "f1.png", "x");                   // the output itself
+  const std::function<bool(const std::string&)> owned = [](const std::string& target) {
+    return target == "f1.png" || target == "a.b.json";
+  };
+  EXPECT_EQ(RemoveOwnedTemporaries(dir, owned), 3);
+  EXPECT_TRUE(fs::exists(dir / "f2.tmp-999999-3-3.png"));
+  EXPECT_TRUE(fs::exists(dir / "f1.png"));
+  EXPECT_EQ(RemoveOwnedTemporaries(dir, owned), 0);
+  EXPECT_EQ(RemoveOwnedTemporaries(dir / "missing", owned), 0);
+  EXPECT_EQ(TemporaryTarget("a.b.tmp-1-2-3.json").value_or(""), "a.b.json");
+  EXPECT_EQ(TemporaryTarget("out.tmp-1-2-3").value_or(""), "out");
+  EXPECT_FALSE(TemporaryTarget("out.json").has_value());
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "ingest/kapture/kapture_split_writer.h"
 #include "util/error.h"
 #include "util/file_util.h"
+#include "util/provenance.h"
 #include "util/string_util.h"
 #include "util/unit_lock.h"
 
@@ -46,8 +47,8 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
   const size_t count = ctx.candidates.size();
   KaptureIngestSummary model_summary;
   const StaticModel model = BuildStaticModel(ctx, &model_summary, &provenance);
-  const SparseInputs inputs = SparseInputsForFrames(
-      ctx, model.colmap ? &*model.colmap : nullptr, 0, static_cast<int64_t>(count));
+  const SparseInputs inputs = SparseInputsForFrames(ctx, model.colmap ? &*model.colmap : nullptr, 0,
+                                                    static_cast<int64_t>(count));
 
   KaptureIngestSummary summary;
   summary.num_threads = options.num_threads;
@@ -94,6 +95,39 @@ KaptureIngestSummary IngestAll(IngestContext& ctx, Provenance provenance) {
   return summary;
 }
 
+// Removes the temporary files that a killed run of this stage left: those of the frames the
+// stage writes (--stage model: their rgb; frames: its shard's files and done markers; all:
+// every frame's files) and of its records (the plan, the shard record, the split files).
+// Called under the stage's lock; returns how many were removed.
+int RemoveTemporariesOfStage(const IngestContext& ctx) {
+  const KaptureIngestOptions& options = ctx.options;
+  const fs::path out(options.out);
+  const int64_t count = static_cast<int64_t>(ctx.candidates.size());
+  std::vector<fs::path> records;
+  int removed = 0;
+  if (options.stage == "model") {
+    removed += RemoveFrameTemporaries(ctx, {out / "rgb"}, 0, count);
+    records.push_back(PlanPath(out));
+  } else if (options.stage == "frames") {
+    const auto [shard, num_shards] = ParseShardSpec(options.shard);
+    const std::pair<int64_t, int64_t> range = ShardRange(count, shard, num_shards);
+    std::vector<fs::path> dirs = FrameFolders(out);
+    dirs.push_back(MarkerPath(out, "x").parent_path());
+    removed += RemoveFrameTemporaries(ctx, dirs, range.first, range.second);
+    records.push_back(ShardRecordPath(out, shard, num_shards));
+  } else {
+    if (options.stage == "all") removed += RemoveFrameTemporaries(ctx, FrameFolders(out), 0, count);
+    for (const char* name : {"split.json", "frames.jsonl", kProvenanceFileName})
+      records.push_back(out / name);
+  }
+  for (const fs::path& path : records) {
+    removed += RemoveOwnedTemporaries(path.parent_path(), [&](const std::string& target) {
+      return target == path.filename().string();
+    });
+  }
+  return removed;
+}
+
 }  // namespace
 }  // namespace kapture
 
@@ -116,6 +150,10 @@ KaptureIngestSummary IngestKapture(const KaptureIngestOptions& options, Provenan
   const UnitLock lock(lock_path, unit);
   if (lock.took_over_stale()) {
     std::printf("%s: took over a stale lock (its process is gone)\n", lock_path.c_str());
+  }
+  const int removed = kapture::RemoveTemporariesOfStage(ctx);
+  if (removed > 0) {
+    std::printf("%s: removed %d temporary files of a killed run\n", options.out.c_str(), removed);
   }
   if (options.stage == "model") return kapture::IngestModelStage(ctx, std::move(provenance));
   if (options.stage == "frames") return kapture::IngestFramesStage(ctx, std::move(provenance));

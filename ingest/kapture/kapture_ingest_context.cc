@@ -11,6 +11,7 @@
 #include "util/parallel_for.h"
 #include "util/progress.h"
 #include "util/string_util.h"
+#include "util/unit_lock.h"
 
 namespace dnd::kapture {
 
@@ -155,11 +156,10 @@ IngestContext::IngestContext(const KaptureIngestOptions& options_in)
       options.masks.extension() == ".json") {
     coco_masks = std::make_unique<const CocoMasks>(CocoMasks::Read(options.masks));
   }
-  mask_source =
-      !options.mask_source.empty() ? options.mask_source
-      : options.masks.empty()      ? "none"
-      : coco_masks                 ? "coco_json"
-                                   : "external";
+  mask_source = !options.mask_source.empty() ? options.mask_source
+                : options.masks.empty()      ? "none"
+                : coco_masks                 ? "coco_json"
+                                             : "external";
 }
 
 Partition IngestContext::PartitionOf(const Candidate& c) const {
@@ -178,9 +178,27 @@ Partition IngestContext::PartitionOf(const Candidate& c) const {
 
 // Creates the output subfolders of frames.
 void CreateFrameFolders(const fs::path& out) {
-  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "gt_reason", "sparse"})
-    CreateDirectories(out / sub);
+  for (const fs::path& dir : FrameFolders(out)) CreateDirectories(dir);
 }
 
+std::vector<fs::path> FrameFolders(const fs::path& out) {
+  std::vector<fs::path> dirs;
+  for (const char* sub : {"rgb", "mask", "gt", "gt_confidence", "gt_reason", "sparse"})
+    dirs.push_back(out / sub);
+  return dirs;
+}
+
+int RemoveFrameTemporaries(const IngestContext& ctx, const std::vector<fs::path>& dirs,
+                           int64_t begin, int64_t end) {
+  std::set<std::string> ids;
+  for (int64_t position = begin; position < end; ++position)
+    ids.insert(ctx.candidates[ctx.order[static_cast<size_t>(position)]].id);
+  const auto owned = [&](const std::string& target) {
+    return ids.count(fs::path(target).stem().string()) != 0;
+  };
+  int removed = 0;
+  for (const fs::path& dir : dirs) removed += RemoveOwnedTemporaries(dir, owned);
+  return removed;
+}
 
 }  // namespace dnd::kapture

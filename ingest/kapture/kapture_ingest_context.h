@@ -83,4 +83,13 @@ double SecondsSince(std::chrono::steady_clock::time_point start);
 // Creates the output subfolders of frames.
 void CreateFrameFolders(const std::filesystem::path& out);
 
+// Returns the output subfolders of frames (rgb, mask, gt, gt_confidence, gt_reason, sparse).
+std::vector<std::filesystem::path> FrameFolders(const std::filesystem::path& out);
+
+// Removes from `dirs` the temporary files ("<id>.tmp-PID-T-N<ext>") that a killed run left for
+// the frames at positions [begin, end) of ctx.order; call it holding the lock of the unit that
+// writes those frames. Returns how many were removed.
+int RemoveFrameTemporaries(const IngestContext& ctx, const std::vector<std::filesystem::path>& dirs,
+                           int64_t begin, int64_t end);
+
 }  // namespace dnd::kapture
