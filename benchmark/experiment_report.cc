@@ -380,6 +380,7 @@ ExperimentReportSummary WriteExperimentReport(const fs::path& run_dir,
     sub.title = spec.name + ": " + where;
     sub.num_examples = options.num_examples;
     sub.frame_pages = options.frame_pages;
+    sub.views_3d = options.views_3d;
     sub.worst_frames = options.worst_frames;
     sub.threads = options.threads;
     sub.reference = results.size() > 1 && std::any_of(results.begin(), results.end(),

@@ -40,6 +40,9 @@ struct ExperimentReportOptions {
   bool frame_pages = true;
   int worst_frames = 20;
   int threads = 0;
+  // True: each dataset report's grid frames get point clouds (.vtp) and 3D views (--no-3d:
+  // false).
+  bool views_3d = true;
 
   // Throws dnd::Error when an option is out of range.
   void Check() const;

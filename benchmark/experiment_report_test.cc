@@ -285,11 +285,18 @@ TEST(ExperimentReport, BadInputIsOneLineError) {
   options.num_examples = 99;
   EXPECT_THROW(options.Check(), Error);
   // Without paper values there are no paper rows.
-  options.num_examples = 0;
+  options.num_examples = 1;
   options.frame_pages = false;
-  WriteExperimentReport(run.dir, options, dir / "report2");
+  options.views_3d = false;  // --no-3d reaches the dataset reports' grids
+  const ExperimentReportSummary summary = WriteExperimentReport(run.dir, options, dir / "report2");
   EXPECT_EQ(ReadFileToString(dir / "report2" / "index.html").find("(paper, real data)"),
             std::string::npos);
+  ASSERT_FALSE(summary.dataset_reports.empty());
+  for (const std::string& page : summary.dataset_reports) {
+    EXPECT_NE(ReadFileToString(dir / "report2" / page).find("3D views: not written (--no-3d)."),
+              std::string::npos)
+        << page;
+  }
 }
 
 }  // namespace

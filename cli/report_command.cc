@@ -56,14 +56,15 @@ int RunReportCommand(const CommandArgs& args) {
   if (!parser.Parse(args)) return 0;
 #ifdef DND_REPORT_EXPERIMENT
   if (!experiment.empty()) {
-    Check(split_dir.empty() && results.empty() && preds.empty() && grid_frames.empty() && !no_3d,
-          "report: --experiment excludes --split, --results, --preds, --grid-frames and --no-3d");
+    Check(split_dir.empty() && results.empty() && preds.empty() && grid_frames.empty(),
+          "report: --experiment excludes --split, --results, --preds and --grid-frames");
     ExperimentReportOptions options;
     options.title = title == "dnd evaluation" ? "" : title;
     options.reference = reference;
     options.paper_values_dir = paper_values;
     options.num_examples = examples;
     options.frame_pages = !no_frame_pages;
+    options.views_3d = !no_3d;
     options.worst_frames = worst;
     options.threads = threads;
     const ExperimentReportSummary summary = WriteExperimentReport(experiment, options, out);
