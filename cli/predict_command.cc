@@ -7,8 +7,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
-#include "pack/pack_format.h"
 #include "model/trainer.h"
+#include "pack/pack_format.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/option_parser.h"
@@ -67,15 +67,14 @@ void UseGuidedUpsampler(const PackSplit& split, const JointBilateralUpsampleOpti
     const RgbImage rgb = ReadRgb(split.split->Resolve(split.Frame(id).rgb));
     Check(rgb.width == out_w && rgb.height == out_h, "frame ", id, ": RGB is ", rgb.width, "x",
           rgb.height, ", the prediction ", out_w, "x", out_h);
-    JointBilateralUpsampleDepth(inverse_depth, static_cast<int>(in_w), static_cast<int>(in_h),
-                                rgb, guided, depth_out);
+    JointBilateralUpsampleDepth(inverse_depth, static_cast<int>(in_w), static_cast<int>(in_h), rgb,
+                                guided, depth_out);
   };
   o->upsampler_name = JointBilateralUpsampleName(guided);
 }
 
 // Builds the refiner that anchors each prediction to its frame's sparse input in the split.
-void UseSparseAnchor(const PackSplit& split, const SparseAnchorOptions& anchor,
-                     PredictOptions* o) {
+void UseSparseAnchor(const PackSplit& split, const SparseAnchorOptions& anchor, PredictOptions* o) {
   DepthEncoding encoding;
   encoding.format = "auto";
   if (auto it = split.split->info.encodings.find("sparse");
@@ -86,10 +85,16 @@ void UseSparseAnchor(const PackSplit& split, const SparseAnchorOptions& anchor,
                                          float* depth) {
     const FrameRecord& frame = split.Frame(id);
     if (frame.sparse.empty()) return;
-    const DepthMap sparse =
-        ReadDepth(split.split->Resolve(frame.sparse), encoding, static_cast<int>(width),
-                  static_cast<int>(height));
-    AnchorDepthToSparse(sparse, anchor, depth);
+    const DepthMap sparse = ReadDepth(split.split->Resolve(frame.sparse), encoding,
+                                      static_cast<int>(width), static_cast<int>(height));
+    if (!anchor.people || frame.mask.empty()) {
+      SparseAnchorOptions without_people = anchor;
+      without_people.people = false;
+      AnchorDepthToSparse(sparse, without_people, depth);
+      return;
+    }
+    const InstanceMask mask = ReadInstanceMask(split.split->Resolve(frame.mask));
+    AnchorDepthToSparse(sparse, anchor, depth, &mask);
   };
   int width = 0;
   for (const FrameRecord& frame : split.split->frames) {
@@ -112,10 +117,12 @@ int RunPredictCommand(const CommandArgs& args) {
   double sigma_spatial = 1.0;
   double sigma_colour = 12.0;
   std::string anchor_mode = "auto";
+  std::string people_mode = "auto";
   SparseAnchorOptions anchor;
   OptionParser parser(
       "dnd predict --model RUN --pack TEST_PACK --out PRED [--predict-size pack|train|full|WxH] "
-      "[--upsampling joint_bilateral|bilinear] [--sparse-anchor auto|none|global|local|multiscale] [--device D]",
+      "[--upsampling joint_bilateral|bilinear] [--sparse-anchor auto|none|global|local|multiscale] "
+      "[--device D]",
       "Predict depth for every frame of a test pack at the network size --predict-size, "
       "upsampled to the split's image size (guided by its RGB, or bilinearly), optionally anchored "
       "to each frame's sparse input; writes depth.npy and pred.json for `dnd eval`.");
@@ -154,6 +161,12 @@ int RunPredictCommand(const CommandArgs& args) {
   parser.AddDouble("sparse-anchor-fine-prior", &anchor.fine_prior_points,
                    "multiscale: the weight of no further change in the passes after the first, "
                    "in sparse points.");
+  parser.AddChoice("sparse-anchor-people", &people_mode, {"auto", "on", "off"},
+                   "First scale each person instance of the frame's mask by its own sparse "
+                   "points (frames without a mask skip it); auto is on unless --sparse-anchor "
+                   "resolves to none.");
+  parser.AddDouble("sparse-anchor-people-prior", &anchor.people_prior_points,
+                   "The people pass's weight of no change, in sparse points.");
   parser.AddFlag("quiet", &quiet, "No progress display.");
   if (!parser.Parse(args)) return 0;
   if (quiet) Progress::SetQuiet(true);
@@ -170,17 +183,19 @@ int RunPredictCommand(const CommandArgs& args) {
     anchor_mode = paper ? "none" : "local";
   }
   anchor.mode = anchor_mode;
+  anchor.people = people_mode == "on" || (people_mode == "auto" && anchor_mode != "none");
   anchor.Check();
 #ifdef DND_PREDICT_GUIDED
   std::optional<PackSplit> split;
-  if (upsampling == "joint_bilateral" || anchor.mode != "none") {
-    split = ReadPackSplit(split_dir, o.pack_dir,
-                          upsampling == "joint_bilateral" ? "--upsampling joint_bilateral"
-                                                          : "--sparse-anchor");
+  const bool anchoring = anchor.mode != "none" || anchor.people;
+  if (upsampling == "joint_bilateral" || anchoring) {
+    split = ReadPackSplit(
+        split_dir, o.pack_dir,
+        upsampling == "joint_bilateral" ? "--upsampling joint_bilateral" : "--sparse-anchor");
   }
-  if (anchor.mode != "none") UseSparseAnchor(*split, anchor, &o);
+  if (anchoring) UseSparseAnchor(*split, anchor, &o);
 #else
-  Check(anchor.mode == "none", "--sparse-anchor ", anchor.mode,
+  Check(anchor.mode == "none" && !anchor.people, "--sparse-anchor ", anchor.mode,
         " is not in this build (it needs the benchmark library); pass --sparse-anchor none");
 #endif
   if (upsampling == "joint_bilateral") {

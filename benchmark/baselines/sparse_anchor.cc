@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -60,6 +61,35 @@ void AnchorPass(const DepthMap& sparse, double sigma, double prior_points, doubl
   }
 }
 
+// The people pass: each instance of `mask` times exp(sum r / (n + prior)) over its n points.
+void PeoplePass(const DepthMap& sparse, const InstanceMask& mask, double prior, float* depth,
+                SparseAnchorStats* stats) {
+  std::map<uint16_t, std::pair<double, int64_t>> sums;  // instance -> (sum of r, n)
+  for (size_t i = 0; i < sparse.NumPixels(); ++i) {
+    const uint16_t k = mask.data[i];
+    if (k == 0) continue;
+    std::pair<double, int64_t>& sum = sums[k];
+    if (!Valid(sparse.data[i]) || !Valid(depth[i])) continue;
+    sum.first += std::log(static_cast<double>(sparse.data[i]) / depth[i]);
+    ++sum.second;
+  }
+  std::map<uint16_t, float> factors;
+  for (const auto& [k, sum] : sums) {
+    ++stats->people;
+    if (sum.second == 0) continue;
+    ++stats->people_anchored;
+    factors[k] =
+        static_cast<float>(std::exp(sum.first / (static_cast<double>(sum.second) + prior)));
+  }
+  if (factors.empty()) return;
+  for (size_t i = 0; i < sparse.NumPixels(); ++i) {
+    const uint16_t k = mask.data[i];
+    if (k == 0 || !Valid(depth[i])) continue;
+    const auto it = factors.find(k);
+    if (it != factors.end()) depth[i] *= it->second;
+  }
+}
+
 }  // namespace
 
 void SparseAnchorOptions::Check() const {
@@ -73,15 +103,25 @@ void SparseAnchorOptions::Check() const {
              "--sparse-anchor-finest-px must be >= 0 (0: width / 128), got ", finest_sigma_px);
   dnd::Check(fine_prior_points > 0 && std::isfinite(fine_prior_points),
              "--sparse-anchor-fine-prior must be > 0, got ", fine_prior_points);
+  dnd::Check(people_prior_points >= 0 && std::isfinite(people_prior_points),
+             "--sparse-anchor-people-prior must be >= 0, got ", people_prior_points);
 }
 
 SparseAnchorStats AnchorDepthToSparse(const DepthMap& sparse, const SparseAnchorOptions& options,
-                                      float* depth) {
+                                      float* depth, const InstanceMask* person_mask) {
   options.Check();
   Check(sparse.channels == 1 && sparse.width > 0 && sparse.height > 0,
         "sparse anchoring needs a 1-channel sparse depth map, got ", sparse.width, "x",
         sparse.height, "x", sparse.channels);
   SparseAnchorStats stats;
+  if (options.people) {
+    Check(person_mask != nullptr, "sparse anchoring with the people pass needs a person mask");
+    Check(person_mask->width == sparse.width && person_mask->height == sparse.height &&
+              person_mask->channels == 1,
+          "sparse anchoring: the person mask is ", person_mask->width, "x", person_mask->height,
+          "x", person_mask->channels, ", the sparse depth ", sparse.width, "x", sparse.height);
+    PeoplePass(sparse, *person_mask, options.people_prior_points, depth, &stats);
+  }
   if (options.mode == "none") return stats;
   const int w = sparse.width;
   std::vector<double> ratios;
@@ -114,6 +154,13 @@ SparseAnchorStats AnchorDepthToSparse(const DepthMap& sparse, const SparseAnchor
 }
 
 std::string SparseAnchorName(const SparseAnchorOptions& options, int width) {
+  if (options.people) {
+    SparseAnchorOptions rest = options;
+    rest.people = false;
+    char text[64];
+    std::snprintf(text, sizeof(text), "people(prior=%g points) + ", options.people_prior_points);
+    return text + SparseAnchorName(rest, width);
+  }
   if (options.mode == "none") return "none";
   if (options.mode == "global") return "global(median)";
   char text[160];

@@ -124,5 +124,48 @@ TEST(SparseAnchor, BadOptionsAndNamesAreExplicit) {
   EXPECT_EQ(SparseAnchorName(options, 640), "global(median)");
 }
 
+// Person 1 (columns 0-9) has points with ratios 2 and 8 (log ratios ln 2 and 3 ln 2, sum 4 ln 2),
+// prior 0.25: its pixels are scaled by exp(4 ln 2 / 2.25) = 2^(16/9). Person 2 (columns 10-19)
+// has no point and the background none either: both stay. With mode global after it, the
+// median over the (rescaled) points multiplies everything.
+TEST(SparseAnchor, PeoplePassScalesEachInstanceByItsOwnPoints) {
+  DepthMap sparse(kW, kH, 1, 0.0f);
+  InstanceMask mask(kW, kH, 1, 0);
+  for (int y = 0; y < kH; ++y) {
+    for (int x = 0; x < 20; ++x) mask.at(x, y) = x < 10 ? 1 : 2;
+  }
+  sparse.at(2, 3) = 2.0f;   // person 1, ratio 2
+  sparse.at(5, 20) = 8.0f;  // person 1, ratio 8
+  std::vector<float> depth = Constant(1.0f);
+  SparseAnchorOptions options;
+  options.mode = "none";
+  options.people = true;
+  const SparseAnchorStats stats = AnchorDepthToSparse(sparse, options, depth.data(), &mask);
+  EXPECT_EQ(stats.people, 2);
+  EXPECT_EQ(stats.people_anchored, 1);
+  const float person1 = static_cast<float>(std::pow(2.0, 16.0 / 9.0));
+  EXPECT_FLOAT_EQ(depth[kW * 7 + 4], person1);
+  EXPECT_FLOAT_EQ(depth[kW * 7 + 14], 1.0f);
+  EXPECT_FLOAT_EQ(depth[kW * 7 + 30], 1.0f);
+  // Then global: the points' ratios are now 2 / person1 and 8 / person1; their median (of two:
+  // the mean of the logs) is (4 ln 2 - 2 ln person1) / 2.
+  depth = Constant(1.0f);
+  options.mode = "global";
+  AnchorDepthToSparse(sparse, options, depth.data(), &mask);
+  const double global = std::exp((4 * std::log(2.0) - 2 * std::log(person1)) / 2);
+  EXPECT_NEAR(depth[kW * 7 + 30], global, 1e-5);
+  EXPECT_NEAR(depth[kW * 7 + 4], person1 * global, 1e-4);
+  // The pass needs a mask of the sparse map's size.
+  EXPECT_THROW(AnchorDepthToSparse(sparse, options, depth.data()), Error);
+  const InstanceMask small(kW - 1, kH, 1, 0);
+  EXPECT_THROW(AnchorDepthToSparse(sparse, options, depth.data(), &small), Error);
+  options.people_prior_points = -1;
+  EXPECT_THROW(options.Check(), Error);
+  options.people_prior_points = 0.25;
+  options.mode = "local";
+  EXPECT_EQ(SparseAnchorName(options, 640),
+            "people(prior=0.25 points) + local(sigma=20 px, prior=0.5 points)");
+}
+
 }  // namespace
 }  // namespace dnd

@@ -6,8 +6,9 @@ usage: anchor_sweep.py SPLIT PRED/depth.npy [STRIDE]
   a dev split, never on a test split that is reported. Every STRIDE-th frame (default 1) is
   used. It prints per-image mean F+B and F RMSE (valid ground truth inside split.json's
   gt_valid_range_m, F = mask > 0 with at least 20 pixels) for: no anchoring, `local` (one
-  normalised-convolution pass, benchmark/baselines/sparse_anchor.h) and coarse-to-fine chains
-  of passes like `multiscale`. Pure NumPy + OpenCV; it mirrors the C++ passes, not the C++
+  normalised-convolution pass, benchmark/baselines/sparse_anchor.h), coarse-to-fine chains
+  of passes like `multiscale`, and `--sparse-anchor-people`'s per-person pass before `local`
+  (priors 0.25 .. 2; with the pass's masks eroded / dilated by 2 px, the evaluation's exact). Pure NumPy + OpenCV; it mirrors the C++ passes, not the C++
   evaluation's conventions, so compare its rows with each other only.
 """
 import json
@@ -30,6 +31,20 @@ def anchor_pass(depth, sparse, sigma, prior_points, use_global):
     den = cv2.GaussianBlur(s.astype(np.float64), (0, 0), sigma, borderType=cv2.BORDER_REFLECT_101)
     w = prior_points / (2 * np.pi * sigma * sigma)
     return depth * np.exp((num + w * g) / (np.maximum(den, 0) + w))
+
+
+def people_pass(depth, sparse, mask, prior):
+    """Each person instance times exp(sum r / (n + prior)) over its own n points."""
+    out = depth.copy()
+    s = (sparse > 0) & (depth > 0)
+    for k in np.unique(mask):
+        points = (mask == k) & s
+        n = int(points.sum())
+        if k == 0 or n == 0:
+            continue
+        inside = (mask == k) & (depth > 0)
+        out[inside] = depth[inside] * np.exp(np.log(sparse[points] / depth[points]).sum() / (n + prior))
+    return out
 
 
 def chain(width, first_div, finest_div, prior, fine_prior):
@@ -60,6 +75,14 @@ def main():
             schemes[f"width/{first}..width/128 (0.5, then {fine_prior})"] = chain(
                 width, first, 128, 0.5, fine_prior)
 
+    local = [(max(1.0, width / 32), 0.5, True)]
+    kernel = np.ones((5, 5), np.uint8)
+    for prior in (0.25, 0.5, 1.0, 2.0):
+        schemes[f"people ({prior}) + local"] = [("people", prior, None)] + local
+    schemes["people (0.25) + local, pass mask eroded 2 px"] = [("people", 0.25, "erode")] + local
+    schemes["people (0.25) + local, pass mask dilated 2 px"] = [("people", 0.25, "dilate")] + local
+    schemes["local + people (0.25) after"] = local + [("people", 0.25, None)]
+
     def read(f, key):
         scale = enc[key]["scale"] or 1.0
         return cv2.imread(os.path.join(split, f[key]), -1).astype(np.float64) / scale
@@ -75,8 +98,12 @@ def main():
         person = valid & (mask > 0)
         for name, passes in schemes.items():
             d = stack[i].astype(np.float64)
-            for sigma, prior, use_global in passes:
-                d = anchor_pass(d, sparse, sigma, prior, use_global)
+            for a, b, c in passes:
+                if a == "people":
+                    m = mask if c is None else getattr(cv2, c)(mask, kernel)
+                    d = people_pass(d, sparse, m, b)
+                else:
+                    d = anchor_pass(d, sparse, a, b, c)
             results[name][0].append(np.sqrt(np.mean((d[valid] - gt[valid]) ** 2)))
             if person.sum() >= 20:
                 results[name][1].append(np.sqrt(np.mean((d[person] - gt[person]) ** 2)))
