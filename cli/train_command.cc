@@ -95,6 +95,9 @@ int RunTrainCommand(const CommandArgs& args) {
   parser.AddChoice("nsc-cut", &o.nsc_cut, {"skip", "bound"},
                    "NSC for people cut by the bottom edge: skip (paper) or bound (no deeper than "
                    "the floor in the bottom rows beside them).");
+  parser.AddDouble("nsc-sample-ratio", &o.nsc_sample_ratio,
+                   "Share of each person's pixels NSC samples, in (0, 1] (the paper tried 0.1, "
+                   "0.3, 0.5 and kept 0.3).");
   parser.AddChoice("fsc-neighbours", &o.fsc_neighbours, {"one", "both"},
                    "FSC pairs: one (a seeded coin per sample picks t-1 or t+1) or both (every "
                    "valid neighbour, the paper; one more forward image per sample).");

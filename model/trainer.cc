@@ -47,6 +47,7 @@ struct Resolved {
   DepthLossKind depth_loss = DepthLossKind::kL1;
   bool require_ground = true;
   bool bound_cut_people = false;
+  double nsc_sample_fraction = 0.3;
   bool gravity = false;
   double threshold_deg = 15.0;
   bool fsc_both = false;
@@ -90,6 +91,7 @@ Resolved Resolve(const TrainOptions& options, const DepthRange& range) {
   r.depth_loss = DepthLossKindFromName(options.depth_loss);
   r.require_ground = NormalScaleRequiresGround(options.nsc_ground);
   r.bound_cut_people = NormalScaleBoundsCutPeople(options.nsc_cut);
+  r.nsc_sample_fraction = options.nsc_sample_ratio;
   r.network.resnet_layers = options.resnet_layers;
   r.network.base_channels = options.base_channels;
   r.network.min_depth_m = range.min_depth_m;
@@ -150,6 +152,7 @@ std::string ConfigJson(const TrainOptions& o, const Resolved& r, const DepthRang
   str("nsc_ground", o.nsc_ground);
   json["freeze_batchnorm"] = o.freeze_batchnorm;
   str("nsc_cut", o.nsc_cut);
+  num("nsc_sample_ratio", o.nsc_sample_ratio);
   str("fsc_neighbours", o.fsc_neighbours);
   str("fsc_gradient", o.fsc_gradient);
   json["channels_last"] = o.channels_last;
@@ -282,6 +285,7 @@ StepLosses ComputeLosses(DepthNetwork& net, const Batch& b, const Resolved& r, u
     }
     nsc.require_ground = r.require_ground;
     nsc.bound_cut_people = r.bound_cut_people;
+    nsc.sample_fraction = r.nsc_sample_fraction;
     add(r.weights.normal_scale, NormalScaleLoss(depth0, ground, b.instances, nsc, &out.nsc),
         &out.normal_scale);
   }
@@ -501,6 +505,8 @@ void TrainOptions::Check() const {
   DepthLossKindFromName(depth_loss);
   NormalScaleRequiresGround(nsc_ground);
   NormalScaleBoundsCutPeople(nsc_cut);
+  dnd::Check(nsc_sample_ratio > 0 && nsc_sample_ratio <= 1,
+             "--nsc-sample-ratio must be in (0, 1], got ", nsc_sample_ratio);
   dnd::Check(fsc_neighbours == "one" || fsc_neighbours == "both",
              "--fsc-neighbours must be one or both, got '", fsc_neighbours, "'");
   FlowGradientFromName(fsc_gradient);

@@ -119,6 +119,10 @@ struct TrainOptions {
   // People cut by the image's bottom edge: skip (the paper: no contact point in view) | bound
   // (an upper bound from the floor in the bottom rows; model/losses.h bound_cut_people).
   std::string nsc_cut = "bound";
+  // Share of each person's pixels NSC samples (M' of the paper's Eq. weqk_supervision; the paper
+  // tried 0.1, 0.3 and 0.5 and kept 0.3), in (0, 1]; model/losses.h
+  // NormalScaleOptions::sample_fraction. --preset paper leaves it (its 0.3 is the default).
+  double nsc_sample_ratio = 0.3;
   // FSC's neighbours: one (a per-sample coin picks t-1 or t+1, one extra forward image per
   // sample) | both (every valid neighbour, L_f the mean over the union of the pairs' M; the
   // paper).

@@ -304,6 +304,11 @@ TEST_F(TrainerTest, RejectsBadOptionsAndPacks) {
   o = TinyOptions(dir / "pack", dir / "run");
   o.fsc_gradient = "sideways";
   EXPECT_THROW(RunTraining(o), Error);
+  for (double ratio : {0.0, -0.1, 1.5}) {
+    o = TinyOptions(dir / "pack", dir / "run");
+    o.nsc_sample_ratio = ratio;
+    EXPECT_THROW(RunTraining(o), Error) << ratio;
+  }
   o = TinyOptions(dir / "missing", dir / "run");
   EXPECT_THROW(RunTraining(o), Error);
   // A truncated shard is named in the error.
@@ -430,6 +435,37 @@ TEST_F(TrainerTest, FscNeighboursAndChannelsLastLeaveTheCentreLossesAlone) {
   // The same pairs in the same layout: the same L_f.
   EXPECT_NEAR(losses["channels_last"]["flow_shape"], losses["one"]["flow_shape"],
               1e-4 * losses["one"]["flow_shape"]);
+}
+
+// --nsc-sample-ratio is NSC's sampled share: the default 0.3 given explicitly changes nothing,
+// another share changes L_n alone (and every other first-step term stays), and config.json
+// records it.
+TEST_F(TrainerTest, NscSampleRatioChangesTheNormalScaleTermAlone) {
+  const fs::path dir = TestDir("nsc_ratio");
+  WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
+  std::map<std::string, std::map<std::string, double>> losses;
+  for (const auto& [name, ratio] : std::map<std::string, double>{
+           {"default", -1}, {"r03", 0.3}, {"r01", 0.1}, {"r10", 1.0}}) {
+    TrainOptions o = TinyOptions(dir / "pack", dir / name);
+    o.batch = 4;
+    o.max_steps = 1;
+    o.freeze_batchnorm = true;
+    if (ratio > 0) o.nsc_sample_ratio = ratio;
+    EXPECT_EQ(RunTraining(o).steps, 1);
+    losses[name] = FirstStepLosses(dir / name);
+    const nlohmann::json config = ReadJsonFile(dir / name / "config.json");
+    EXPECT_DOUBLE_EQ(config["nsc_sample_ratio"].get<double>(), ratio > 0 ? ratio : 0.3);
+  }
+  EXPECT_GT(losses["default"]["normal_scale"], 0);
+  for (const char* term : {"depth", "photometric", "smoothness", "flow_shape", "normal_scale"}) {
+    EXPECT_EQ(losses["r03"][term], losses["default"][term]) << term;
+  }
+  for (const char* other : {"r01", "r10"}) {
+    for (const char* term : {"depth", "photometric", "smoothness", "flow_shape"}) {
+      EXPECT_EQ(losses[other][term], losses["default"][term]) << other << " " << term;
+    }
+    EXPECT_NE(losses[other]["normal_scale"], losses["default"]["normal_scale"]) << other;
+  }
 }
 
 // Not a test: writes WriteTinyPack's training pack of DND_BENCH_FRAMES frames of
