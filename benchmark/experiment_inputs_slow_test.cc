@@ -105,6 +105,43 @@ TEST(ExperimentInputsSmoke, TumRunsTheGeneratedSequenceAndSkipsTheRealOnes) {
             std::string::npos)
       << table;
   EXPECT_EQ(table.find("### fr3/walking_xyz"), std::string::npos);
+  // DnD trained on the train seed's sequence (every frame of it a train frame), not on the
+  // test sequence, and was evaluated on the test sequence.
+  const fs::path cells = dir / "out" / "cells";
+  const nlohmann::json manifest =
+      nlohmann::json::parse(ReadFileToString(cells / "pack.metro_tum.s1/train/manifest.json"));
+  EXPECT_EQ(fs::path(manifest.at("split_dir").get<std::string>()),
+            cells / "data.metro_tum.s1/train_split");
+  EXPECT_GT(manifest.at("centre_count").get<int64_t>(), 0);
+  const nlohmann::json test_manifest =
+      nlohmann::json::parse(ReadFileToString(cells / "pack.metro_tum.s1/test/manifest.json"));
+  EXPECT_NE(manifest.at("split_sha256"), test_manifest.at("split_sha256"));
+  const nlohmann::json config = nlohmann::json::parse(
+      ReadFileToString(cells / "metro_tum.s1.dnd_full.t1/run/config.json"));
+  EXPECT_EQ(config.at("split_sha256"), manifest.at("split_sha256"));
+  for (const char* method : {"dnd_full", "dnd_ph_only"}) {
+    const fs::path result = cells / (std::string("metro_tum.s1.") + method + ".t1") / "RESULT.json";
+    EXPECT_TRUE(fs::is_regular_file(result)) << result;
+  }
+}
+
+// The ablation's NSC sampling-ratio cells, listed with their `dnd train --nsc-sample-ratio`.
+TEST(ExperimentInputsSmoke, AblationListsTheNscRatioCellsWithTheirFlag) {
+  const fs::path dir = FreshDir("ablation_list");
+  const testing_dnd::RunResult list = RunDnd(
+      {"experiment", "run", "ablation", "--out", (dir / "out").string(), "--budget", "smoke",
+       "--list"},
+      dir);
+  ASSERT_EQ(list.exit_code, 0) << list.out << list.err;
+  for (const std::string ratio : {"10", "50"}) {
+    for (const char* seed : {"1", "2", "3"}) {
+      EXPECT_NE(list.out.find("metro.s1.nsc_" + ratio + ".t" + seed + " (method)"),
+                std::string::npos)
+          << list.out;
+    }
+    EXPECT_NE(list.out.find("--nsc-sample-ratio 0." + ratio.substr(0, 1)), std::string::npos)
+        << list.out;
+  }
 }
 
 TEST(ExperimentInputsSmoke, NyuWithoutItsFilesIsSkippedWithExitZero) {

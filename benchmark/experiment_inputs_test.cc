@@ -85,6 +85,118 @@ TEST(ExperimentInputs, RealTumPathIsIngestedOrSkippedWithItsName) {
   fs::remove_all(dir);
 }
 
+// The shipped tum file trains DnD on the generator's sequence of another seed: the data cell
+// synthesises and ingests it as train_split/, the pack's train half is made from it, and the
+// dnd cells train on that pack and are evaluated on the test sequence.
+TEST(ExperimentInputs, ShippedTumTrainsDndOnTheTrainSeedsSequence) {
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("tum"));
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  const PlannedCell* data = plan.Find("data.metro_tum.s1");
+  ASSERT_NE(data, nullptr);
+  ASSERT_EQ(data->commands.size(), 4u);
+  EXPECT_TRUE(Has(data->commands[0], {"--format", "tum", "--seed", "1"}));
+  EXPECT_TRUE(Has(data->commands[1], {"--partition", "test"}));
+  EXPECT_TRUE(Has(data->commands[2], {"--out", "{out}/cells/data.metro_tum.s1/train_synth"}));
+  EXPECT_TRUE(Has(data->commands[2], {"--format", "tum", "--seed", "2"}));
+  const std::vector<std::string>& train = data->commands[3];
+  EXPECT_TRUE(Has(train, {"--out", "{out}/cells/data.metro_tum.s1/train_split", "--partition",
+                          "train"}));
+  EXPECT_TRUE(Has(train, {"--input", "{out}/cells/data.metro_tum.s1/train_synth/tum/metro_cam0"}));
+  EXPECT_TRUE(Has(
+      train, {"--masks", "{out}/cells/data.metro_tum.s1/train_synth/oracle/tum/metro_cam0/masks"}));
+  EXPECT_TRUE(Has(train, {"--max-keypoints", "200"}));
+  const PlannedCell* pack = plan.Find("pack.metro_tum.s1");
+  ASSERT_NE(pack, nullptr);
+  EXPECT_TRUE(Has(pack->commands.at(0), {"--split", "{out}/cells/data.metro_tum.s1/train_split"}));
+  EXPECT_TRUE(Has(pack->commands.at(1), {"--split", "{out}/cells/data.metro_tum.s1/split"}));
+  for (const char* method : {"dnd_full", "dnd_ph_only"}) {
+    const PlannedCell* cell = plan.Find(std::string("metro_tum.s1.") + method + ".t1");
+    ASSERT_NE(cell, nullptr) << method;
+    EXPECT_EQ(cell->dependencies,
+              (std::vector<std::string>{"data.metro_tum.s1", "pack.metro_tum.s1"}));
+    EXPECT_TRUE(Has(CommandOf(*cell, "train", "--pack"),
+                    {"--pack", "{out}/cells/pack.metro_tum.s1/train"}));
+    EXPECT_TRUE(Has(CommandOf(*cell, "eval", "--split"),
+                    {"--split", "{out}/cells/data.metro_tum.s1/split"}));
+  }
+  const PlannedCell* ph = plan.Find("metro_tum.s1.dnd_ph_only.t1");
+  EXPECT_TRUE(Has(CommandOf(*ph, "eval", "--split"), {"--alignment", "median"}));
+  EXPECT_NE(plan.Find("metro_tum.s1.nearest"), nullptr);
+}
+
+// A real tum dataset takes its train sequence from "train" (--data NAME.train=DIR); without
+// one, the fills still run and the dnd methods are left out with a line naming the key.
+TEST(ExperimentInputs, RealTumTrainsOnTheGivenTrainSequenceOrLeavesDndOut) {
+  const fs::path dir = fs::temp_directory_path() / ("dnd_inputs_tum_" + std::to_string(getpid()));
+  for (const char* folder : {"xyz", "static", "static_masks"}) CreateDirectories(dir / folder);
+  const ExperimentSpec given = ReadExperimentSpec(
+      ResolveExperimentFile("tum"),
+      ParseDataPaths("walking_xyz.path=" + (dir / "xyz").string() + ",walking_xyz.train=" +
+                     (dir / "static").string() + ",walking_xyz.train_masks=" +
+                     (dir / "static_masks").string()));
+  const ExperimentPlan plan = PlanExperiment(given, "smoke");
+  EXPECT_EQ(plan.skipped.size(), 3u);  // the other real sequences
+  const PlannedCell* data = plan.Find("data.walking_xyz");
+  ASSERT_NE(data, nullptr);
+  ASSERT_EQ(data->commands.size(), 2u);
+  EXPECT_TRUE(Has(data->commands[1], {"--input", (dir / "static").string()}));
+  EXPECT_TRUE(Has(data->commands[1], {"--masks", (dir / "static_masks").string()}));
+  EXPECT_TRUE(Has(data->commands[1], {"--partition", "train"}));
+  EXPECT_EQ(data->config.at("inputs").at("train"), (dir / "static").string());
+  EXPECT_NE(plan.Find("pack.walking_xyz"), nullptr);
+  EXPECT_NE(plan.Find("walking_xyz.dnd_full.t1"), nullptr);
+  // Without a train sequence: the fills only, and the note says what to give.
+  const ExperimentSpec fills_only = ReadExperimentSpec(
+      ResolveExperimentFile("tum"), ParseDataPaths("walking_xyz.path=" + (dir / "xyz").string()));
+  const ExperimentPlan fills = PlanExperiment(fills_only, "smoke");
+  EXPECT_NE(fills.Find("walking_xyz.nearest"), nullptr);
+  EXPECT_EQ(fills.Find("walking_xyz.dnd_full.t1"), nullptr);
+  EXPECT_EQ(fills.Find("pack.walking_xyz"), nullptr);
+  ASSERT_EQ(fills.skipped.size(), 4u);
+  EXPECT_EQ(fills.skipped[3],
+            "walking_xyz (dnd methods only): dnd methods need a train sequence: train (a TUM "
+            "RGB-D train sequence folder) not given (dnd experiment run tum --data "
+            "walking_xyz.train=PATH)");
+  // A train folder that does not exist skips the dataset, naming it.
+  const ExperimentPlan missing = PlanExperiment(
+      ReadExperimentSpec(ResolveExperimentFile("tum"),
+                         ParseDataPaths("walking_xyz.path=" + (dir / "xyz").string() +
+                                        ",walking_xyz.train=" + (dir / "nowhere").string())),
+      "smoke");
+  EXPECT_EQ(missing.Find("data.walking_xyz"), nullptr);
+  EXPECT_NE(missing.skipped[0].find((dir / "nowhere").string() + " does not exist"),
+            std::string::npos)
+      << missing.skipped[0];
+  fs::remove_all(dir);
+}
+
+TEST(ExperimentInputs, TumTrainFieldsAreChecked) {
+  const nlohmann::json generated = {
+      {"name", "m"}, {"kind", "tum"}, {"preset", "metro"}, {"seeds", {1, 2}}};
+  auto error = [](nlohmann::json dataset, const char* key, const nlohmann::json& value) {
+    dataset[key] = value;
+    try {
+      ParseExperimentSpec(WithDataset(dataset), "t.json", "/tmp");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error(generated, "train_seed", 3), "");
+  EXPECT_NE(error(generated, "train_seed", 2).find("is also a test seed"), std::string::npos);
+  EXPECT_NE(error(generated, "train_seed", 20).find("held-out"), std::string::npos);
+  EXPECT_NE(error(generated, "train_seed", 49).find("held-out"), std::string::npos);
+  EXPECT_EQ(error(generated, "train_seed", 50), "");
+  EXPECT_NE(error(generated, "train_seed", "3").find("non-negative integer"), std::string::npos);
+  EXPECT_NE(error(generated, "train", "/tmp").find("not 'train'"), std::string::npos);
+  const nlohmann::json real = {{"name", "x"}, {"kind", "tum"}, {"path", ""}};
+  EXPECT_NE(error(real, "train_seed", 3).find("'train_seed' does not apply"), std::string::npos)
+      << error(real, "train_seed", 3);
+  EXPECT_NE(error(real, "train_masks", "/tmp").find("needs 'train'"), std::string::npos);
+  const nlohmann::json synth = {{"name", "s"}, {"kind", "synth"}, {"preset", "metro"}};
+  EXPECT_NE(error(synth, "train_seed", 3).find("does not apply"), std::string::npos);
+}
+
 TEST(ExperimentInputs, ShippedNyuIsSkippedNamingEveryMissingFile) {
   const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("nyu"));
   const ExperimentPlan plan = PlanExperiment(spec, "smoke");

@@ -36,9 +36,12 @@ std::string SplitOf(const ExperimentDataset& dataset, int64_t seed) {
   return CellDir(DataCellName(dataset, seed)) + "/split";
 }
 
-// The split whose train partition dnd methods train on (nyu: the raw dumps' split).
+// The split whose train partition dnd methods train on (nyu: the raw dumps' split; tum: its
+// train sequence's).
 std::string TrainSplitOf(const ExperimentDataset& dataset, int64_t seed) {
-  if (dataset.kind == "nyu") return CellDir(DataCellName(dataset, seed)) + "/train_split";
+  if (dataset.kind == "nyu" || dataset.kind == "tum") {
+    return CellDir(DataCellName(dataset, seed)) + "/train_split";
+  }
   return SplitOf(dataset, seed);
 }
 
@@ -53,12 +56,12 @@ json InputStamp(const fs::path& path) {
       {"mtime", static_cast<int64_t>(fs::last_write_time(path, error).time_since_epoch().count())}};
 }
 
-// The `dnd synth` command of a generated dataset into DIR/synth, in `format`, with the
+// The `dnd synth` command of a generated dataset into `synth_dir`, in `format`, with the
 // budget's data flags under the dataset's own.
-Command SynthCommand(const ExperimentDataset& dataset, int64_t seed, const std::string& dir,
+Command SynthCommand(const ExperimentDataset& dataset, int64_t seed, const std::string& synth_dir,
                      const ExperimentBudget& budget, const std::string& format) {
-  Command synth = {"{dnd}",        "synth",    "--preset", dataset.preset, "--out",
-                   dir + "/synth", "--format", format,     "--seed",       std::to_string(seed),
+  Command synth = {"{dnd}",    "synth",  "--preset", dataset.preset,       "--out",
+                   synth_dir,  "--format", format,   "--seed", std::to_string(seed),
                    "--quiet"};
   json synth_flags = budget.data;
   synth_flags.update(dataset.synth);
@@ -71,21 +74,30 @@ std::vector<Command> IngestCommands(const ExperimentDataset& dataset, int64_t se
                                     const std::string& dir, const ExperimentBudget& budget) {
   std::vector<Command> commands;
   if (dataset.kind == "tum") {
-    Command ingest = {"{dnd}", "ingest", "tum", "--out", dir + "/split", "--partition", "test"};
-    if (!dataset.preset.empty()) {
-      const std::string sequence = dir + "/synth/tum/" + dataset.preset + "_cam0";
-      commands.push_back(SynthCommand(dataset, seed, dir, budget, "tum"));
-      Append(ingest, {"--input", sequence, "--camera", sequence + "/calibration.json", "--masks",
-                      dir + "/synth/oracle/tum/" + dataset.preset + "_cam0/masks", "--mask-source",
-                      "oracle"});
-    } else {
-      Append(ingest, {"--input", dataset.inputs.at("path").string()});
-      if (dataset.inputs.count("masks") == 1) {
-        Append(ingest, {"--masks", dataset.inputs.at("masks").string()});
+    // The test sequence into split/, the train sequence (if any) into train_split/.
+    auto ingest = [&](const std::string& partition, const std::string& split, int64_t synth_seed,
+                      const std::string& synth_dir, const char* path_key, const char* masks_key) {
+      Command command = {"{dnd}", "ingest", "tum", "--out", split, "--partition", partition};
+      if (!dataset.preset.empty()) {
+        const std::string sequence = synth_dir + "/tum/" + dataset.preset + "_cam0";
+        commands.push_back(SynthCommand(dataset, synth_seed, synth_dir, budget, "tum"));
+        Append(command, {"--input", sequence, "--camera", sequence + "/calibration.json",
+                         "--masks", synth_dir + "/oracle/tum/" + dataset.preset + "_cam0/masks",
+                         "--mask-source", "oracle"});
+      } else {
+        Append(command, {"--input", dataset.inputs.at(path_key).string()});
+        if (dataset.inputs.count(masks_key) == 1) {
+          Append(command, {"--masks", dataset.inputs.at(masks_key).string()});
+        }
       }
+      Append(command, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
+      commands.push_back(command);
+    };
+    ingest("test", dir + "/split", seed, dir + "/synth", "path", "masks");
+    if (dataset.no_training.empty()) {
+      ingest("train", dir + "/train_split", dataset.train_seed, dir + "/train_synth", "train",
+             "train_masks");
     }
-    Append(ingest, FlagsToArgs(dataset.ingest, dataset.name + ".ingest"));
-    commands.push_back(ingest);
     return commands;
   }
   Command labelled = {"{dnd}",
@@ -134,7 +146,7 @@ PlannedCell DataCell(const ExperimentDataset& dataset, int64_t seed,
     for (const auto& [key, path] : dataset.inputs) cell.config["inputs"][key] = InputStamp(path);
   } else {
     const std::string dir = CellDir(cell.name);
-    const Command synth = SynthCommand(dataset, seed, dir, budget, "kapture");
+    const Command synth = SynthCommand(dataset, seed, dir + "/synth", budget, "kapture");
     Command ingest = {"{dnd}",
                       "ingest",
                       "kapture",
@@ -473,6 +485,13 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
                            spec.name + " --data " + data + ")");
   }
   for (const ExperimentDataset& dataset : spec.datasets) {
+    if (!dataset.skipped.empty() || dataset.no_training.empty() || !any_dnd) continue;
+    plan.skipped.push_back(dataset.name + " (dnd methods only): " + dataset.no_training +
+                           (dataset.preset.empty() ? " (dnd experiment run " + spec.name +
+                                                         " --data " + dataset.name + ".train=PATH)"
+                                                   : ""));
+  }
+  for (const ExperimentDataset& dataset : spec.datasets) {
     if (!dataset.skipped.empty()) continue;
     for (int64_t seed : dataset.seeds) {
       plan.cells.push_back(DataCell(dataset, seed, budget));
@@ -484,13 +503,16 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
           plan.cells.push_back(SparsifyCell(dataset, seed, variant, flags));
         }
       }
-      if (any_dnd) plan.cells.push_back(PackCell(dataset, seed, budget));
+      if (any_dnd && dataset.no_training.empty()) {
+        plan.cells.push_back(PackCell(dataset, seed, budget));
+      }
     }
   }
   for (const ExperimentDataset& dataset : spec.datasets) {
     if (!dataset.skipped.empty()) continue;
     for (int64_t data_seed : dataset.seeds) {
       for (const ExperimentMethod& method : spec.methods) {
+        if (method.kind == "dnd" && !dataset.no_training.empty()) continue;  // in plan.skipped
         for (int64_t train_seed : method.seeds) {
           if (method.kind == "dnd" && !method.sweep_base.empty()) {
             PlannedCell train = TrainCell(dataset, data_seed, method, train_seed, budget);
@@ -506,6 +528,8 @@ ExperimentPlan PlanExperiment(const ExperimentSpec& spec, const std::string& bud
       for (const ExperimentMethod& method : spec.methods) {
         if (method.compare_to.empty()) continue;
         const ExperimentMethod& reference = *spec.FindMethod(method.compare_to);
+        const bool needs_training = method.kind == "dnd" || reference.kind == "dnd";
+        if (needs_training && !dataset.no_training.empty()) continue;
         for (int64_t train_seed : method.seeds) {
           const std::string a = MethodCellName(spec, dataset, data_seed, reference, train_seed);
           const std::string b = MethodCellName(spec, dataset, data_seed, method, train_seed);

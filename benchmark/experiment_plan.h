@@ -4,8 +4,11 @@
 //   data.<dataset>[.s<seed>]      kind synth: `dnd synth` into synth/, `dnd ingest kapture` into
 //                                 split/ (COLMAP runs once; every method cell reuses it);
 //                                 kind split: no command, the split's split.json is hashed;
-//                                 kind tum: (`dnd synth --format tum` and) `dnd ingest tum
-//                                 --partition test` into split/; kind nyu: `dnd ingest nyu
+//                                 kind tum: (`dnd synth --format tum` into synth/ and) `dnd
+//                                 ingest tum --partition test` into split/, and with a train
+//                                 sequence (train_seed: synthesised into train_synth/, or
+//                                 train) `dnd ingest tum --partition train` into train_split/
+//                                 (the train pack's); kind nyu: `dnd ingest nyu
 //                                 --labeled` into split/ (test: the official 654) and `dnd
 //                                 ingest nyu --raw --step 10` into train_split/ (the train pack's)
 //   localize.<dataset>[.s<seed>].<localization>
@@ -20,7 +23,9 @@
 //                                 --skip-without-sparse: failed queries get no prediction and
 //                                 `dnd eval` (give it allow-missing) counts them as missing
 //   pack.<dataset>[.s<seed>]      `dnd pack` of the train and test partitions into train/, test/
-//                                 (only when a dnd method exists)
+//                                 (only when a dnd method exists and the dataset has train
+//                                 data: a tum dataset without a train sequence has no pack and
+//                                 no dnd cells, and a line in ExperimentPlan::skipped)
 //   <dataset>[.s<seed>].<method>[.t<train seed>]
 //                                 baseline: `dnd baseline` into pred/; dnd: `dnd train` into run/
 //                                 (step budget) and `dnd predict` into pred/; external: nothing;
@@ -78,7 +83,8 @@ struct PlannedCell {
 struct ExperimentPlan {
   std::string budget;
   std::vector<PlannedCell> cells;
-  // One line per dataset left out because an input is not given or missing (no cells).
+  // One line per dataset left out because an input is not given or missing (no cells), and one
+  // per tum dataset without a train sequence ("NAME (dnd methods only): ...": no dnd cells).
   std::vector<std::string> skipped;
 
   // Returns the cell named `name`, or nullptr.

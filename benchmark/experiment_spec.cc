@@ -270,12 +270,27 @@ void ReadInputPath(const json& object, const char* key, const char* what, bool r
   d->inputs[key] = absolute;
 }
 
+// A generated tum dataset's train_seed: the generator seed of its train sequence, which must be
+// none of the test seeds and outside the held-out capture seeds 20-49.
+int64_t GetTrainSeed(const json& object, const std::vector<int64_t>& test_seeds,
+                     const std::string& at) {
+  const json& seed = object.at("train_seed");
+  Check(seed.is_number_integer() && seed.get<int64_t>() >= 0, at,
+        ": 'train_seed' must be a non-negative integer");
+  const int64_t value = seed.get<int64_t>();
+  Check(std::find(test_seeds.begin(), test_seeds.end(), value) == test_seeds.end(), at,
+        ": 'train_seed' ", value, " is also a test seed (DnD would train on the test sequence)");
+  Check(value < 20 || value > 49, at, ": 'train_seed' ", value,
+        " is a held-out capture seed (20-49 are never trained on)");
+  return value;
+}
+
 ExperimentDataset ParseDataset(const json& object, const std::string& where, const fs::path& dir) {
   CheckKeys(
       object,
       {"name", "label", "kind", "preset", "seeds", "test_share", "synth", "ingest", "path",
        "paper_dataset", "sparse_variants", "localize", "masks", "labelled", "splits", "raw",
-       "raw_ingest"},
+       "raw_ingest", "train_seed", "train", "train_masks"},
       where);
   ExperimentDataset d;
   d.name = CheckedName(object, where);
@@ -316,13 +331,15 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
       Check(known, at, ": sparse variant '", variant, "' takes its poses from localization '",
             localization, "', which 'localize' does not declare");
     }
-    refuse({"path", "masks", "labelled", "splits", "raw", "raw_ingest"});
+    refuse({"path", "masks", "labelled", "splits", "raw", "raw_ingest", "train_seed", "train",
+            "train_masks"});
   } else if (d.kind == "split") {
     const std::string path = GetString(object, "path", at, "", true);
     d.split_path = fs::absolute(dir / path).lexically_normal();
     d.seeds = {0};
     for (const char* key : {"preset", "seeds", "test_share", "synth", "ingest", "sparse_variants",
-                            "localize", "masks", "labelled", "splits", "raw", "raw_ingest"}) {
+                            "localize", "masks", "labelled", "splits", "raw", "raw_ingest",
+                            "train_seed", "train", "train_masks"}) {
       Check(!object.contains(key), at, ": '", key,
             "' is not for kind split (a given split is never rewritten)");
     }
@@ -338,18 +355,36 @@ ExperimentDataset ParseDataset(const json& object, const std::string& where, con
             ": give either 'preset' (generated) or 'path' (a real sequence), not both");
       d.seeds = GetSeeds(object, at);
       d.synth = GetFlags(object, "synth", at);
+      Check(!object.contains("train") && !object.contains("train_masks"), at,
+            ": a generated dataset takes 'train_seed' (its train sequence), not 'train'");
+      if (object.contains("train_seed")) d.train_seed = GetTrainSeed(object, d.seeds, at);
     } else {
-      refuse({"seeds", "synth"});
+      refuse({"seeds", "synth", "train_seed"});
       d.seeds = {0};
       ReadInputPath(object, "path", "a TUM RGB-D sequence folder", true, dir, at, &d, &skipped);
       ReadInputPath(object, "masks", "person masks", false, dir, at, &d, &skipped);
+      ReadInputPath(object, "train", "a TUM RGB-D train sequence folder", false, dir, at, &d,
+                    &skipped);
+      if (GetString(object, "train", at, "").empty()) {
+        Check(GetString(object, "train_masks", at, "").empty(), at,
+              ": 'train_masks' needs 'train'");
+      } else {
+        ReadInputPath(object, "train_masks", "person masks of the train sequence", false, dir, at,
+                      &d, &skipped);
+      }
+    }
+    if (d.train_seed < 0 && d.inputs.count("train") == 0) {
+      d.no_training = "dnd methods need a train sequence: " +
+                      std::string(d.preset.empty() ? "train (a TUM RGB-D train sequence folder)"
+                                                   : "train_seed") +
+                      " not given";
     }
     for (const std::string& reason : skipped) d.skipped += (d.skipped.empty() ? "" : "; ") + reason;
   } else if (d.kind == "nyu") {
     d.ingest = GetFlags(object, "ingest", at);
     d.raw_ingest = GetFlags(object, "raw_ingest", at);
     refuse({"preset", "seeds", "test_share", "synth", "sparse_variants", "localize", "masks",
-            "path"});
+            "path", "train_seed", "train", "train_masks"});
     d.seeds = {0};
     std::vector<std::string> skipped;
     ReadInputPath(object, "labelled", "nyu_depth_v2_labeled.mat", true, dir, at, &d, &skipped);
@@ -434,10 +469,15 @@ std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& so
     } else if (value.is_number_integer()) {
       text = std::to_string(value.get<int64_t>());
     } else if (value.is_number()) {
-      std::ostringstream stream;
-      stream.precision(17);
-      stream << value.get<double>();
-      text = stream.str();
+      // The shortest text that reads back as the same double (0.1, not 0.10000000000000001).
+      const double number = value.get<double>();
+      for (int precision = 1; precision <= 17; ++precision) {
+        std::ostringstream stream;
+        stream.precision(precision);
+        stream << number;
+        text = stream.str();
+        if (std::stod(text) == number) break;
+      }
     } else {
       Fail(source, ": flag '", flag, "' must be a string, number or boolean");
     }

@@ -40,6 +40,20 @@
 //                   path    split: the split folder; tum: the sequence folder (relative to the
 //                           experiment file)
 //                   masks, labelled, splits, raw   tum / nyu input paths (above)
+//                   train_seed  tum with "preset": the generator seed of the train sequence
+//                           (`dnd synth --format tum` with the same preset, budget and "synth"
+//                           flags, its first camera, oracle masks), ingested with `dnd ingest
+//                           tum --partition train` (and the dataset's "ingest" flags) into the
+//                           data cell's train_split/, which the train pack is made from; not one
+//                           of "seeds", not 20-49 (held-out capture seeds)
+//                   train   tum with "path": a real train sequence folder (e.g.
+//                           rgbd_dataset_freiburg3_walking_static, a train sequence of
+//                           ingest/tum/lists/tum_walking_split.txt), ingested the same way;
+//                           "train_masks": its person masks (optional; without them NSC has no
+//                           people). One train sequence per dataset (a pack is made from one
+//                           split). --data NAME.train=DIR[,NAME.train_masks=DIR]
+//                   A tum dataset without a train sequence runs every method but the dnd ones,
+//                   and the table's note names the key to give.
 //                   raw_ingest  nyu: {flag: value} more `dnd ingest nyu --raw` flags
 //   methods       [method], each:
 //                   name    [A-Za-z0-9_-]+ (cell names use it)
@@ -135,9 +149,16 @@ struct ExperimentDataset {
   // kind synth: localizations of the test frames against the train frames' map, one cell each
   // (name, `dnd localize` flags).
   std::vector<std::pair<std::string, FlagMap>> localizations;
-  // kinds tum and nyu: the input paths by key (path, masks, labelled, splits, raw), absolute.
+  // kinds tum and nyu: the input paths by key (path, masks, train, train_masks, labelled, splits,
+  // raw), absolute.
   std::map<std::string, std::filesystem::path> inputs;
   FlagMap raw_ingest = nlohmann::json::object();
+  // kind tum with a preset: the generator seed of the train sequence dnd methods train on (-1:
+  // none). Given data names its train sequence in inputs["train"] (and "train_masks").
+  int64_t train_seed = -1;
+  // Why dnd methods do not run on this dataset (kind tum without a train sequence); empty: they
+  // do. The other methods still run.
+  std::string no_training;
   // Why the dataset is skipped (a path not given or missing); empty: it runs.
   std::string skipped;
   // The keys of the paths that were not given or are missing.
@@ -229,7 +250,8 @@ std::filesystem::path ResolveExperimentFile(const std::string& name_or_file);
 // Returns the names of the shipped experiment files, sorted.
 std::vector<std::string> ShippedExperimentNames();
 
-// Returns `flags` as command-line arguments: {"resnet": 18} -> "--resnet 18"; true -> "--flag";
+// Returns `flags` as command-line arguments: {"resnet": 18} -> "--resnet 18"; a fractional number
+// in the shortest text that reads back as the same double ({"r": 0.1} -> "--r 0.1"); true -> "--flag";
 // false -> nothing; keys in sorted order. Throws dnd::Error naming `source` for other types.
 std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& source);
 

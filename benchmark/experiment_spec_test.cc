@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "benchmark/experiment_plan.h"
 #include "util/error.h"
@@ -212,6 +213,38 @@ TEST(ExperimentSpec, FlagsToArgs) {
   EXPECT_EQ(FlagsToArgs(flags, "t"),
             (std::vector<std::string>{"--a", "x y", "--b", "2", "--c", "--e", "0.5"}));
   EXPECT_THROW(FlagsToArgs(nlohmann::json{{"a", nlohmann::json::array()}}, "t"), Error);
+  // Fractions in the shortest text that reads back exactly.
+  EXPECT_EQ(FlagsToArgs(nlohmann::json{{"r", 0.1}, {"s", 1.0 / 3}}, "t"),
+            (std::vector<std::string>{"--r", "0.1", "--s", "0.3333333333333333"}));
+}
+
+// ablation's NSC sampling-ratio rows: full (the paper's 30 %, the default) beside 10 % and 50 %,
+// each `dnd train --nsc-sample-ratio R`, 3 seeds, compared with full.
+TEST(ExperimentSpec, AblationHasTheNscSamplingRatioRows) {
+  const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("ablation"));
+  const ExperimentPlan plan = PlanExperiment(spec, "smoke");
+  for (const auto& [method, ratio] : std::map<std::string, std::string>{{"nsc_10", "0.1"},
+                                                                       {"nsc_50", "0.5"}}) {
+    const ExperimentMethod* m = spec.FindMethod(method);
+    ASSERT_NE(m, nullptr) << method;
+    EXPECT_EQ(m->seeds, (std::vector<int64_t>{1, 2, 3}));
+    EXPECT_EQ(m->compare_to, "full");
+    for (int seed = 1; seed <= 3; ++seed) {
+      const std::string cell = "metro.s1." + method + ".t" + std::to_string(seed);
+      const PlannedCell* planned = plan.Find(cell);
+      ASSERT_NE(planned, nullptr) << cell;
+      const std::string train = Line(planned->commands[0]);
+      EXPECT_NE(train.find(" train "), std::string::npos) << train;
+      EXPECT_NE(train.find(" --nsc-sample-ratio " + ratio + " "), std::string::npos) << train;
+      EXPECT_NE(train.find(" --variant full "), std::string::npos) << train;
+      EXPECT_NE(plan.Find("compare." + cell), nullptr) << cell;
+    }
+  }
+  // full runs at the default ratio (no flag) and says in its label that it is the 30 % row.
+  const PlannedCell* full = plan.Find("metro.s1.full.t1");
+  ASSERT_NE(full, nullptr);
+  EXPECT_EQ(Line(full->commands[0]).find("nsc-sample-ratio"), std::string::npos);
+  EXPECT_NE(spec.FindMethod("full")->label.find("30 %"), std::string::npos);
 }
 
 // A dnd method's train.method (the learned baselines) reaches `dnd train --method`.
