@@ -116,8 +116,8 @@ TEST(ExperimentInputsSmoke, TumRunsTheGeneratedSequenceAndSkipsTheRealOnes) {
   const nlohmann::json test_manifest =
       nlohmann::json::parse(ReadFileToString(cells / "pack.metro_tum.s1/test/manifest.json"));
   EXPECT_NE(manifest.at("split_sha256"), test_manifest.at("split_sha256"));
-  const nlohmann::json config = nlohmann::json::parse(
-      ReadFileToString(cells / "metro_tum.s1.dnd_full.t1/run/config.json"));
+  const nlohmann::json config =
+      nlohmann::json::parse(ReadFileToString(cells / "metro_tum.s1.dnd_full.t1/run/config.json"));
   EXPECT_EQ(config.at("split_sha256"), manifest.at("split_sha256"));
   for (const char* method : {"dnd_full", "dnd_ph_only"}) {
     const fs::path result = cells / (std::string("metro_tum.s1.") + method + ".t1") / "RESULT.json";
@@ -128,10 +128,10 @@ TEST(ExperimentInputsSmoke, TumRunsTheGeneratedSequenceAndSkipsTheRealOnes) {
 // The ablation's NSC sampling-ratio cells, listed with their `dnd train --nsc-sample-ratio`.
 TEST(ExperimentInputsSmoke, AblationListsTheNscRatioCellsWithTheirFlag) {
   const fs::path dir = FreshDir("ablation_list");
-  const testing_dnd::RunResult list = RunDnd(
-      {"experiment", "run", "ablation", "--out", (dir / "out").string(), "--budget", "smoke",
-       "--list"},
-      dir);
+  const testing_dnd::RunResult list =
+      RunDnd({"experiment", "run", "ablation", "--out", (dir / "out").string(), "--budget", "smoke",
+              "--list"},
+             dir);
   ASSERT_EQ(list.exit_code, 0) << list.out << list.err;
   for (const std::string ratio : {"10", "50"}) {
     for (const char* seed : {"1", "2", "3"}) {

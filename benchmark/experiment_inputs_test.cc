@@ -99,8 +99,8 @@ TEST(ExperimentInputs, ShippedTumTrainsDndOnTheTrainSeedsSequence) {
   EXPECT_TRUE(Has(data->commands[2], {"--out", "{out}/cells/data.metro_tum.s1/train_synth"}));
   EXPECT_TRUE(Has(data->commands[2], {"--format", "tum", "--seed", "2"}));
   const std::vector<std::string>& train = data->commands[3];
-  EXPECT_TRUE(Has(train, {"--out", "{out}/cells/data.metro_tum.s1/train_split", "--partition",
-                          "train"}));
+  EXPECT_TRUE(
+      Has(train, {"--out", "{out}/cells/data.metro_tum.s1/train_split", "--partition", "train"}));
   EXPECT_TRUE(Has(train, {"--input", "{out}/cells/data.metro_tum.s1/train_synth/tum/metro_cam0"}));
   EXPECT_TRUE(Has(
       train, {"--masks", "{out}/cells/data.metro_tum.s1/train_synth/oracle/tum/metro_cam0/masks"}));
@@ -131,9 +131,9 @@ TEST(ExperimentInputs, RealTumTrainsOnTheGivenTrainSequenceOrLeavesDndOut) {
   for (const char* folder : {"xyz", "static", "static_masks"}) CreateDirectories(dir / folder);
   const ExperimentSpec given = ReadExperimentSpec(
       ResolveExperimentFile("tum"),
-      ParseDataPaths("walking_xyz.path=" + (dir / "xyz").string() + ",walking_xyz.train=" +
-                     (dir / "static").string() + ",walking_xyz.train_masks=" +
-                     (dir / "static_masks").string()));
+      ParseDataPaths("walking_xyz.path=" + (dir / "xyz").string() +
+                     ",walking_xyz.train=" + (dir / "static").string() +
+                     ",walking_xyz.train_masks=" + (dir / "static_masks").string()));
   const ExperimentPlan plan = PlanExperiment(given, "smoke");
   EXPECT_EQ(plan.skipped.size(), 3u);  // the other real sequences
   const PlannedCell* data = plan.Find("data.walking_xyz");

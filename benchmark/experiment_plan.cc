@@ -60,9 +60,8 @@ json InputStamp(const fs::path& path) {
 // budget's data flags under the dataset's own.
 Command SynthCommand(const ExperimentDataset& dataset, int64_t seed, const std::string& synth_dir,
                      const ExperimentBudget& budget, const std::string& format) {
-  Command synth = {"{dnd}",    "synth",  "--preset", dataset.preset,       "--out",
-                   synth_dir,  "--format", format,   "--seed", std::to_string(seed),
-                   "--quiet"};
+  Command synth = {"{dnd}",    "synth", "--preset", dataset.preset,       "--out",  synth_dir,
+                   "--format", format,  "--seed",   std::to_string(seed), "--quiet"};
   json synth_flags = budget.data;
   synth_flags.update(dataset.synth);
   Append(synth, FlagsToArgs(synth_flags, dataset.name + ".synth"));
@@ -81,8 +80,8 @@ std::vector<Command> IngestCommands(const ExperimentDataset& dataset, int64_t se
       if (!dataset.preset.empty()) {
         const std::string sequence = synth_dir + "/tum/" + dataset.preset + "_cam0";
         commands.push_back(SynthCommand(dataset, synth_seed, synth_dir, budget, "tum"));
-        Append(command, {"--input", sequence, "--camera", sequence + "/calibration.json",
-                         "--masks", synth_dir + "/oracle/tum/" + dataset.preset + "_cam0/masks",
+        Append(command, {"--input", sequence, "--camera", sequence + "/calibration.json", "--masks",
+                         synth_dir + "/oracle/tum/" + dataset.preset + "_cam0/masks",
                          "--mask-source", "oracle"});
       } else {
         Append(command, {"--input", dataset.inputs.at(path_key).string()});

@@ -251,8 +251,9 @@ std::filesystem::path ResolveExperimentFile(const std::string& name_or_file);
 std::vector<std::string> ShippedExperimentNames();
 
 // Returns `flags` as command-line arguments: {"resnet": 18} -> "--resnet 18"; a fractional number
-// in the shortest text that reads back as the same double ({"r": 0.1} -> "--r 0.1"); true -> "--flag";
-// false -> nothing; keys in sorted order. Throws dnd::Error naming `source` for other types.
+// in the shortest text that reads back as the same double ({"r": 0.1} -> "--r 0.1"); true ->
+// "--flag"; false -> nothing; keys in sorted order. Throws dnd::Error naming `source` for other
+// types.
 std::vector<std::string> FlagsToArgs(const FlagMap& flags, const std::string& source);
 
 }  // namespace dnd

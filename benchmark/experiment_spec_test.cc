@@ -223,8 +223,8 @@ TEST(ExperimentSpec, FlagsToArgs) {
 TEST(ExperimentSpec, AblationHasTheNscSamplingRatioRows) {
   const ExperimentSpec spec = ReadExperimentSpec(ResolveExperimentFile("ablation"));
   const ExperimentPlan plan = PlanExperiment(spec, "smoke");
-  for (const auto& [method, ratio] : std::map<std::string, std::string>{{"nsc_10", "0.1"},
-                                                                       {"nsc_50", "0.5"}}) {
+  for (const auto& [method, ratio] :
+       std::map<std::string, std::string>{{"nsc_10", "0.1"}, {"nsc_50", "0.5"}}) {
     const ExperimentMethod* m = spec.FindMethod(method);
     ASSERT_NE(m, nullptr) << method;
     EXPECT_EQ(m->seeds, (std::vector<int64_t>{1, 2, 3}));

@@ -444,8 +444,8 @@ TEST_F(TrainerTest, NscSampleRatioChangesTheNormalScaleTermAlone) {
   const fs::path dir = TestDir("nsc_ratio");
   WriteTinyPack(dir / "pack", "train", 4, 64, 64, 64, 64);
   std::map<std::string, std::map<std::string, double>> losses;
-  for (const auto& [name, ratio] : std::map<std::string, double>{
-           {"default", -1}, {"r03", 0.3}, {"r01", 0.1}, {"r10", 1.0}}) {
+  for (const auto& [name, ratio] :
+       std::map<std::string, double>{{"default", -1}, {"r03", 0.3}, {"r01", 0.1}, {"r10", 1.0}}) {
     TrainOptions o = TinyOptions(dir / "pack", dir / name);
     o.batch = 4;
     o.max_steps = 1;
