@@ -137,13 +137,21 @@ std::string DepthFormatFromPath(const fs::path& path) {
 }
 
 DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int width, int height) {
+  DepthMap depth;
+  ReadDepthInto(path, encoding, width, height, &depth);
+  return depth;
+}
+
+void ReadDepthInto(const fs::path& path, const DepthEncoding& encoding, int width, int height,
+                   DepthMap* out) {
   const std::string format = encoding.format == "auto" || encoding.format.empty()
                                  ? DepthFormatFromPath(path)
                                  : encoding.format;
   CheckReadable(path);
-  DepthMap depth;
+  DepthMap& depth = *out;
   if (format == "tiff") {
-    // Float32 TIFF straight through libtiff; other layouts through OpenImageIO.
+    // Float32 TIFF straight through libtiff into the buffer `out` holds; other layouts
+    // through OpenImageIO.
     if (!ReadFloatTiff(path, &depth)) depth = ReadFloatImage(path);
   } else if (format == "exr") {
     depth = ReadFloatImage(path);
@@ -181,7 +189,6 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
     Fail(path.string(), ": unknown depth format '", format, "'");
   }
   CheckSize(path, depth, width, height);
-  return depth;
 }
 
 void WriteDepth(const fs::path& path, const DepthMap& depth, const DepthEncoding& encoding) {

@@ -35,6 +35,11 @@ std::string DepthFormatFromPath(const std::filesystem::path& path);
 DepthMap ReadDepth(const std::filesystem::path& path, const DepthEncoding& encoding, int width = 0,
                    int height = 0);
 
+// ReadDepth() into `*depth`, reusing the buffer it holds for float32 TIFFs (a loop over maps of
+// one size then allocates nothing); `*depth` is unspecified after a throw.
+void ReadDepthInto(const std::filesystem::path& path, const DepthEncoding& encoding, int width,
+                   int height, DepthMap* depth);
+
 // Writes a depth map atomically in `encoding`.
 void WriteDepth(const std::filesystem::path& path, const DepthMap& depth,
                 const DepthEncoding& encoding);

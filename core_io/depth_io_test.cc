@@ -60,6 +60,27 @@ TEST_F(DepthIoTest, FloatFormatsRoundTripExactly) {
   }
 }
 
+TEST_F(DepthIoTest, ReadDepthIntoReusesTheBufferAndOverwritesItWhole) {
+  const fs::path a = dir_ / "a.tiff", b = dir_ / "b.tiff";
+  WriteDepth(a, depth_, DefaultDepthEncoding());
+  DepthMap other = depth_;
+  for (float& v : other.data) v = v * 2 + 1;
+  WriteDepth(b, other, DefaultDepthEncoding());
+  DepthMap read;
+  ReadDepthInto(a, DepthEncoding{"auto", 0}, 0, 0, &read);
+  EXPECT_EQ(read.data, depth_.data);
+  const float* buffer = read.data.data();
+  ReadDepthInto(b, DepthEncoding{"auto", 0}, depth_.width, depth_.height, &read);
+  EXPECT_EQ(read.data.data(), buffer) << "a map of the same size is read into the same memory";
+  EXPECT_EQ(read.data, other.data);
+  // A larger buffer from before shrinks to the file's size.
+  DepthMap large(100, 100, 1, 7.0f);
+  ReadDepthInto(a, DepthEncoding{"tiff", 0}, 0, 0, &large);
+  EXPECT_EQ(large.width, depth_.width);
+  EXPECT_EQ(large.height, depth_.height);
+  EXPECT_EQ(large.data, depth_.data);
+}
+
 TEST_F(DepthIoTest, WritesAreByteIdenticalBetweenRuns) {
   const std::vector<std::string> formats = {"tiff", "exr", "png16", "npy", "kapture_depth"};
   for (int run = 0; run < 2; ++run) {

@@ -33,7 +33,9 @@ bool ReadFloatTiff(const std::filesystem::path& path, DepthMap* depth) {
   TIFFOpenOptions* open_options = TIFFOpenOptionsAlloc();
   TIFFOpenOptionsSetErrorHandlerExtR(open_options, KeepFirstError, &error);
   TIFFOpenOptionsSetWarningHandlerExtR(open_options, IgnoreWarning, nullptr);
-  std::unique_ptr<TIFF, void (*)(TIFF*)> tiff(TIFFOpenExt(path.c_str(), "r", open_options),
+  // "m": read() the strips straight into the depth map instead of copying them out of a
+  // mapping of the file (libtiff's shortcut for uncompressed strips).
+  std::unique_ptr<TIFF, void (*)(TIFF*)> tiff(TIFFOpenExt(path.c_str(), "rm", open_options),
                                               TIFFClose);
   TIFFOpenOptionsFree(open_options);
   if (tiff == nullptr) Fail(path.string(), ": cannot open as a TIFF: ", error);
@@ -49,7 +51,9 @@ bool ReadFloatTiff(const std::filesystem::path& path, DepthMap* depth) {
       width == 0 || height == 0 || width > (1u << 20) || height > (1u << 20)) {
     return false;
   }
-  DepthMap out;
+  // Into the buffer `depth` holds (its size is all the strips fill, so a reused buffer is
+  // overwritten whole and a fresh one is zeroed once, by resize).
+  DepthMap& out = *depth;
   out.width = static_cast<int>(width);
   out.height = static_cast<int>(height);
   out.channels = 1;
@@ -70,7 +74,6 @@ bool ReadFloatTiff(const std::filesystem::path& path, DepthMap* depth) {
     Fail(path.string(), ": cannot read pixels (truncated or corrupt?): ", offset, " of ", total,
          " bytes in the strips");
   }
-  *depth = std::move(out);
   return true;
 }
 

@@ -2,12 +2,18 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core_io/png_gray.h"
 #include "util/error.h"
 #include "util/file_util.h"
 
@@ -16,6 +22,44 @@ namespace dnd {
 namespace fs = std::filesystem;
 
 namespace {
+// Throws the truncated-PNG error for `path` unless `bytes` (the file, or at least its last 12
+// bytes) ends with the 12-byte IEND chunk: length 0, "IEND", CRC ae 42 60 82.
+void CheckPngTail(const fs::path& path, const std::string& bytes) {
+  static const char kIend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', '\xae', '\x42', '\x60', '\x82'};
+  if (bytes.size() < 12 || std::memcmp(bytes.data() + bytes.size() - 12, kIend, 12) != 0) {
+    Fail(path.string(), ": truncated or corrupt PNG (it does not end with an IEND chunk)");
+  }
+}
+
+// Reads the whole file into `*bytes` (reusing its buffer); false when it cannot be opened as a
+// regular file.
+bool ReadFileInto(const fs::path& path, std::string* bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  struct stat info;
+  if (::fstat(fd, &info) != 0 || !S_ISREG(info.st_mode)) {
+    ::close(fd);
+    return false;
+  }
+  bytes->resize(static_cast<size_t>(info.st_size));
+  size_t done = 0;
+  while (done < bytes->size()) {
+    const ssize_t got = ::read(fd, bytes->data() + done, bytes->size() - done);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) break;
+    done += static_cast<size_t>(got);
+  }
+  ::close(fd);
+  if (done != bytes->size()) Fail(path.string(), ": read ", done, " of ", bytes->size(), " bytes");
+  return true;
+}
+
+// A per-thread buffer for whole files, kept between calls.
+std::string& ThreadFileBuffer() {
+  thread_local std::string buffer;
+  return buffer;
+}
+
 void CheckExists(const fs::path& path, const char* what) {
   const int64_t size = FileSizeOrMinusOne(path);
   if (size < 0) Fail(path.string(), ": ", what, " does not exist");
@@ -28,14 +72,12 @@ void CheckPngComplete(const fs::path& path) {
   std::string extension = path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (extension != ".png") return;
-  // A PNG ends with the 12-byte IEND chunk: length 0, "IEND", CRC ae 42 60 82.
-  static const char kIend[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', '\xae', '\x42', '\x60', '\x82'};
   std::ifstream in(path, std::ios::binary | std::ios::ate);
-  char tail[12] = {};
-  if (!in || in.tellg() < 12 || !in.seekg(-12, std::ios::end) || !in.read(tail, 12) ||
-      std::memcmp(tail, kIend, 12) != 0) {
-    Fail(path.string(), ": truncated or corrupt PNG (it does not end with an IEND chunk)");
+  std::string tail(12, '\0');
+  if (!in || in.tellg() < 12 || !in.seekg(-12, std::ios::end) || !in.read(tail.data(), 12)) {
+    tail.clear();
   }
+  CheckPngTail(path, tail);
 }
 
 RgbImage ReadRgb(const fs::path& path) {
@@ -68,7 +110,24 @@ void WriteRgb(const fs::path& path, const RgbImage& image) {
 }
 
 InstanceMask ReadInstanceMask(const fs::path& path) {
-  CheckExists(path, "mask");
+  InstanceMask mask;
+  ReadInstanceMaskInto(path, &mask);
+  return mask;
+}
+
+void ReadInstanceMaskInto(const fs::path& path, InstanceMask* mask) {
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".png") {
+    // One read of the file: its size, its IEND chunk and the fast decode.
+    std::string& bytes = ThreadFileBuffer();
+    if (!ReadFileInto(path, &bytes)) Fail(path.string(), ": mask does not exist");
+    if (bytes.empty()) Fail(path.string(), ": mask is empty (0 bytes)");
+    CheckPngTail(path, bytes);
+    if (DecodeGrayPng(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), mask)) return;
+  } else {
+    CheckExists(path, "mask");
+  }
   cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
   if (mat.empty()) Fail(path.string(), ": cannot decode mask (truncated or corrupt?)");
   if (mat.channels() != 1) {
@@ -76,7 +135,7 @@ InstanceMask ReadInstanceMask(const fs::path& path) {
   }
   if (mat.depth() == CV_8U) mat.convertTo(mat, CV_16U);
   if (mat.depth() != CV_16U) Fail(path.string(), ": mask must be 8- or 16-bit");
-  return MaskFromCvMat(mat);
+  *mask = MaskFromCvMat(mat);
 }
 
 void WriteInstanceMask(const fs::path& path, const InstanceMask& mask) {

@@ -24,6 +24,11 @@ void WriteRgb(const std::filesystem::path& path, const RgbImage& image);
 // k = instance k. Throws dnd::Error naming the file.
 InstanceMask ReadInstanceMask(const std::filesystem::path& path);
 
+// ReadInstanceMask() into `*mask`, reusing the buffer it holds (a loop over masks of one size
+// then allocates nothing); non-interlaced greyscale PNGs are decoded by core_io/png_gray.h,
+// others by OpenCV, with the same values and errors.
+void ReadInstanceMaskInto(const std::filesystem::path& path, InstanceMask* mask);
+
 // Writes a mask atomically as a 16-bit PNG.
 void WriteInstanceMask(const std::filesystem::path& path, const InstanceMask& mask);
 

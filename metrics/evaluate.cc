@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
+#include <mutex>
 
 #include <opencv2/imgproc.hpp>
 
@@ -30,24 +32,57 @@ DepthMap ResizeDepth(DepthMap& depth, int width, int height, const std::string& 
   return DepthFromCvMat(resized);
 }
 
-// Reads the ground truth of `frame` (test frames with a ground-truth file).
-DepthMap ReadFrameGroundTruth(const Split& split, const FrameRecord& frame) {
+// Reads the ground truth of `frame` (test frames with a ground-truth file) into `*gt`, reusing
+// its buffer.
+void ReadFrameGroundTruthInto(const Split& split, const FrameRecord& frame, DepthMap* gt) {
   DepthEncoding gt_encoding;
   gt_encoding.format = "auto";
   auto it = split.info.encodings.find("gt");
   if (it != split.info.encodings.end()) gt_encoding = it->second;
-  return ReadDepth(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height);
+  ReadDepthInto(split.Resolve(frame.gt), gt_encoding, frame.camera.width, frame.camera.height, gt);
 }
 
-// Reads the instance mask of `frame` and checks that it has the size of its ground truth `gt`.
-InstanceMask ReadFrameMask(const Split& split, const FrameRecord& frame, const DepthMap& gt) {
-  InstanceMask mask = ReadInstanceMask(split.Resolve(frame.mask));
-  if (mask.width != gt.width || mask.height != gt.height) {
-    Fail("frame ", frame.id, ": mask ", frame.mask, " is ", mask.width, "x", mask.height,
+// Reads the instance mask of `frame` into `*mask`, reusing its buffer, and checks that it has
+// the size of its ground truth `gt`.
+void ReadFrameMaskInto(const Split& split, const FrameRecord& frame, const DepthMap& gt,
+                       InstanceMask* mask) {
+  ReadInstanceMaskInto(split.Resolve(frame.mask), mask);
+  if (mask->width != gt.width || mask->height != gt.height) {
+    Fail("frame ", frame.id, ": mask ", frame.mask, " is ", mask->width, "x", mask->height,
          " but ground truth is ", gt.width, "x", gt.height);
   }
-  return mask;
 }
+
+// The buffers one image is read into.
+struct FrameBuffers {
+  DepthMap gt;
+  DepthMap pred;
+  InstanceMask mask;
+};
+
+// Frame buffers for the worker threads of one Evaluate() call, handed from image to image, so
+// that a split of same-sized images is read without allocating (and zeroing and faulting in)
+// three images' memory per image.
+class FrameBufferPool {
+ public:
+  // Returns a free set of buffers (a new one when none is free).
+  std::unique_ptr<FrameBuffers> Take() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (free_.empty()) return std::make_unique<FrameBuffers>();
+    std::unique_ptr<FrameBuffers> buffers = std::move(free_.back());
+    free_.pop_back();
+    return buffers;
+  }
+  // Puts `buffers` back for the next image.
+  void Give(std::unique_ptr<FrameBuffers> buffers) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(buffers));
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<FrameBuffers>> free_;
+};
 
 // The indices of the frames Evaluate() scores when they have a prediction: test frames with
 // a ground-truth file.
@@ -60,12 +95,14 @@ std::vector<size_t> EvaluatedFrames(const Split& split) {
   return indices;
 }
 
-// Evaluates frame `frame_index` of `split` (thread-safe); its ground truth and mask come from
-// `cache` unless null.
+// Evaluates frame `frame_index` of `split` (thread-safe for distinct `buffers`); its ground
+// truth and mask come from `cache` unless null, else are read into `buffers`, as the
+// prediction always is.
 ImageResult EvaluateFrame(const Split& split, size_t frame_index, const EvalGroundTruth* cache,
                           const PredictionSource& pred, const ResolvedProtocol& protocol,
                           AlignmentMode mode, const std::vector<double>& bin_edges_m,
-                          bool allow_scale, bool* resized, EvalPhaseTimes* times) {
+                          bool allow_scale, FrameBuffers* buffers, bool* resized,
+                          EvalPhaseTimes* times) {
   const FrameRecord& frame = split.frames[frame_index];
   ImageResult image;
   double clock = ThreadCpuSeconds();
@@ -77,25 +114,24 @@ ImageResult EvaluateFrame(const Split& split, size_t frame_index, const EvalGrou
   };
   image.frame_id = frame.id;
   // The ground truth and mask: from `cache` (decoded beforehand) or read here.
-  DepthMap gt_read;
-  InstanceMask mask_read;
-  const DepthMap* gt_ptr = &gt_read;
+  const DepthMap* gt_ptr = &buffers->gt;
   const InstanceMask* mask_ptr = nullptr;
   if (cache != nullptr) {
     gt_ptr = &cache->depth[frame_index];
     if (!frame.mask.empty()) mask_ptr = &cache->mask[frame_index];
   } else {
-    gt_read = ReadFrameGroundTruth(split, frame);
+    ReadFrameGroundTruthInto(split, frame, &buffers->gt);
     lap(&times->read_gt_s);
     if (!frame.mask.empty()) {
-      mask_read = ReadFrameMask(split, frame, gt_read);
-      mask_ptr = &mask_read;
+      ReadFrameMaskInto(split, frame, buffers->gt, &buffers->mask);
+      mask_ptr = &buffers->mask;
     }
     lap(&times->read_mask_s);
   }
   const DepthMap& gt = *gt_ptr;
   image.has_mask = mask_ptr != nullptr;
-  DepthMap depth = pred.Load(frame.id, gt.width, gt.height);
+  DepthMap& depth = buffers->pred;
+  pred.LoadInto(frame.id, gt.width, gt.height, &depth);
   *resized = false;
   if (depth.width != gt.width || depth.height != gt.height) {
     if (protocol.protocol.resize == "none") {
@@ -187,8 +223,8 @@ EvalGroundTruth EvalGroundTruth::Read(Split split, int threads) {
   ParallelFor(indices.size(), threads, [&](size_t k) {
     const size_t i = indices[k];
     const FrameRecord& frame = split.frames[i];
-    out.depth[i] = ReadFrameGroundTruth(split, frame);
-    if (!frame.mask.empty()) out.mask[i] = ReadFrameMask(split, frame, out.depth[i]);
+    ReadFrameGroundTruthInto(split, frame, &out.depth[i]);
+    if (!frame.mask.empty()) ReadFrameMaskInto(split, frame, out.depth[i], &out.mask[i]);
   });
   out.split = std::move(split);
   return out;
@@ -269,11 +305,14 @@ EvaluationResult EvaluateSplit(const Split& split, const EvalGroundTruth* cache,
   std::vector<char> resized(todo.size(), 0);
   std::vector<EvalPhaseTimes> image_times(todo.size());
   Progress progress("eval " + result.method, static_cast<int64_t>(todo.size()));
+  FrameBufferPool buffer_pool;
   ParallelFor(todo.size(), options.threads, [&](size_t k) {
     bool was_resized = false;
+    std::unique_ptr<FrameBuffers> buffers = buffer_pool.Take();
     result.images[k] = EvaluateFrame(split, todo[k], cache, pred, result.protocol, mode,
                                      options.depth_bin_edges_m, options.allow_scale,
-                                     &was_resized, &image_times[k]);
+                                     buffers.get(), &was_resized, &image_times[k]);
+    buffer_pool.Give(std::move(buffers));
     resized[k] = was_resized ? 1 : 0;
     progress.Advance();
   });

@@ -203,10 +203,22 @@ bool PredictionSource::Has(const std::string& id) const {
 }
 
 DepthMap PredictionSource::Load(const std::string& id, int width, int height) const {
+  DepthMap depth;
+  LoadInto(id, width, height, &depth);
+  return depth;
+}
+
+void PredictionSource::LoadInto(const std::string& id, int width, int height,
+                                DepthMap* depth) const {
   if (is_stack_) {
     auto it = stack_index_.find(id);
     if (it == stack_index_.end()) Fail(path_.string(), ": no prediction for frame '", id, "'");
-    return load_ ? load_(id) : stack_[it->second];
+    if (load_) {
+      *depth = load_(id);
+    } else {
+      *depth = stack_[it->second];
+    }
+    return;
   }
   auto it = files_.find(id);
   if (it == files_.end()) Fail(path_.string(), ": no prediction for frame '", id, "'");
@@ -221,8 +233,11 @@ DepthMap PredictionSource::Load(const std::string& id, int width, int height) co
       info_.format == "auto" ? DepthFormatFromPath(it->second[0]) : info_.format;
   // Only kapture_depth needs the size; other formats are checked against it by the caller,
   // which may resize.
-  if (format == "kapture_depth") return ReadDepth(it->second[0], encoding, width, height);
-  return ReadDepth(it->second[0], encoding);
+  if (format == "kapture_depth") {
+    ReadDepthInto(it->second[0], encoding, width, height, depth);
+  } else {
+    ReadDepthInto(it->second[0], encoding, 0, 0, depth);
+  }
 }
 
 std::vector<std::string> PredictionSource::Ids() const {

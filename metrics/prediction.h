@@ -89,6 +89,9 @@ class PredictionSource {
   // `width`/`height` are needed for kapture_depth. Thread-safe. Throws dnd::Error naming the
   // file when it cannot be read or two files claim the id.
   DepthMap Load(const std::string& id, int width, int height) const;
+  // Load() into `*depth`, reusing the buffer it holds where the format allows (float32 TIFF,
+  // stacks), so that a loop over images of one size allocates nothing.
+  void LoadInto(const std::string& id, int width, int height, DepthMap* depth) const;
   // Returns every id it holds, sorted.
   std::vector<std::string> Ids() const;
 

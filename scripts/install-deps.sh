@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev nlohmann-json3-dev
-  libopencv-dev libopenimageio-dev openimageio-tools libtiff-dev
+  libopencv-dev libopenimageio-dev openimageio-tools libtiff-dev libdeflate-dev zlib1g-dev
   libpcl-dev libvtk9-dev libembree-dev libhdf5-dev libmatio-dev libsqlite3-dev
   libtorch-dev libgloo-dev colmap
   libgtest-dev libgmock-dev libbenchmark-dev
