@@ -9,6 +9,7 @@
 
 #include "core_io/float_tiff.h"
 #include "core_io/image_io.h"
+#include "core_io/png_gray.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -158,6 +159,21 @@ void ReadDepthInto(const fs::path& path, const DepthEncoding& encoding, int widt
   } else if (format == "png16") {
     if (encoding.scale <= 0) Fail(path.string(), ": png16 depth needs a scale (values per metre)");
     CheckPngComplete(path);
+    // 16-bit greyscale through core_io/png_gray.h; other PNGs to OpenCV, which decodes or
+    // refuses them as before.
+    const std::string bytes = ReadFileToString(path);
+    InstanceMask values;
+    int bit_depth = 0;
+    if (DecodeGrayPng(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), &values,
+                      &bit_depth) &&
+        bit_depth == 16) {
+      depth = DepthMap(values.width, values.height, 1, 0.0f);
+      for (size_t i = 0; i < values.data.size(); ++i) {
+        depth.data[i] = static_cast<float>(values.data[i] / encoding.scale);
+      }
+      CheckSize(path, depth, width, height);
+      return;
+    }
     const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
     if (mat.empty()) Fail(path.string(), ": cannot decode PNG (truncated or corrupt?)");
     if (mat.type() != CV_16UC1) {

@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <thread>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "core_io/png_gray.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -113,6 +116,30 @@ TEST_F(DepthIoTest, Png16RoundTripsWithinHalfAStepAtEveryScale) {
   DepthMap far(2, 1, 1, 20.0f);
   WriteDepth(dir_ / "far.png", far, DepthEncoding{"png16", 5000});
   EXPECT_EQ(ReadDepth(dir_ / "far.png", DepthEncoding{"png16", 5000}).data[0], 0.0f);
+}
+
+TEST_F(DepthIoTest, Png16FastPathGivesOpenCvsValuesAndKeepsItsErrors) {
+  const fs::path path = dir_ / "d.png";
+  WriteDepth(path, depth_, DepthEncoding{"png16", 1000.0});
+  const int64_t before = GrayPngFastDecodes();
+  const DepthMap back = ReadDepth(path, DepthEncoding{"png16", 1000.0});
+  EXPECT_EQ(GrayPngFastDecodes(), before + 1);
+  const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(mat.type(), CV_16UC1);
+  ASSERT_EQ(back.data.size(), mat.total());
+  for (int y = 0; y < mat.rows; ++y) {
+    for (int x = 0; x < mat.cols; ++x) {
+      ASSERT_EQ(back.at(x, y), static_cast<float>(mat.at<uint16_t>(y, x) / 1000.0));
+    }
+  }
+  // An 8-bit PNG decodes on the fast path but is still refused as depth.
+  ASSERT_TRUE(cv::imwrite((dir_ / "eight.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(9))));
+  try {
+    ReadDepth(dir_ / "eight.png", DepthEncoding{"png16", 1000.0});
+    ADD_FAILURE() << "an 8-bit depth PNG was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("must be 16-bit"), std::string::npos) << error.what();
+  }
 }
 
 TEST_F(DepthIoTest, NpyHalfAndUint16WithScale) {

@@ -91,7 +91,7 @@ bool UnfilterRows(uint8_t* data, size_t stride, size_t height, const uint8_t* ze
 
 }  // namespace
 
-bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out) {
+bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out, int* bit_depth_out) {
   static const uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (size < 8 + 25 + 12 || std::memcmp(bytes, kSignature, 8) != 0) return false;
   Scratch& scratch = ThreadScratch();
@@ -181,6 +181,7 @@ bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out) {
       for (size_t x = 0; x < width; ++x) dst_row[x] = row[x];
     }
   }
+  if (bit_depth_out != nullptr) *bit_depth_out = bit_depth;
   fast_decodes.fetch_add(1, std::memory_order_relaxed);
   return true;
 }

@@ -16,8 +16,10 @@ namespace dnd {
 // and returns true. Returns false, leaving `*out` alone, for every file it does not decode
 // itself: other colour types, bit depths or interlacing, chunks other than IHDR, IDAT, IEND and
 // text/time/pHYs, a bad CRC, or image data that does not inflate to exactly the image's size;
-// the caller then decodes with libpng, which either succeeds or reports the damage.
-bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out);
+// the caller then decodes with libpng, which either succeeds or reports the damage. When it
+// returns true and `bit_depth` is not null, `*bit_depth` gets the file's (8 or 16).
+bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out,
+                   int* bit_depth = nullptr);
 
 // Returns how many images DecodeGrayPng() decoded itself since the process started (for tests).
 int64_t GrayPngFastDecodes();
