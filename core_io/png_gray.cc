@@ -149,6 +149,9 @@ bool DecodeGrayPng(const uint8_t* bytes, size_t size, InstanceMask* out, int* bi
   const size_t bpp = bit_depth / 8;
   const size_t stride = static_cast<size_t>(width) * bpp;
   const size_t expected = (stride + 1) * height;
+  // Deflate expands at most 1032:1: a header promising more than its data can hold is left to
+  // libpng instead of allocating for it.
+  if (expected / 1032 > idat_size + 64) return false;
   if (scratch.filtered.size() < expected + stride) scratch.filtered.resize(expected + stride);
   if (scratch.inflater == nullptr) scratch.inflater.reset(libdeflate_alloc_decompressor());
   if (scratch.inflater == nullptr) return false;

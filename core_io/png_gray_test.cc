@@ -156,6 +156,8 @@ TEST(PngGrayTest, LeavesOtherFilesToLibpng) {
   // Image data that inflates to less, or more, than the image.
   EXPECT_FALSE(Decode(MakePng(values, width, height, 16, {2}, 1 << 20, "", height + 1), &out));
   EXPECT_FALSE(Decode(MakePng(values, width, height, 16, {2}, 1 << 20, "", height - 1), &out));
+  // A header promising far more than its image data can inflate to.
+  EXPECT_FALSE(Decode(MakePng(values, width, height, 16, {2}, 1 << 20, "", 60000), &out));
   // Truncated.
   EXPECT_FALSE(Decode(good.substr(0, good.size() - 20), &out));
   // Colour.
