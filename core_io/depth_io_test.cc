@@ -19,6 +19,24 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Reads the png16 file `path` with ReadDepth(), which must take the fast path, and returns how
+// many of its pixels differ from OpenCV's values / `scale`.
+int64_t PixelsDifferingFromOpenCv(const fs::path& path, double scale) {
+  const int64_t before = GrayPngFastDecodes();
+  const DepthMap depth = ReadDepth(path, DepthEncoding{"png16", scale});
+  EXPECT_EQ(GrayPngFastDecodes(), before + 1) << path;
+  const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(mat.type(), CV_16UC1);
+  if (mat.type() != CV_16UC1 || depth.data.size() != mat.total()) return -1;
+  int64_t differ = 0;
+  for (int y = 0; y < mat.rows; ++y) {
+    for (int x = 0; x < mat.cols; ++x) {
+      differ += depth.at(x, y) != static_cast<float>(mat.at<uint16_t>(y, x) / scale) ? 1 : 0;
+    }
+  }
+  return differ;
+}
+
 class DepthIoTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -121,17 +139,7 @@ TEST_F(DepthIoTest, Png16RoundTripsWithinHalfAStepAtEveryScale) {
 TEST_F(DepthIoTest, Png16FastPathGivesOpenCvsValuesAndKeepsItsErrors) {
   const fs::path path = dir_ / "d.png";
   WriteDepth(path, depth_, DepthEncoding{"png16", 1000.0});
-  const int64_t before = GrayPngFastDecodes();
-  const DepthMap back = ReadDepth(path, DepthEncoding{"png16", 1000.0});
-  EXPECT_EQ(GrayPngFastDecodes(), before + 1);
-  const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
-  ASSERT_EQ(mat.type(), CV_16UC1);
-  ASSERT_EQ(back.data.size(), mat.total());
-  for (int y = 0; y < mat.rows; ++y) {
-    for (int x = 0; x < mat.cols; ++x) {
-      ASSERT_EQ(back.at(x, y), static_cast<float>(mat.at<uint16_t>(y, x) / 1000.0));
-    }
-  }
+  EXPECT_EQ(PixelsDifferingFromOpenCv(path, 1000.0), 0);
   // An 8-bit PNG decodes on the fast path but is still refused as depth.
   ASSERT_TRUE(cv::imwrite((dir_ / "eight.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(9))));
   try {
@@ -202,6 +210,13 @@ TEST_F(DepthIoTest, TruncatedEmptyAndWrongSizeFilesNameTheFile) {
                       depth_.height);
   }
   ExpectErrorNaming(dir_ / "good.depth", DepthEncoding{"kapture_depth", 0});  // no camera size
+}
+
+TEST(DepthIoFixture, RealTumDepthTakesTheFastPathWithOpenCvsValues) {
+  // Written by another encoder than OpenCV's, in 15 IDAT chunks.
+  const fs::path path = fs::path(DND_SHARED_DATA_DIR) / "tum" / "TUM_depth.png";
+  if (!fs::exists(path)) GTEST_SKIP() << "fixture missing: " << path;
+  EXPECT_EQ(PixelsDifferingFromOpenCv(path, 5000.0), 0);
 }
 
 TEST(DepthIoFixture, RealTumDepthDecodes) {
