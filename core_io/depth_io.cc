@@ -9,6 +9,7 @@
 
 #include "core_io/float_tiff.h"
 #include "core_io/image_io.h"
+#include "core_io/png_gray.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -137,19 +138,42 @@ std::string DepthFormatFromPath(const fs::path& path) {
 }
 
 DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int width, int height) {
+  DepthMap depth;
+  ReadDepthInto(path, encoding, width, height, &depth);
+  return depth;
+}
+
+void ReadDepthInto(const fs::path& path, const DepthEncoding& encoding, int width, int height,
+                   DepthMap* out) {
   const std::string format = encoding.format == "auto" || encoding.format.empty()
                                  ? DepthFormatFromPath(path)
                                  : encoding.format;
   CheckReadable(path);
-  DepthMap depth;
+  DepthMap& depth = *out;
   if (format == "tiff") {
-    // Float32 TIFF straight through libtiff; other layouts through OpenImageIO.
+    // Float32 TIFF straight through libtiff into the buffer `out` holds; other layouts
+    // through OpenImageIO.
     if (!ReadFloatTiff(path, &depth)) depth = ReadFloatImage(path);
   } else if (format == "exr") {
     depth = ReadFloatImage(path);
   } else if (format == "png16") {
     if (encoding.scale <= 0) Fail(path.string(), ": png16 depth needs a scale (values per metre)");
     CheckPngComplete(path);
+    // 16-bit greyscale through core_io/png_gray.h; other PNGs to OpenCV, which decodes or
+    // refuses them as before.
+    const std::string bytes = ReadFileToString(path);
+    InstanceMask values;
+    int bit_depth = 0;
+    if (DecodeGrayPng(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), &values,
+                      &bit_depth) &&
+        bit_depth == 16) {
+      depth = DepthMap(values.width, values.height, 1, 0.0f);
+      for (size_t i = 0; i < values.data.size(); ++i) {
+        depth.data[i] = static_cast<float>(values.data[i] / encoding.scale);
+      }
+      CheckSize(path, depth, width, height);
+      return;
+    }
     const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
     if (mat.empty()) Fail(path.string(), ": cannot decode PNG (truncated or corrupt?)");
     if (mat.type() != CV_16UC1) {
@@ -181,7 +205,6 @@ DepthMap ReadDepth(const fs::path& path, const DepthEncoding& encoding, int widt
     Fail(path.string(), ": unknown depth format '", format, "'");
   }
   CheckSize(path, depth, width, height);
-  return depth;
 }
 
 void WriteDepth(const fs::path& path, const DepthMap& depth, const DepthEncoding& encoding) {

@@ -7,6 +7,9 @@
 #include <filesystem>
 #include <thread>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "core_io/png_gray.h"
 #include "util/error.h"
 #include "util/file_util.h"
 #include "util/npy.h"
@@ -15,6 +18,24 @@ namespace dnd {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Reads the png16 file `path` with ReadDepth(), which must take the fast path, and returns how
+// many of its pixels differ from OpenCV's values / `scale`.
+int64_t PixelsDifferingFromOpenCv(const fs::path& path, double scale) {
+  const int64_t before = GrayPngFastDecodes();
+  const DepthMap depth = ReadDepth(path, DepthEncoding{"png16", scale});
+  EXPECT_EQ(GrayPngFastDecodes(), before + 1) << path;
+  const cv::Mat mat = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(mat.type(), CV_16UC1);
+  if (mat.type() != CV_16UC1 || depth.data.size() != mat.total()) return -1;
+  int64_t differ = 0;
+  for (int y = 0; y < mat.rows; ++y) {
+    for (int x = 0; x < mat.cols; ++x) {
+      differ += depth.at(x, y) != static_cast<float>(mat.at<uint16_t>(y, x) / scale) ? 1 : 0;
+    }
+  }
+  return differ;
+}
 
 class DepthIoTest : public ::testing::Test {
  protected:
@@ -60,6 +81,27 @@ TEST_F(DepthIoTest, FloatFormatsRoundTripExactly) {
   }
 }
 
+TEST_F(DepthIoTest, ReadDepthIntoReusesTheBufferAndOverwritesItWhole) {
+  const fs::path a = dir_ / "a.tiff", b = dir_ / "b.tiff";
+  WriteDepth(a, depth_, DefaultDepthEncoding());
+  DepthMap other = depth_;
+  for (float& v : other.data) v = v * 2 + 1;
+  WriteDepth(b, other, DefaultDepthEncoding());
+  DepthMap read;
+  ReadDepthInto(a, DepthEncoding{"auto", 0}, 0, 0, &read);
+  EXPECT_EQ(read.data, depth_.data);
+  const float* buffer = read.data.data();
+  ReadDepthInto(b, DepthEncoding{"auto", 0}, depth_.width, depth_.height, &read);
+  EXPECT_EQ(read.data.data(), buffer) << "a map of the same size is read into the same memory";
+  EXPECT_EQ(read.data, other.data);
+  // A larger buffer from before shrinks to the file's size.
+  DepthMap large(100, 100, 1, 7.0f);
+  ReadDepthInto(a, DepthEncoding{"tiff", 0}, 0, 0, &large);
+  EXPECT_EQ(large.width, depth_.width);
+  EXPECT_EQ(large.height, depth_.height);
+  EXPECT_EQ(large.data, depth_.data);
+}
+
 TEST_F(DepthIoTest, WritesAreByteIdenticalBetweenRuns) {
   const std::vector<std::string> formats = {"tiff", "exr", "png16", "npy", "kapture_depth"};
   for (int run = 0; run < 2; ++run) {
@@ -92,6 +134,20 @@ TEST_F(DepthIoTest, Png16RoundTripsWithinHalfAStepAtEveryScale) {
   DepthMap far(2, 1, 1, 20.0f);
   WriteDepth(dir_ / "far.png", far, DepthEncoding{"png16", 5000});
   EXPECT_EQ(ReadDepth(dir_ / "far.png", DepthEncoding{"png16", 5000}).data[0], 0.0f);
+}
+
+TEST_F(DepthIoTest, Png16FastPathGivesOpenCvsValuesAndKeepsItsErrors) {
+  const fs::path path = dir_ / "d.png";
+  WriteDepth(path, depth_, DepthEncoding{"png16", 1000.0});
+  EXPECT_EQ(PixelsDifferingFromOpenCv(path, 1000.0), 0);
+  // An 8-bit PNG decodes on the fast path but is still refused as depth.
+  ASSERT_TRUE(cv::imwrite((dir_ / "eight.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(9))));
+  try {
+    ReadDepth(dir_ / "eight.png", DepthEncoding{"png16", 1000.0});
+    ADD_FAILURE() << "an 8-bit depth PNG was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("must be 16-bit"), std::string::npos) << error.what();
+  }
 }
 
 TEST_F(DepthIoTest, NpyHalfAndUint16WithScale) {
@@ -154,6 +210,13 @@ TEST_F(DepthIoTest, TruncatedEmptyAndWrongSizeFilesNameTheFile) {
                       depth_.height);
   }
   ExpectErrorNaming(dir_ / "good.depth", DepthEncoding{"kapture_depth", 0});  // no camera size
+}
+
+TEST(DepthIoFixture, RealTumDepthTakesTheFastPathWithOpenCvsValues) {
+  // Written by another encoder than OpenCV's, in 15 IDAT chunks.
+  const fs::path path = fs::path(DND_SHARED_DATA_DIR) / "tum" / "TUM_depth.png";
+  if (!fs::exists(path)) GTEST_SKIP() << "fixture missing: " << path;
+  EXPECT_EQ(PixelsDifferingFromOpenCv(path, 5000.0), 0);
 }
 
 TEST(DepthIoFixture, RealTumDepthDecodes) {
