@@ -3,7 +3,7 @@
 # with DND_FUZZ=ON (clang), one libFuzzer harness per target plus the seed-corpus writer.
 set(DND_FUZZ_TARGET_NAMES
     kapture_sensors kapture_rigs kapture_trajectories kapture_records colmap_text colmap_binary
-    tum_list tum_groundtruth pcd npy kapture_depth flo pgm pred_json split pack_manifest)
+    tum_list tum_groundtruth pcd npy kapture_depth flo pgm png_gray pred_json split pack_manifest)
 
 set(target_sources fuzz_targets.cc kapture_targets.cc colmap_tum_targets.cc array_targets.cc
     json_targets.cc)

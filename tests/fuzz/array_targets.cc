@@ -1,10 +1,13 @@
 // Fuzz targets of the array and image readers: binary PCD (ingest/kapture/lidar_ground_truth.h),
 // .npy (util/npy.h, core_io/depth_io.h), kapture .depth, Middlebury .flo
-// (ingest/pack/flo_io.h) and NYU raw depth PGMs (ingest/nyu/nyu_raw.h).
+// (ingest/pack/flo_io.h), NYU raw depth PGMs (ingest/nyu/nyu_raw.h) and greyscale PNGs
+// (core_io/png_gray.h, with the libpng fallback behind ReadInstanceMask and png16 ReadDepth).
 #include <cstdint>
 #include <string>
 
 #include "core_io/depth_io.h"
+#include "core_io/image_io.h"
+#include "core_io/png_gray.h"
 #include "ingest/kapture/lidar_ground_truth.h"
 #include "ingest/nyu/nyu_raw.h"
 #include "ingest/pack/flo_io.h"
@@ -45,6 +48,23 @@ int FuzzNpy(const uint8_t* data, size_t size) {
   }
   try {
     (void)ReadDepthStack(path, 1000.0);
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
+int FuzzPngGray(const uint8_t* data, size_t size) {
+  InstanceMask image;
+  int bit_depth = 0;
+  (void)DecodeGrayPng(data, size, &image, &bit_depth);
+  const auto path = FreshFuzzDir() / "mask.png";
+  WriteFuzzFile(path, AsString(data, size));
+  try {
+    (void)ReadInstanceMask(path);
+  } catch (const Error&) {
+  }
+  try {
+    (void)ReadDepth(path, DepthEncoding{"png16", 5000.0});
   } catch (const Error&) {
   }
   return 0;

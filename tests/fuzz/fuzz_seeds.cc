@@ -15,6 +15,7 @@
 
 #include "core/split.h"
 #include "core_io/depth_io.h"
+#include "core_io/image_io.h"
 #include "ingest/colmap/colmap_model.h"
 #include "ingest/pack/flo_io.h"
 #include "metrics/prediction.h"
@@ -167,8 +168,8 @@ void WriteSeeds(const fs::path& shared, const fs::path& out, const std::vector<f
     auto file = [&](const char* name) { return ReadIfExists(dir / name); };
     seeds.Add("kapture_sensors", file("sensors.txt"));
     seeds.Add("kapture_rigs", JoinFuzzSections({file("sensors.txt"), file("rigs.txt")}));
-    seeds.Add("kapture_trajectories", JoinFuzzSections({file("sensors.txt"), file("rigs.txt"),
-                                                        file("trajectories.txt")}));
+    seeds.Add("kapture_trajectories",
+              JoinFuzzSections({file("sensors.txt"), file("rigs.txt"), file("trajectories.txt")}));
     seeds.Add("kapture_records",
               JoinFuzzSections({file("sensors.txt"), file("records_camera.txt"),
                                 file("records_lidar.txt"), file("records_depth.txt")}));
@@ -206,8 +207,10 @@ void WriteSeeds(const fs::path& shared, const fs::path& out, const std::vector<f
             "1341846313.592026 rgb/1341846313.592026.png\n"
             "1341846313.654332 rgb/1341846313.654332.png\n");
   seeds.Add("tum_list", "1305031102.1753 depth/1305031102.1753.png\n1305031102.2 d/2.png\n");
-  for (const fs::path& list : FindFiles(tests, "rgb.txt", 10)) seeds.Add("tum_list", HeadLines(list, 50));
-  for (const fs::path& list : FindFiles(tests, "depth.txt", 10)) seeds.Add("tum_list", HeadLines(list, 50));
+  for (const fs::path& list : FindFiles(tests, "rgb.txt", 10))
+    seeds.Add("tum_list", HeadLines(list, 50));
+  for (const fs::path& list : FindFiles(tests, "depth.txt", 10))
+    seeds.Add("tum_list", HeadLines(list, 50));
 
   // PCD: the real HDL-32E sweeps cut to a few points, and the sweeps the tests wrote.
   for (const fs::path& pcd : FindFiles({shared}, ".pcd", 10)) {
@@ -237,6 +240,23 @@ void WriteSeeds(const fs::path& shared, const fs::path& out, const std::vector<f
     WriteDepth(path, depth, DepthEncoding{"kapture_depth", 0.0});
     const std::string prefix = {static_cast<char>(size), 0, static_cast<char>(size + 1), 0};
     seeds.Add("kapture_depth", prefix + ReadFileToString(path));
+  }
+  // Greyscale PNGs: small masks and a png16 depth map as the project writes them (the fixtures'
+  // 640x480 PNGs are too big to be useful seeds).
+  for (int size : {3, 5}) {
+    InstanceMask mask(size, size + 2);
+    for (int y = 0; y < mask.height; ++y) {
+      for (int x = 0; x < mask.width; ++x) mask.at(x, y) = static_cast<uint16_t>((x * 7 + y) % 5);
+    }
+    const fs::path path = scratch / ("m" + std::to_string(size) + ".png");
+    WriteInstanceMask(path, mask);
+    seeds.Add("png_gray", ReadFileToString(path));
+  }
+  {
+    DepthMap depth(4, 3);
+    for (size_t i = 0; i < depth.data.size(); ++i) depth.data[i] = 0.25f * static_cast<float>(i);
+    WriteDepth(scratch / "d16.png", depth, DepthEncoding{"png16", 5000.0});
+    seeds.Add("png_gray", ReadFileToString(scratch / "d16.png"));
   }
   {
     FlowField flow;

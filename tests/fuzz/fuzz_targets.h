@@ -68,6 +68,7 @@ int FuzzNpy(const uint8_t* data, size_t size);
 int FuzzKaptureDepth(const uint8_t* data, size_t size);
 int FuzzFlo(const uint8_t* data, size_t size);
 int FuzzPgm(const uint8_t* data, size_t size);
+int FuzzPngGray(const uint8_t* data, size_t size);
 int FuzzPredJson(const uint8_t* data, size_t size);
 int FuzzSplit(const uint8_t* data, size_t size);
 int FuzzPackManifest(const uint8_t* data, size_t size);
