@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <functional>
 #include <optional>
 #include <regex>
 #include <system_error>
@@ -118,43 +119,16 @@ UnitLock::~UnitLock() {
   close(fd_);
 }
 
-int RemoveStaleTemporaries(const fs::path& path) {
-  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  const std::string prefix = path.stem().string() + ".tmp-";
-  const std::string extension = path.extension().string();
-  const std::regex pattern("([0-9]+)-[0-9]+-[0-9]+");
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return 0;
-  std::vector<fs::path> stale;
-  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-    const std::string name = e.path().filename().string();
-    if (name.size() <= prefix.size() + extension.size() || name.rfind(prefix, 0) != 0 ||
-        name.compare(name.size() - extension.size(), extension.size(), extension) != 0) {
-      continue;
-    }
-    const std::string middle =
-        name.substr(prefix.size(), name.size() - prefix.size() - extension.size());
-    std::smatch match;
-    if (!std::regex_match(middle, match, pattern)) continue;
-    const std::optional<int64_t> pid = ParseInt64(match[1].str());
-    if (pid && !ProcessAlive(*pid)) stale.push_back(e.path());
-  }
-  int removed = 0;
-  for (const fs::path& p : stale) {
-    std::error_code ignored;
-    if (fs::remove_all(p, ignored) > 0) ++removed;
-  }
-  return removed;
-}
+namespace {
 
-int RemoveOwnedTemporaries(const fs::path& dir,
-                           const std::function<bool(const std::string& target)>& owned) {
+// Removes the entries directly inside `dir` whose file name `remove` accepts (collected first,
+// then removed); returns how many were removed (0 when `dir` does not exist).
+int RemoveEntriesIf(const fs::path& dir, const std::function<bool(const std::string&)>& remove) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return 0;
   std::vector<fs::path> found;
   for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
-    const std::optional<std::string> target = TemporaryTarget(e.path().filename().string());
-    if (target && owned(*target)) found.push_back(e.path());
+    if (remove(e.path().filename().string())) found.push_back(e.path());
   }
   int removed = 0;
   for (const fs::path& p : found) {
@@ -162,6 +136,35 @@ int RemoveOwnedTemporaries(const fs::path& dir,
     if (fs::remove_all(p, ignored) > 0) ++removed;
   }
   return removed;
+}
+
+}  // namespace
+
+int RemoveStaleTemporaries(const fs::path& path) {
+  const fs::path dir = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  const std::string prefix = path.stem().string() + ".tmp-";
+  const std::string extension = path.extension().string();
+  const std::regex pattern("([0-9]+)-[0-9]+-[0-9]+");
+  return RemoveEntriesIf(dir, [&](const std::string& name) {
+    if (name.size() <= prefix.size() + extension.size() || name.rfind(prefix, 0) != 0 ||
+        name.compare(name.size() - extension.size(), extension.size(), extension) != 0) {
+      return false;
+    }
+    const std::string middle =
+        name.substr(prefix.size(), name.size() - prefix.size() - extension.size());
+    std::smatch match;
+    if (!std::regex_match(middle, match, pattern)) return false;
+    const std::optional<int64_t> pid = ParseInt64(match[1].str());
+    return pid && !ProcessAlive(*pid);
+  });
+}
+
+int RemoveOwnedTemporaries(const fs::path& dir,
+                           const std::function<bool(const std::string& target)>& owned) {
+  return RemoveEntriesIf(dir, [&](const std::string& name) {
+    const std::optional<std::string> target = TemporaryTarget(name);
+    return target && owned(*target);
+  });
 }
 
 }  // namespace dnd
