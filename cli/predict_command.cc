@@ -122,7 +122,7 @@ int RunPredictCommand(const CommandArgs& args) {
   OptionParser parser(
       "dnd predict --model RUN --pack TEST_PACK --out PRED [--predict-size pack|train|full|WxH] "
       "[--upsampling joint_bilateral|bilinear] [--sparse-anchor auto|none|global|local|multiscale] "
-      "[--device D]",
+      "[--sparse-anchor-people auto|on|off] [--device D]",
       "Predict depth for every frame of a test pack at the network size --predict-size, "
       "upsampled to the split's image size (guided by its RGB, or bilinearly), optionally anchored "
       "to each frame's sparse input; writes depth.npy and pred.json for `dnd eval`.");
